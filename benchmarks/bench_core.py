@@ -27,7 +27,7 @@ CLI = os.path.join(os.path.dirname(PYTHON), "cg4render")
 
 def render_after_load(mesh, width, height, threads, repeat):
     """Median seconds of render_scene with the mesh already loaded, and its stats."""
-    from cg4render.mesh import load_object_mesh
+    from cg4render.geometry.mesh import load_object_mesh
     from cg4render.render import RenderOptions, render_scene
 
     scene = scene_for(mesh if isinstance(mesh, str) else None, width, height)
@@ -62,7 +62,7 @@ from cg4render.render import RenderOptions, render_to_file
 with tempfile.TemporaryDirectory() as tmp:
     render_to_file(sys.argv[1], os.path.join(tmp, "x.png"), RenderOptions())
 t2 = time.perf_counter()
-heavy = [m for m in ("trimesh", "cg4render.color", "cg4render.compare", "cg4render.halftone",
+heavy = [m for m in ("trimesh", "cg4render.color", "cg4render.tools.compare", "cg4render.post.halftone",
                      "scipy", "matplotlib") if m in sys.modules]
 print(f"{t1 - t0:.3f} {t2 - t1:.3f} {','.join(heavy) or '-'}")
 """

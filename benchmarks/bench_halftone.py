@@ -34,7 +34,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
-from cg4render import halftone as H  # noqa: E402
+from cg4render.post import halftone as H  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENE = ROOT / "scenes" / "halftone_bunny.yaml"

@@ -21,7 +21,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-from cg4render.mesh import load_object_mesh  # noqa: E402
+from cg4render.geometry.mesh import load_object_mesh  # noqa: E402
 from cg4render.render import RenderOptions, Stats, render_scene  # noqa: E402
 from cg4render.scene import parse_yaml, scene_from_document  # noqa: E402
 

@@ -44,7 +44,7 @@ def sweep_triangles(counts, threads, repeat, clock):
 
 
 def sweep_pixels(sizes, threads, repeat, clock):
-    from cg4render.mesh import load_object_mesh
+    from cg4render.geometry.mesh import load_object_mesh
     from cg4render.render import RenderOptions, render_scene
 
     rows = []

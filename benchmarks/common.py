@@ -18,7 +18,7 @@ def torus_mesh(n_triangles: int, major: float = 1.0, minor: float = 0.4):
 
     The grid is u x v quads with u = 2 v, so the triangles are close to equilateral.
     """
-    from cg4render.mesh import Mesh
+    from cg4render.geometry.mesh import Mesh
 
     v_sections = max(3, int(round(np.sqrt(n_triangles / 4.0))))
     u_sections = 2 * v_sections

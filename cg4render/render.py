@@ -19,19 +19,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cg4render import hsr as hsr_registry
-from cg4render.camera import frame_bounding_sphere, lookat, perspective
-from cg4render.chunks import map_chunks
-from cg4render.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
+from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
+from cg4render.pipeline.chunks import map_chunks
+from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
 from cg4render.errors import UserError
-from cg4render.hsr.backface import cross3, front_facing, front_facing_cross
-from cg4render.light import default_lights
-from cg4render.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
+from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
+from cg4render.shading.light import default_lights
+from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
     recentred, unit, vertex_normals, world_from_object
-from cg4render.output import BandPixels, ImageAssembler, ScanlineWriter
-from cg4render.raster import BAND_PIXELS, ScreenTriangles, image_bands, project_vertices, \
+from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
+from cg4render.pipeline.raster import BAND_PIXELS, ScreenTriangles, image_bands, project_vertices, \
     screen_from_vertices, to_screen
 from cg4render.scene import Scene, load_scene
-from cg4render.shade import Geometry, Shader
+from cg4render.shading.shader import Geometry, Shader
 
 DEFAULT_HALFTONE = "3x3"
 
@@ -145,7 +145,7 @@ def image_size(scene: Scene, options: RenderOptions):
     height = options.height or scene.image.height
     out_h, out_w = height, width
     if options.halftone_method:
-        from cg4render.halftone import output_shape
+        from cg4render.post.halftone import output_shape
         out_h, out_w = output_shape(height, width, options.halftone_method, options.keep_size)
     from_scene = options.width is None or options.height is None
     for w, h in {(width, height), (out_w, out_h)}:
@@ -297,7 +297,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
                  meshes=None, sink=None) -> RenderResult:
     """Render a loaded scene to linear float buffers.
 
-    sink : where finished bands go (see cg4render.output); None assembles the whole image
+    sink : where finished bands go (see cg4render.io.bands); None assembles the whole image
     into the result. With a sink (a file being streamed) the result holds no image.
     """
     stats = stats or Stats()
@@ -359,7 +359,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     method = options.halftone_method
     if method:
         with stats.stage(f"halftone ({method})"):
-            from cg4render.halftone import apply_halftone
+            from cg4render.post.halftone import apply_halftone
             toned = apply_halftone(result.rgb.astype(np.float64), method,
                                    keep_size=options.keep_size).astype(np.float32)
         if toned.shape[:2] != result.rgb.shape[:2]:
@@ -438,7 +438,7 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
 
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
     """
-    from cg4render.image import check_writable, output_format
+    from cg4render.io.image import check_writable, output_format
 
     check_writable(output)
     ext = output_format(output)
@@ -466,7 +466,7 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
 
 
 def write_result(output: str, result: RenderResult, options: RenderOptions) -> None:
-    from cg4render import image
+    from cg4render.io import image
 
     if output.lower().endswith(".exr"):
         h, w = result.rgb.shape[:2]

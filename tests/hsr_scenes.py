@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from cg4render.mesh import Mesh
+from cg4render.geometry.mesh import Mesh
 from cg4render.render import RenderOptions, Stats, render_scene
 from cg4render.scene import Camera, ImageSpec, Material, Scene, SceneObject, Transform, \
     load_scene

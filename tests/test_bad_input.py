@@ -137,7 +137,7 @@ def test_scene_file_too_large(tmp_path):
 def test_failed_write_leaves_nothing(tmp_path):
     """atomic_path: an exception while the file is written removes the temporary file and
     leaves the earlier file as it was."""
-    from cg4render.image import atomic_path
+    from cg4render.io.image import atomic_path
 
     target = tmp_path / "image.png"
     target.write_bytes(GOOD_BYTES)

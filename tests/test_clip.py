@@ -8,7 +8,7 @@ of view), none above, and Z equals w to float32 precision.
 
 import numpy as np
 
-from cg4render.image import read_image
+from cg4render.io.image import read_image
 from cg4render.render import RenderOptions, render_scene, render_to_file
 from cg4render.scene import load_scene
 

@@ -119,7 +119,7 @@ def test_color_purple_is_marked_complementary(text):
     ("#0000ff", [0.0, 0.0, 1.0]),
 ])
 def test_color_text_forms(text, expected):
-    from cg4render.color.commands import parse_color_text
+    from cg4render.cli.color import parse_color_text
 
     assert np.allclose(parse_color_text(text), expected, atol=1e-12)
 

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cg4render.compare import (
+from cg4render.tools.compare import (
     Job, box_downsample, compare_cmd, execute, pareto_front, parse_sweep, primitive_difference,
     run_compare, subdivided)
 from cg4render.errors import UserError
-from cg4render.imgdiff import read_image, write_image_atomic
+from cg4render.tools.imgdiff import read_image, write_image_atomic
 
 W, H = 32, 24
 
@@ -265,7 +265,7 @@ def test_sweep_counts_triangles_and_phong_beats_gouraud(scene, tmp_path):
 
 
 def test_subdivided_meshes(tmp_path):
-    from cg4render.mesh import load_object_mesh
+    from cg4render.geometry.mesh import load_object_mesh
     from cg4render.scene import load_scene
 
     obj = tmp_path / "octa.obj"

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cg4render import halftone as H
+from cg4render.post import halftone as H
 from cg4render.errors import UserError
 
 ORDERED = ("2x2", "3x3", "bayer2", "bayer4", "bayer8")

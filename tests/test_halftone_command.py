@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from cg4render.cli import main
-from cg4render.image import read_image, write_pixels
+from cg4render.io.image import read_image, write_pixels
 
 
 def run(*args):
@@ -82,7 +82,7 @@ def test_render_with_separations_matches_plain_cmyk_render(tmp_path):
     and plates that are exactly the separations of the Phong image."""
     from pathlib import Path
 
-    from cg4render import halftone as H
+    from cg4render.post import halftone as H
     from cg4render.render import RenderOptions, render_scene
     from cg4render.scene import load_scene
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cg4render import halftone as H
+from cg4render.post import halftone as H
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "halftone_bunny.yaml"
 BILEVEL = dict(fail=0.5, failpercent=0.1, hardfail=1.0)

@@ -9,7 +9,7 @@ from cg4render.hsr.painter import Surfaces, projections_disjoint, split_by_plane
 from cg4render.hsr.planes import depth_planes
 from cg4render.hsr.warnock import (CONTAINED, DISJOINT, INTERSECTING, SURROUNDING, Areas,
                                    classify, triangle_table)
-from cg4render.raster import ScreenTriangles
+from cg4render.pipeline.raster import ScreenTriangles
 from hsr_scenes import ALGORITHMS, cyclic_sticks, piercing_pair, render_soup
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from cg4render.hsr import painter
 from cg4render.hsr.painter import candidate_pairs, covered_centres
-from cg4render.raster import Band, ScreenTriangles, edge_table, rasterize_band
+from cg4render.pipeline.raster import Band, ScreenTriangles, edge_table, rasterize_band
 from hsr_scenes import render_soup
 
 

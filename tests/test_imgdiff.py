@@ -1,4 +1,4 @@
-"""cg4render.imgdiff and `cg4render diff`: hand-computed figures, idiff's rule, agreement with idiff."""
+"""cg4render.tools.imgdiff and `cg4render diff`: hand-computed figures, idiff's rule, agreement with idiff."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 from click.testing import CliRunner
 
 from cg4render.errors import UserError
-from cg4render.imgdiff import (
+from cg4render.tools.imgdiff import (
     Thresholds, compare_arrays, compare_files, diff_cmd, read_image, srgb_encode,
     write_image_atomic)
 

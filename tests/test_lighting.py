@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from cg4render.image import read_image
+from cg4render.io.image import read_image
 from cg4render.render import RenderOptions, render_to_file
 
 from conftest import pixel_ray_depth, write_scene

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from cg4render.camera import lookat
-from cg4render.light import default_lights
+from cg4render.pipeline.camera import lookat
+from cg4render.shading.light import default_lights
 from cg4render.scene import Material, load_scene
 
 from conftest import MESHES, render_text, write_scene

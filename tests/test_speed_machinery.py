@@ -14,13 +14,13 @@ import os
 import numpy as np
 import pytest
 
-import cg4render.chunks as chunks
-from cg4render.clip import ClipTriangles, clip_triangles
-from cg4render.hsr.backface import front_facing
+import cg4render.pipeline.chunks as chunks
+from cg4render.pipeline.clip import ClipTriangles, clip_triangles
+from cg4render.pipeline.cull import front_facing
 from cg4render.hsr.zbuffer import bands_of_rows
-from cg4render.mesh import apply_affine, coincident_groups, load_object_mesh
-from cg4render.objfast import read_simple_obj
-from cg4render.raster import (GENERAL, IDENTITY, SWAP12, ScreenTriangles, bary_kinds,
+from cg4render.geometry.mesh import apply_affine, coincident_groups, load_object_mesh
+from cg4render.geometry.objfast import read_simple_obj
+from cg4render.pipeline.raster import (GENERAL, IDENTITY, SWAP12, ScreenTriangles, bary_kinds,
                               edge_table, first_centre_at_or_after, image_bands,
                               rasterize_band, spans, to_screen)
 from cg4render.render import (RenderOptions, build_geometry, camera_matrices, render_scene,
@@ -136,7 +136,7 @@ def test_streamed_file_has_the_bytes_of_a_whole_image_write(scene_path, tmp_path
 
 
 def test_a_failed_streamed_render_leaves_no_file(scene_path, tmp_path, monkeypatch):
-    import cg4render.output as output
+    import cg4render.io.bands as output
 
     calls = []
 

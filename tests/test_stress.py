@@ -1,7 +1,7 @@
 """The stress suite (scenes/stress): no NaN/Inf anywhere, closed meshes watertight, float32 close.
 
 Every scene runs with every HSR algorithm present, every shading model and both
-precisions (cg4render.stress.check_scene, the code behind `cg4render check`). The
+precisions (cg4render.tools.stress.check_scene, the code behind `cg4render check`). The
 16384 x 16384 image is the slow case: rendered once through the command line, its
 peak memory measured.
 """
@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from cg4render import hsr
-from cg4render.mesh import load_object_mesh
+from cg4render.geometry.mesh import load_object_mesh
 from cg4render.scene import scene_from_bytes
-from cg4render.stress import (PRECISIONS, SHADINGS, check_scene, depth_resolution,
+from cg4render.tools.stress import (PRECISIONS, SHADINGS, check_scene, depth_resolution,
                               mesh_topology, watertight_check)
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -235,7 +235,7 @@ def test_check_command_exit_status(tmp_path):
 def test_hdr_values_kept_in_exr_clamped_in_png(tmp_path):
     """hdr_colors: EXR keeps values far above 1 (ambient alone is ka Ia C = 1 * 1000 *
     50 = 5e4 in red), PNG clamps them to 255; nothing overflows."""
-    from cg4render.image import read_image
+    from cg4render.io.image import read_image
 
     scene = os.path.join(STRESS, "hdr_colors.yaml")
     for ext in ("exr", "png"):
@@ -259,7 +259,7 @@ def test_16384_square_image(tmp_path):
     # the child reports its own peak, VmHWM (ru_maxrss would carry this test process's
     # peak across fork and exec, and RUSAGE_CHILDREN earlier children's)
     wrapper = ("import sys\nfrom cg4render.cli import main\n"
-               "from cg4render.stress import peak_rss_mb\n"
+               "from cg4render.tools.stress import peak_rss_mb\n"
                "try:\n    main(sys.argv[1:])\nexcept SystemExit as exc:\n    status = exc.code\n"
                "print('peak-mib', peak_rss_mb(), file=sys.stderr)\nsys.exit(status)\n")
     proc = subprocess.run([sys.executable, "-c", wrapper,
@@ -272,7 +272,7 @@ def test_16384_square_image(tmp_path):
     assert peak_mib < 8 * 1024
     import OpenImageIO as oiio
 
-    from cg4render.image import quantize, srgb_encode
+    from cg4render.io.image import quantize, srgb_encode
 
     inp = oiio.ImageInput.open(str(out))
     spec = inp.spec()
@@ -290,8 +290,8 @@ def test_watertight_check_sees_missing_and_extra_fragments(monkeypatch, fault):
     """The crack detector itself: with the fragments of every 7th triangle dropped (holes)
     or duplicated (double coverage), the check must count over 50 bad pixels; with the
     raster as it is, none."""
-    import cg4render.raster as raster
-    from cg4render.raster import Fragments
+    import cg4render.pipeline.raster as raster
+    from cg4render.pipeline.raster import Fragments
 
     original = raster.rasterize_band
 
@@ -316,7 +316,7 @@ def test_watertight_check_sees_missing_and_extra_fragments(monkeypatch, fault):
 def test_check_reports_a_crashing_render_and_goes_on(monkeypatch):
     """A render that crashes (a bug, not a UserError) is an ERROR row and fails the
     scene; the other renders of the scene still run."""
-    import cg4render.stress as stress
+    import cg4render.tools.stress as stress
 
     original = stress.render_run
 
@@ -339,7 +339,7 @@ def test_generated_meshes_made_on_demand(tmp_path):
     """A scene listing generated/sliver_strips.ply gets it written when missing (closed,
     8004 faces: 1000 strips x 2 x 4 sides + 4), the same bytes as the suite's copy;
     unknown names are left alone (no script from the scene folder ever runs)."""
-    from cg4render.stress import ensure_generated, generate_meshes
+    from cg4render.tools.stress import ensure_generated, generate_meshes
 
     text = (b"objects:\n  - mesh: generated/sliver_strips.ply\n"
             b"  - mesh: generated/unknown.ply\n")

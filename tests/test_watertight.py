@@ -10,13 +10,13 @@ A crack in the raster makes #front < #back somewhere; a double hit on a shared e
 import numpy as np
 import pytest
 
-from cg4render.clip import ClipTriangles, clip_triangles
-from cg4render.hsr.backface import front_facing
-from cg4render.mesh import apply_affine, load_object_mesh
+from cg4render.pipeline.clip import ClipTriangles, clip_triangles
+from cg4render.pipeline.cull import front_facing
+from cg4render.geometry.mesh import apply_affine, load_object_mesh
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from cg4render.raster import ScreenTriangles, edge_table, image_bands, rasterize_band, to_screen
+from cg4render.pipeline.raster import ScreenTriangles, edge_table, image_bands, rasterize_band, to_screen
 from cg4render.render import build_geometry, camera_matrices
 from cg4render.scene import load_scene
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.raster import ScreenTriangles, barycentric_gradients
+from cg4render.pipeline.raster import ScreenTriangles, barycentric_gradients
 
 # relative depth tolerance: two q values closer than DEPTH_RTOL * max|q| count as equal
 DEPTH_RTOL = 1e-9

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cg4render.raster import GENERAL, SWAP12, Band, ScreenTriangles, barycentrics_at
+from cg4render.pipeline.raster import GENERAL, SWAP12, Band, ScreenTriangles, barycentrics_at
 
 
 class VisibilityBuffer:

@@ -27,7 +27,7 @@ import numpy as np
 from cg4render.hsr.planes import depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import nearest_per_pixel
-from cg4render.raster import Band, ScreenTriangles, edge_table, first_centre_at_or_after, \
+from cg4render.pipeline.raster import Band, ScreenTriangles, edge_table, first_centre_at_or_after, \
     spans
 
 DISJOINT, INTERSECTING, CONTAINED, SURROUNDING = 0, 1, 2, 3

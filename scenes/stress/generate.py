@@ -1,7 +1,7 @@
 """Write the stress suite's large meshes into scenes/stress/generated/ (never committed).
 
 `cg4render check` and `make stress` do this themselves when a scene needs a missing
-one; the meshes are made by cg4render.stress.GENERATED_MESHES, the same bytes every run.
+one; the meshes are made by cg4render.tools.stress.GENERATED_MESHES, the same bytes every run.
 
     python scenes/stress/generate.py [OUT_DIR]
 """
@@ -9,7 +9,7 @@ one; the meshes are made by cg4render.stress.GENERATED_MESHES, the same bytes ev
 import os
 import sys
 
-from cg4render.stress import generate_meshes
+from cg4render.tools.stress import generate_meshes
 
 if __name__ == "__main__":
     here = os.path.dirname(os.path.abspath(__file__))

@@ -19,7 +19,7 @@ import click
 import numpy as np
 
 from cg4render.errors import UserError
-from cg4render.image import quantize, write_pixels
+from cg4render.io.image import quantize, write_pixels
 
 # The OpenImageIO test suite's thresholds (testsuite/runtest.py), our defaults: one
 # 8-bit code (1/255 = 0.0039) is tolerated everywhere, up to 0.02 % of the pixels may
@@ -328,7 +328,7 @@ def write_image_atomic(path, pixels: np.ndarray, dtype: str = "uint8") -> None:
     """Write `pixels` ((h, w, c) float in [0, 1] for integer files) via a temp file + rename.
 
     For "uint8"/"uint16" the values are clamped to [0, 1] and rounded to the nearest
-    code (rint(v * max), ties to even, as cg4render.image.quantize); no colour
+    code (rint(v * max), ties to even, as cg4render.io.image.quantize); no colour
     encoding happens here: pass encoded values.
     """
     path = os.fspath(path)

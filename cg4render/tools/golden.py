@@ -26,7 +26,7 @@ How an image is stored (and compared), exactly:
 The actual image goes through the same steps before it is compared, so a reference
 written and read back compares with error exactly 0, and an unchanged renderer passes
 bit for bit. The comparison is ``ImageBufAlgo.compare`` on code / 255 values (what
-``idiff`` sees on the two PNG files) under the rule of `cg4render.imgdiff`.
+``idiff`` sees on the two PNG files) under the rule of `cg4render.tools.imgdiff`.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ class GoldenSettings:
 
 
 def pytest_addoption(parser):
-    group = parser.getgroup("golden", "golden-image tests (cg4render.testing.golden)")
+    group = parser.getgroup("golden", "golden-image tests (cg4render.tools.golden)")
     group.addoption("--update-golden", action="store_true", default=False,
                     help="Write missing or failing golden references from this run's "
                          "images (and pass those checks).")
@@ -179,7 +179,7 @@ def encode_golden(image, linear: bool = True):
     """
     import numpy as np
 
-    from cg4render.imgdiff import srgb_encode
+    from cg4render.tools.imgdiff import srgb_encode
 
     pixels = np.asarray(image)
     if pixels.ndim == 2:
@@ -203,7 +203,7 @@ def _load_actual(image_or_path, linear):
     """Image or file -> (codes (h, w, c) uint8, description)."""
     import numpy as np
 
-    from cg4render.imgdiff import read_image
+    from cg4render.tools.imgdiff import read_image
 
     if isinstance(image_or_path, (str, os.PathLike)):
         pixels, spec = read_image(image_or_path)
@@ -260,13 +260,13 @@ class GoldenChecker:
 
         Returns
         -------
-        cg4render.imgdiff.DiffResult or None
+        cg4render.tools.imgdiff.DiffResult or None
             The comparison when it passed; None when ``--update-golden`` (re)wrote the
             reference. A failing comparison fails the test (pytest.fail), writing
             actual / expected / diff PNGs into the results folder.
         """
         from cg4render.errors import UserError
-        from cg4render.imgdiff import Thresholds, codes_to_float, compare_arrays, read_image
+        from cg4render.tools.imgdiff import Thresholds, codes_to_float, compare_arrays, read_image
 
         s = self._settings
         thresholds = Thresholds(s.fail if fail is None else fail,
@@ -318,7 +318,7 @@ class GoldenChecker:
                 path.unlink()
 
     def _write_reference(self, reference: Path, codes) -> None:
-        from cg4render.imgdiff import write_image_atomic
+        from cg4render.tools.imgdiff import write_image_atomic
 
         write_image_atomic(reference, codes.astype("float32") / 255.0, dtype="uint8")
         self._settings.written.append(reference)
@@ -331,7 +331,7 @@ class GoldenChecker:
         return f"python -m pytest --update-golden {shlex.quote(target)}"
 
     def _fail(self, name, reference, codes, comparison, headline):
-        from cg4render.imgdiff import write_difference, write_image_atomic
+        from cg4render.tools.imgdiff import write_difference, write_image_atomic
 
         s = self._settings
         paths = self._result_paths(name)

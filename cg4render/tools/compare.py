@@ -33,7 +33,7 @@ import click
 import numpy as np
 
 from cg4render.errors import UserError
-from cg4render.image import write_bytes
+from cg4render.io.image import write_bytes
 
 SHADES = ("flat", "gouraud", "phong")
 PRECISIONS = ("float64", "float32")
@@ -205,7 +205,7 @@ def subdivided(scene, meshes, level: int):
     """
     import trimesh.remesh
 
-    from cg4render.mesh import Mesh, make_primitive
+    from cg4render.geometry.mesh import Mesh, make_primitive
 
     objects, out = [], []
     for obj, mesh in zip(scene.objects, meshes):
@@ -240,7 +240,7 @@ def fixed_camera(scene, meshes, width, height):
     so that every sweep level and the supersampled reference see the same view."""
     if scene.camera is not None:
         return scene
-    from cg4render.camera import frame_bounding_sphere
+    from cg4render.pipeline.camera import frame_bounding_sphere
     from cg4render.render import build_geometry
 
     g = build_geometry(scene, meshes, need_vertex_normals=False, dtype=np.float64)
@@ -281,7 +281,7 @@ def _warm_imports(job: Job) -> None:
     import importlib
 
     for name in ("OpenImageIO", "trimesh", "trimesh.creation", "trimesh.remesh",
-                 "cg4render.color", *(["cg4render.halftone"] if job.halftone else [])):
+                 "cg4render.color", *(["cg4render.post.halftone"] if job.halftone else [])):
         try:
             importlib.import_module(name)
         except ImportError:
@@ -290,8 +290,8 @@ def _warm_imports(job: Job) -> None:
 
 def _run_job(job: Job) -> dict:
     _warm_imports(job)
-    from cg4render.image import write_png
-    from cg4render.mesh import load_object_mesh
+    from cg4render.io.image import write_png
+    from cg4render.geometry.mesh import load_object_mesh
     from cg4render.render import RenderOptions, Stats, image_size, render_scene
     from cg4render.scene import load_scene
 
@@ -464,7 +464,7 @@ def error_figures(reference: np.ndarray, image: np.ndarray) -> dict:
     """
     from OpenImageIO import ImageBufAlgo
 
-    from cg4render.imgdiff import Thresholds, _image_buf, compare_arrays
+    from cg4render.tools.imgdiff import Thresholds, _image_buf, compare_arrays
 
     r = compare_arrays(reference, image, Thresholds(fail=0.004, failpercent=100.0,
                                                     hardfail=float("inf")))
@@ -524,8 +524,8 @@ class Assembler:
     """
 
     def __init__(self, cases, support, reference_kind, reference_image, out_dir):
-        from cg4render.image import srgb_encode
-        from cg4render.imgdiff import write_image_atomic
+        from cg4render.io.image import srgb_encode
+        from cg4render.tools.imgdiff import write_image_atomic
 
         self.cases, self.support = cases, support
         self.order = {job.key: i for i, job in enumerate(cases)}
@@ -564,8 +564,8 @@ class Assembler:
         self._flush()
 
     def _add_reference(self, job, res):
-        from cg4render.image import srgb_encode
-        from cg4render.imgdiff import write_image_atomic
+        from cg4render.io.image import srgb_encode
+        from cg4render.tools.imgdiff import write_image_atomic
 
         entry = {"key": job.key, "scene": job.label, "status": res["status"],
                  "error": res.get("error", ""), "ssaa": job.ssaa, "subdivide": job.subdivide}
@@ -591,8 +591,8 @@ class Assembler:
                 del self.pending[key]
 
     def _row(self, job, res) -> dict:
-        from cg4render.image import srgb_encode
-        from cg4render.imgdiff import write_difference, write_image_atomic
+        from cg4render.io.image import srgb_encode
+        from cg4render.tools.imgdiff import write_difference, write_image_atomic
 
         row = {"index": self.order[job.key],  # position in the matrix
                "key": job.key, "scene": job.label, "scene_path": job.scene, "hsr": job.hsr,
@@ -991,7 +991,7 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
     halftones = [None]
     if halftone and halftone != "none":
         try:
-            from cg4render.halftone import METHODS
+            from cg4render.post.halftone import METHODS
         except ImportError:
             raise UserError("--halftone: halftoning is not available in this build") from None
         names = parse_list(halftone, ("none",) + tuple(METHODS), "halftone",
@@ -1056,7 +1056,7 @@ def _read_reference(path: str) -> np.ndarray:
 
     Float files (EXR) are taken as stored; 8/16-bit files are decoded from sRGB.
     """
-    from cg4render.imgdiff import read_image
+    from cg4render.tools.imgdiff import read_image
 
     pixels, spec = read_image(path)
     if pixels.shape[2] < 3:

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from cg4render.camera import viewport
-from cg4render.clip import ClipTriangles
+from cg4render.pipeline.camera import viewport
+from cg4render.pipeline.clip import ClipTriangles
 
 # pixels per band: bands bound the memory of fragments and of the visibility buffer
 BAND_PIXELS = 1 << 17
@@ -126,7 +126,7 @@ def concat_fields(parts):
 def triangle_setup(screen: "ScreenTriangles", pool=None, workers: int = 1) -> TriangleSetup:
     """Gradients and corner-0 values of every triangle, in row chunks over `pool`."""
     if pool is not None and workers > 1:
-        from cg4render.chunks import map_chunks
+        from cg4render.pipeline.chunks import map_chunks
 
         return concat_fields(map_chunks(pool, workers, lambda a, b: triangle_setup(
             screen.take(slice(a, b))), len(screen)))
@@ -286,7 +286,7 @@ def edge_table(screen: ScreenTriangles, pool=None, workers: int = 1) -> EdgeTabl
     pool, workers : a thread pool to compute it on, in row chunks (the same values).
     """
     if pool is not None and workers > 1:
-        from cg4render.chunks import map_chunks
+        from cg4render.pipeline.chunks import map_chunks
 
         return concat_fields(map_chunks(pool, workers, lambda a, b: edge_table(
             ScreenTriangles(screen.xy[a:b], screen.q[a:b], screen.z[a:b],

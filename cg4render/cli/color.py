@@ -81,7 +81,7 @@ def parse_gamut_text(text: str) -> np.ndarray:
 
 def write_rgb8(pixels: np.ndarray, path: str) -> None:
     """Write (h, w, 3) uint8 pixels (OpenImageIO, through a temporary file beside `path`)."""
-    from cg4render.image import write_pixels
+    from cg4render.io.image import write_pixels
 
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.hsr.visibility import VisibilityBuffer
-from cg4render.light import Surface, illuminate
-from cg4render.mesh import unit
+from cg4render.shading.light import Surface, illuminate
+from cg4render.geometry.mesh import unit
 
 SHADINGS = ("flat", "gouraud", "phong")
 

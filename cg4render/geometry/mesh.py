@@ -73,7 +73,7 @@ def load_mesh_file(path: str, scene_path: str, line: int) -> Mesh:
     if problem:
         fail(problem)
     if ext == ".obj":  # plain v/f files: parsed by numpy, without importing trimesh
-        from cg4render.objfast import read_simple_obj
+        from cg4render.geometry.objfast import read_simple_obj
 
         simple = read_simple_obj(path)
         if simple is not None:

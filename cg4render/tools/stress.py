@@ -210,10 +210,10 @@ def watertight_check(scene, meshes, precision: str, max_pixels: int, closed) -> 
     shared edge that neither triangle covers) leaves #front < #back; a double hit
     (both cover it) leaves #front > #back.
     """
-    from cg4render.clip import ClipTriangles, clip_triangles
-    from cg4render.hsr.backface import front_facing
-    from cg4render.mesh import apply_affine, recentred
-    from cg4render.raster import edge_table, image_bands, rasterize_band, to_screen
+    from cg4render.pipeline.clip import ClipTriangles, clip_triangles
+    from cg4render.pipeline.cull import front_facing
+    from cg4render.geometry.mesh import apply_affine, recentred
+    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band, to_screen
     from cg4render.render import RenderOptions, build_geometry, camera_matrices, image_size
 
     if not any(closed):
@@ -264,11 +264,11 @@ def depth_resolution(scene, meshes, precision: str, nearer: int, farther: int) -
 
     Returns {"pixels": both covered, "q": unresolved by q, "z_ndc": unresolved by z_ndc}.
     """
-    from cg4render.camera import perspective
-    from cg4render.clip import ClipTriangles, clip_triangles
-    from cg4render.hsr.backface import front_facing
-    from cg4render.mesh import apply_affine, recentred
-    from cg4render.raster import edge_table, image_bands, rasterize_band, to_screen
+    from cg4render.pipeline.camera import perspective
+    from cg4render.pipeline.clip import ClipTriangles, clip_triangles
+    from cg4render.pipeline.cull import front_facing
+    from cg4render.geometry.mesh import apply_affine, recentred
+    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band, to_screen
     from cg4render.render import RenderOptions, build_geometry, camera_matrices, image_size
 
     dtype = np.dtype(precision)
@@ -424,7 +424,7 @@ class SceneReport:
 def check_scene(path: str, hsrs, shadings, precisions, max_pixels: int,
                 echo=None) -> SceneReport:
     """Render one scene every way asked for and measure it."""
-    from cg4render.mesh import load_object_mesh
+    from cg4render.geometry.mesh import load_object_mesh
     from cg4render.render import RenderOptions, image_size
     from cg4render.scene import load_scene
 

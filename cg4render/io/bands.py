@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.raster import Band
+from cg4render.pipeline.raster import Band
 
 
 @dataclass
@@ -111,7 +111,7 @@ class ScanlineWriter:
         self._background_code = None
 
     def __enter__(self):
-        from cg4render import image
+        from cg4render.io import image
 
         if self.exr:
             spec = image.pixel_spec(self.width, self.height, len(image.EXR_CHANNELS),
@@ -129,7 +129,7 @@ class ScanlineWriter:
         return self
 
     def put(self, bp: BandPixels) -> np.ndarray:
-        from cg4render import image
+        from cg4render.io import image
 
         if not self.exr:  # encode the covered pixels; the background is one colour
             h, w = bp.band.shape

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from cg4render.halftone import METHODS
+from cg4render.post.halftone import METHODS
 
 FLOAT_FORMATS = ("float", "half", "double")
 
@@ -41,9 +41,9 @@ def read_linear_rgb(path: str, linear_input: bool):
 
 def halftone_file(image, output, method, keep_size, separations, linear_input, domain):
     """Read, halftone, write the bilevel PNG (and the plates); returns (w, h, plates)."""
-    from cg4render import image as image_io
+    from cg4render.io import image as image_io
     from cg4render.errors import UserError
-    from cg4render.halftone import apply_halftone, cmyk_separations, write_separations
+    from cg4render.post.halftone import apply_halftone, cmyk_separations, write_separations
 
     if separations and method != "cmyk":
         raise UserError(f"--separations needs --method cmyk (not {method})")
@@ -68,9 +68,9 @@ def render_to_file_with_separations(scene_path: str, output: str, options, stem:
     import numpy as np
 
     from cg4render.errors import UserError
-    from cg4render.halftone import cmyk_composite, cmyk_separations, separation_paths, \
+    from cg4render.post.halftone import cmyk_composite, cmyk_separations, separation_paths, \
         write_separations
-    from cg4render.image import check_writable, output_format
+    from cg4render.io.image import check_writable, output_format
     from cg4render.render import Stats, image_size, render_scene, write_result
     from cg4render.scene import load_scene
 

@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from cg4render.halftone.intensity import clamp_rgb
+from cg4render.post.halftone.intensity import clamp_rgb
 
 # Conventional screen angles in degrees (C 15, M 75, Y 0, K 45): K, the most visible,
 # sits at 45 degrees; the three strong inks are 30 degrees apart to keep moire fine.
@@ -184,7 +184,7 @@ def write_separations(path_stem, seps: np.ndarray) -> list[str]:
     """Write four 8-bit greyscale PNG plates: ink is black (0), paper is white (255).
 
     Each file goes to a temporary file beside it and is renamed into place
-    (cg4render.image.write_pixels), so no plate is ever half-written; every target is
+    (cg4render.io.image.write_pixels), so no plate is ever half-written; every target is
     checked for writability before the first is written.
 
     Parameters
@@ -198,7 +198,7 @@ def write_separations(path_stem, seps: np.ndarray) -> list[str]:
     -------
     list of str, the paths written
     """
-    from cg4render.image import check_writable, write_pixels
+    from cg4render.io.image import check_writable, write_pixels
 
     seps = np.asarray(seps)
     if seps.ndim != 3 or seps.shape[2] != 4:

@@ -17,12 +17,12 @@ from cg4render.errors import UserError
 # name -> "module:attribute" of a click command, imported on first use
 SUBCOMMANDS = {
     "render": "cg4render.cli:render_cmd",
-    "compare": "cg4render.compare:compare_cmd",
-    "diff": "cg4render.imgdiff:diff_cmd",
-    "chromaticity": "cg4render.color.commands:chromaticity_cmd",
-    "color": "cg4render.color.commands:color_cmd",
-    "check": "cg4render.stress:check_cmd",
-    "halftone": "cg4render.halftone.command:halftone_cmd",
+    "compare": "cg4render.tools.compare:compare_cmd",
+    "diff": "cg4render.tools.imgdiff:diff_cmd",
+    "chromaticity": "cg4render.cli.color:chromaticity_cmd",
+    "color": "cg4render.cli.color:color_cmd",
+    "check": "cg4render.tools.stress:check_cmd",
+    "halftone": "cg4render.cli.halftone:halftone_cmd",
 }
 
 HSR_CHOICES = ("zbuffer", "painter", "warnock")
@@ -135,8 +135,8 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
         hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
         precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
         bit_depth=int(bit_depth), max_pixels=max_pixels)
-    if separations:  # the cmyk plates as well: cg4render/halftone/command.py
-        from cg4render.halftone.command import render_to_file_with_separations
+    if separations:  # the cmyk plates as well: cg4render/cli/halftone.py
+        from cg4render.cli.halftone import render_to_file_with_separations
         result = run_guarded(debug, render_to_file_with_separations, scene, output, options,
                              separations)
     else:

@@ -1,0 +1,1 @@
+"""Meshes: loading (trimesh and fast paths), normals, world transforms."""

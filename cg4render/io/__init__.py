@@ -1,0 +1,1 @@
+"""Image files: one reader, one writer (OpenImageIO), atomic paths, banded output."""

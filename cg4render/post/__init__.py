@@ -1,0 +1,1 @@
+"""Image-to-image stages that take the resolved image: halftone."""

@@ -1,1 +1,0 @@
-"""Testing helpers other projects can use too: the `golden` pytest plugin (cg4render.testing.golden)."""

@@ -1,0 +1,1 @@
+"""Tools over renders: image diff, stress checks, algorithm comparison, the golden pytest plugin."""
