@@ -6,12 +6,14 @@ STAMP  := $(VENV)/.installed-stamp
 BENCH_STAMP := $(VENV)/.bench-stamp
 PYTEST_ARGS ?=
 
-.PHONY: venv demo test quick golden bench clean stress stress-huge
+.PHONY: venv demo test quick golden bench clean stress stress-huge constraints
 
-$(STAMP): pyproject.toml
+PIP := $(BIN)/python -m pip install --quiet -c constraints.txt
+
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(PIP) --upgrade pip
+	$(PIP) -e '.[test]'
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -34,7 +36,7 @@ golden: $(STAMP)
 	$(BIN)/python -m pytest -m golden --update-golden $(PYTEST_ARGS)
 
 $(BENCH_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(PIP) -e '.[test,bench]'
 	touch $(BENCH_STAMP)
 
 ## bench: benchmark tables (never assertions); BENCH_ARGS=--quick for a short run
@@ -50,6 +52,15 @@ stress: $(STAMP)
 ## stress-huge: the 16384 x 16384 stress scene (z-buffer, flat, both precisions; minutes, ~5 GB)
 stress-huge: $(STAMP)
 	$(BIN)/cg4render check scenes/stress/huge_image.yaml --hsr zbuffer --shade flat $(STRESS_ARGS)
+
+## constraints: rewrite constraints.txt from a fresh venv of the newest releases (commit it on its own)
+constraints:
+	rm -rf .venv-constraints && $(PYTHON) -m venv .venv-constraints
+	.venv-constraints/bin/python -m pip install --quiet --upgrade pip
+	.venv-constraints/bin/python -m pip install --quiet -e '.[test,bench]'
+	{ head -n 2 constraints.txt; .venv-constraints/bin/python -m pip freeze --all --exclude-editable \
+	  | grep -v -e '^cg4render' -e '^setuptools=' -e '^wheel='; } > constraints.new && mv constraints.new constraints.txt
+	rm -rf .venv-constraints
 
 clean:
 	rm -rf $(VENV) out report golden-results bench-results
