@@ -5,7 +5,9 @@
 per channel, specular only where N.L > 0, R = 2 (N.L) N - L; f_att = 1 / (a0 + a1 d +
 a2 d^2) for point and spot lights; a Warn spot scales Il by max(-L.S, 0)^m inside its
 cutoff cone (0 outside) and Warn's flaps cut the light off outside a box in the light's
-frame. Everything is vectorised over points; the only loop is over the scene's lights.
+frame. Everything is vectorised over points, on coordinate rows: a vector field over m
+points is held as (3, m), one contiguous row per axis, so every step is a contiguous
+ufunc (no einsum, no strided column); the only loop is over the scene's lights.
 """
 
 from __future__ import annotations
@@ -38,43 +40,186 @@ class Surface:
     shininess: np.ndarray
 
 
+@dataclass
+class Material:
+    """The material of m points: color (3, m) or (3, 1); ka, kd, ks, shininess (m,) or
+    scalars (one material for every point)."""
+
+    color: np.ndarray
+    ka: np.ndarray
+    kd: np.ndarray
+    ks: np.ndarray
+    shininess: np.ndarray
+
+
 def illuminate(s: Surface, lights, eye: np.ndarray, stats=None) -> np.ndarray:
     """(m, 3) linear RGB intensity of each point under all lights (not clamped)."""
-    dtype = s.position.dtype
+    m = len(s.position)
+    out = np.empty((m, 3), dtype=s.position.dtype)
+    material = Material(s.color.T, s.ka, s.kd, s.ks, s.shininess)
+    illuminate_rows(np.ascontiguousarray(s.position.T), np.ascontiguousarray(s.normal.T),
+                    material, lights, eye, stats, out)
+    return out
+
+
+def illuminate_rows(position: np.ndarray, normal: np.ndarray, material: Material, lights,
+                    eye: np.ndarray, stats=None, out: np.ndarray | None = None) -> np.ndarray:
+    """(m, 3) linear RGB intensity (not clamped) of m points given as coordinate rows.
+
+    position : (3, m) world; normal : (3, m) unit (or zero: lit by ambient only).
+    out : (m, 3), written in place if given. The arithmetic is the formula's, term by
+    term in a fixed order, so a point's bits do not depend on the batch it is in.
+    """
+    dtype = position.dtype
+    m = position.shape[1]
+    if out is None:
+        out = np.empty((m, 3), dtype)
     ambient = sum((np.asarray(l.color, dtype) for l in lights if l.type == "ambient"),
                   np.zeros(3, dtype))
+    color = np.broadcast_to(np.asarray(material.color, dtype), (3, m))
     # ambient: ka Ia C
-    intensity = s.ka[:, None] * ambient[None, :] * s.color
+    intensity = [np.multiply(material.ka * ambient[c], color[c], dtype=dtype) for c in range(3)]
     direct = [l for l in lights if l.type != "ambient"]
-    if not direct:
-        return intensity
-    view = unit(eye.astype(dtype)[None, :] - s.position)                  # V, (m, 3)
-    specular_rows = np.flatnonzero(s.ks > 0)                               # no R.V where ks = 0
-    if stats is not None:
-        stats.note("specular", f"{len(specular_rows)} of {len(s.ks)} points"
+    ks = np.broadcast_to(material.ks, (m,))
+    specular_rows = np.flatnonzero(ks > 0) if direct else np.zeros(0, np.int64)
+    if stats is not None and direct:
+        stats.note("specular", f"{len(specular_rows)} of {m} points"
                    if len(specular_rows) else "skipped (ks = 0)")
-    for light in direct:
-        to_light, gain = light_direction_and_gain(light, s.position)      # L (m, 3), (m,)
-        n_dot_l = np.einsum("mi,mi->m", s.normal, to_light)
-        lit = np.maximum(n_dot_l, 0.0)
-        # diffuse (Lambert): kd C max(N.L, 0)
-        term = (s.kd * lit)[:, None] * s.color
-        if len(specular_rows):
-            term = term + specular(s, to_light, n_dot_l, view, specular_rows)[:, None]
-        intensity = intensity + (gain[:, None] * np.asarray(light.color, dtype)) * term
-    return intensity
+    if direct:
+        view = unit_rows(eye.astype(dtype)[:, None] - position)            # V, (3, m)
+        term = np.empty(m, dtype)
+        for light in direct:
+            to_light, gain = direction_and_gain_rows(light, position)      # L (3, m), (m,) or None
+            n_dot_l = dot3(normal, to_light)
+            # diffuse (Lambert): kd C max(N.L, 0)
+            kd_lit = np.maximum(n_dot_l, 0.0)
+            kd_lit *= material.kd
+            highlight = None
+            if len(specular_rows):
+                highlight = specular_rows_term(normal, to_light, n_dot_l, view, material.ks,
+                                               material.shininess, specular_rows)
+            for c in range(3):
+                np.multiply(kd_lit, color[c], out=term)
+                if highlight is not None:
+                    term += highlight
+                # f_att Il [ ... ]; a directional light's gain is 1
+                term *= light.color[c] if gain is None else gain * dtype.type(light.color[c])
+                intensity[c] += term
+    for c in range(3):
+        out[:, c] = intensity[c]
+    return out
+
+
+def specular_rows_term(normal, to_light, n_dot_l, view, ks, shininess, rows) -> np.ndarray:
+    """(m,) ks max(R.V, 0)^n with R = 2 (N.L) N - L, only where N.L > 0, only at `rows`.
+
+    normal, to_light, view : (3, m); n_dot_l : (m,); ks, shininess : (m,) or scalars.
+    """
+    m = len(n_dot_l)
+    everywhere = len(rows) == m
+    if everywhere:
+        n, l, v, ndl = normal, to_light, view, n_dot_l
+    else:  # gather the rows that have a highlight
+        n, l, v, ndl, ks, shininess = (np.take(np.broadcast_to(a, shape), rows, axis=-1)
+                                       for a, shape in ((normal, (3, m)), (to_light, (3, m)),
+                                                        (view, (3, m)), (n_dot_l, (m,)),
+                                                        (ks, (m,)), (shininess, (m,))))
+    twice = 2.0 * ndl
+    reflected = twice * n                                                    # (3, k)
+    reflected -= l
+    r_dot_v = dot3(reflected, v)
+    np.maximum(r_dot_v, 0.0, out=r_dot_v)
+    np.minimum(r_dot_v, 1.0, out=r_dot_v)
+    # x^0 = 1 (shininess 0 is a constant highlight); 0^n = 0 for n > 0
+    highlight = np.power(r_dot_v, shininess, out=r_dot_v)
+    highlight = np.multiply(ks, highlight, out=highlight)
+    highlight[~(ndl > 0)] = 0.0
+    if everywhere:
+        return highlight
+    out = np.zeros(m, dtype=highlight.dtype)
+    out[rows] = highlight
+    return out
 
 
 def specular(s: Surface, to_light, n_dot_l, view, rows) -> np.ndarray:
-    """(m,) ks max(R.V, 0)^n with R = 2 (N.L) N - L, only where N.L > 0, only at `rows`."""
-    out = np.zeros(len(n_dot_l), dtype=s.position.dtype)
-    n, l, v, ndl = s.normal[rows], to_light[rows], view[rows], n_dot_l[rows]
-    reflected = 2.0 * ndl[:, None] * n - l
-    r_dot_v = np.clip(np.einsum("mi,mi->m", reflected, v), 0.0, 1.0)
-    # x^0 = 1 (shininess 0 is a constant highlight); 0^n = 0 for n > 0
-    highlight = s.ks[rows] * np.power(r_dot_v, s.shininess[rows])
-    out[rows] = np.where(ndl > 0, highlight, 0.0)
-    return out
+    """(m,) ks max(R.V, 0)^n with R = 2 (N.L) N - L, only where N.L > 0, only at `rows`.
+
+    to_light, view : (m, 3); n_dot_l : (m,).
+    """
+    return specular_rows_term(s.normal.T, to_light.T, n_dot_l, view.T, s.ks, s.shininess,
+                              rows)
+
+
+def dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(m,) a . b of coordinate rows a, b (3, m) (or (3, 1)), summed in a fixed order.
+
+    The order is the one np.einsum's length-3 kernels use ((x0 y0 + x2 y2) + x1 y1 in
+    float64, left to right in float32), so the images keep the bits they had when the
+    dot products were einsums; any fixed order keeps them independent of the batch.
+    """
+    if a.dtype == np.float64:
+        return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
+    return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
+
+
+def unit_rows(v: np.ndarray) -> np.ndarray:
+    """(3, m) v normalised in place, per column; zero-length vectors stay zero (no NaN)."""
+    return normalise_rows(v, np.sqrt(dot3(v, v)))
+
+
+def normalise_rows(v: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """(3, m) v / length in place where length > 0, zero where it is not."""
+    positive = length > 0
+    if positive.all():
+        v /= length
+    else:
+        v /= np.where(positive, length, 1.0)
+        v[:, ~positive] = 0.0
+    return v
+
+
+def direction_and_gain_rows(light: Light, position: np.ndarray):
+    """Unit vectors L (3, m) (or (3, 1)) from each point towards the light, and its gain.
+
+    position : (3, m). gain : (m,) f_att, times the Warn spot factor and flaps for spot
+    lights; None for a directional light (a gain of 1).
+    """
+    dtype = position.dtype
+    m = position.shape[1]
+    if light.type == "directional":
+        # normalised in float64: a direction such as (1e300, 0, 0) overflows float32
+        return -unit_direction(light.direction).astype(dtype)[:, None], None
+    with np.errstate(over="ignore"):
+        representable = np.all(np.isfinite(np.asarray(light.position, dtype)))
+    if not representable:
+        # a light farther than the precision reaches (1e300 in float32): work this light
+        # out in float64; its direction and gain are small numbers again
+        to_light, gain = direction_and_gain_rows(light, position.astype(np.float64))
+        return to_light.astype(dtype), gain.astype(dtype)
+    offset = np.asarray(light.position, dtype)[:, None] - position          # (3, m)
+    # |offset| scaled by its largest component, so d^2 cannot overflow (d ~ 1e200)
+    magnitude = np.abs(offset)
+    scale = np.maximum(np.maximum(magnitude[0], magnitude[1]), magnitude[2])  # (m,)
+    offset /= np.where(scale > 0, scale, 1.0)
+    length = np.sqrt(dot3(offset, offset))
+    distance = scale * length
+    to_light = normalise_rows(offset, length)                 # zero where d = 0
+    a0, a1, a2 = light.attenuation
+    # f_att = 1 / (a0 + a1 d + a2 d^2); a zero coefficient drops its term, so 0 * inf
+    # never makes a NaN; a d^2 that overflows to inf gives f_att = 0 (too far to light)
+    with np.errstate(over="ignore"):   # a term that overflows to inf: f_att = 0, rightly
+        denominator = np.full(m, a0, dtype)
+        if a1:
+            denominator += a1 * distance
+        if a2:
+            denominator += a2 * distance * distance
+    gain = np.maximum(denominator, 1.0 / MAX_ATTENUATION_GAIN, out=denominator)
+    gain = np.divide(1.0, gain, out=gain)
+    if light.type == "spot":
+        gain *= warn_spot_factor_rows(light, to_light)
+    if light.flaps:
+        gain *= inside_flaps_rows(light, position)
+    return to_light, gain
 
 
 def light_direction_and_gain(light: Light, position: np.ndarray):
@@ -83,40 +228,10 @@ def light_direction_and_gain(light: Light, position: np.ndarray):
     position : (m, 3). Returns ((m, 3), (m,)): gain = f_att, times the Warn spot factor
     and flaps for spot lights; 1 for directional lights.
     """
-    dtype = position.dtype
     m = len(position)
-    if light.type == "directional":
-        # normalised in float64: a direction such as (1e300, 0, 0) overflows float32
-        to_light = np.broadcast_to(-unit_direction(light.direction).astype(dtype), (m, 3))
-        return to_light, np.ones(m, dtype)
-    with np.errstate(over="ignore"):
-        representable = np.all(np.isfinite(np.asarray(light.position, dtype)))
-    if not representable:
-        # a light farther than the precision reaches (1e300 in float32): work this light
-        # out in float64; its direction and gain are small numbers again
-        to_light, gain = light_direction_and_gain(light, position.astype(np.float64))
-        return to_light.astype(dtype), gain.astype(dtype)
-    offset = np.asarray(light.position, dtype)[None, :] - position
-    # |offset| scaled by its largest component, so d^2 cannot overflow (d ~ 1e200)
-    scale = np.max(np.abs(offset), axis=1)                               # (m,)
-    scaled = offset / np.where(scale > 0, scale, 1.0)[:, None]
-    distance = scale * np.sqrt(np.einsum("mi,mi->m", scaled, scaled))
-    to_light = unit(scaled)                                  # zero where d = 0
-    a0, a1, a2 = light.attenuation
-    # f_att = 1 / (a0 + a1 d + a2 d^2); a zero coefficient drops its term, so 0 * inf
-    # never makes a NaN; a d^2 that overflows to inf gives f_att = 0 (too far to light)
-    with np.errstate(over="ignore"):   # a term that overflows to inf: f_att = 0, rightly
-        denominator = np.full(m, a0, dtype)
-        if a1:
-            denominator = denominator + a1 * distance
-        if a2:
-            denominator = denominator + a2 * distance * distance
-    gain = 1.0 / np.maximum(denominator, 1.0 / MAX_ATTENUATION_GAIN)
-    if light.type == "spot":
-        gain = gain * warn_spot_factor(light, to_light)
-    if light.flaps:
-        gain = gain * inside_flaps(light, position)
-    return to_light, gain
+    to_light, gain = direction_and_gain_rows(light, np.ascontiguousarray(position.T))
+    gain = np.ones(m, position.dtype) if gain is None else gain
+    return np.broadcast_to(to_light.T, (m, 3)), gain
 
 
 def dot_rows(a: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -135,12 +250,17 @@ def unit_direction(direction) -> np.ndarray:
     return unit(d / max(float(np.max(np.abs(d))), np.finfo(np.float64).tiny))
 
 
-def warn_spot_factor(light: Light, to_light: np.ndarray) -> np.ndarray:
-    """Warn model: max(-L.S, 0)^m inside the cutoff cone about S, 0 outside."""
+def warn_spot_factor_rows(light: Light, to_light: np.ndarray) -> np.ndarray:
+    """(m,) Warn model: max(-L.S, 0)^m inside the cutoff cone about S, 0 outside; L (3, m)."""
     s = unit_direction(light.direction).astype(to_light.dtype)
-    cos_angle = -dot_rows(to_light, s)
+    cos_angle = -((to_light[0] * s[0] + to_light[1] * s[1]) + to_light[2] * s[2])
     inside = cos_angle >= np.cos(np.radians(light.cutoff))
     return np.where(inside, np.power(np.maximum(cos_angle, 0.0), light.exponent), 0.0)
+
+
+def warn_spot_factor(light: Light, to_light: np.ndarray) -> np.ndarray:
+    """Warn model: max(-L.S, 0)^m inside the cutoff cone about S, 0 outside; L (m, 3)."""
+    return warn_spot_factor_rows(light, to_light.T)
 
 
 def light_frame(light: Light) -> np.ndarray:
@@ -156,15 +276,24 @@ def light_frame(light: Light) -> np.ndarray:
     return np.stack([x, np.cross(z, x), z])
 
 
-def inside_flaps(light: Light, position: np.ndarray) -> np.ndarray:
-    """(m,) 1 where the point lies within every flap range [lo, hi] in the light's frame."""
-    offset = position - np.asarray(light.position, position.dtype)
+def inside_flaps_rows(light: Light, position: np.ndarray) -> np.ndarray:
+    """(m,) 1 where the point lies within every flap range [lo, hi] in the light's frame.
+
+    position : (3, m).
+    """
+    offset = position - np.asarray(light.position, position.dtype)[:, None]
     frame = light_frame(light).astype(position.dtype)
-    ok = np.ones(len(position), dtype=bool)
+    ok = np.ones(position.shape[1], dtype=bool)
     for axis, (lo, hi) in light.flaps.items():
-        coord = dot_rows(offset, frame["xyz".index(axis)])   # the point in the light's frame
+        e = frame["xyz".index(axis)]
+        coord = (offset[0] * e[0] + offset[1] * e[1]) + offset[2] * e[2]   # in the light's frame
         ok &= (coord >= lo) & (coord <= hi)
     return ok.astype(position.dtype)
+
+
+def inside_flaps(light: Light, position: np.ndarray) -> np.ndarray:
+    """(m,) 1 where the point (m, 3) lies within every flap range in the light's frame."""
+    return inside_flaps_rows(light, np.ascontiguousarray(position.T))
 
 
 def default_lights(camera_from_world: np.ndarray) -> tuple:

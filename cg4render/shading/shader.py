@@ -13,10 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.hsr.visibility import VisibilityBuffer
-from cg4render.shading.light import Surface, illuminate
+from cg4render.shading.light import Material, Surface, illuminate, illuminate_rows, unit_rows
 from cg4render.geometry.mesh import unit
 
 SHADINGS = ("flat", "gouraud", "phong")
+
+# Phong shades this many points at a time: the dozen (m,) temporaries of the
+# illumination model then stay in a core's L2 cache (16384 float64 = 128 KiB each)
+PHONG_BLOCK = 16384
 
 
 @dataclass
@@ -48,6 +52,17 @@ class Geometry:
                        self.material_kd[obj], self.material_ks[obj],
                        self.material_shininess[obj])
 
+    def material(self, face) -> Material:
+        """The Material of points on faces `face` (m,): scalars when all share one."""
+        names = ("material_color", "material_ka", "material_kd", "material_ks",
+                 "material_shininess")
+        tables = [getattr(self, n) for n in names]
+        if len(self.material_ka) == 1:   # one object: its material, broadcast
+            return Material(tables[0][0][:, None], *(t[0] for t in tables[1:]))
+        obj = np.take(self.face_object, face)
+        return Material(np.take(tables[0], obj, axis=0).T,
+                        *(np.take(t, obj) for t in tables[1:]))
+
 
 class Shader:
     """Shades bands of a VisibilityBuffer with one shading model.
@@ -60,6 +75,10 @@ class Shader:
             raise ValueError(f"unknown shading {model!r}")
         self.model, self.g, self.lights, self.eye, self.stats = model, geometry, lights, eye, stats
         self.vertex_colors = None
+        if model == "phong":   # coordinate rows (3, n): each gather is one contiguous take
+            self.corner_rows = np.ascontiguousarray(geometry.faces.T)
+            self.position_rows = np.ascontiguousarray(geometry.positions.T)
+            self.normal_rows = np.ascontiguousarray(geometry.vertex_normals.T)
         if model == "gouraud":
             g = geometry
             # lit once per vertex, clamped to [0, 1] per vertex (Gouraud 1971)
@@ -88,20 +107,43 @@ class Shader:
     def _flat(self, face, bary):
         g = self.g
         visible, index = np.unique(face, return_inverse=True)
-        centroid = g.positions[g.faces[visible]].mean(axis=1)             # (u, 3)
+        centroid = np.take(g.positions, np.take(g.faces, visible, axis=0), axis=0).mean(axis=1)
         obj = g.face_object[visible]
         color = illuminate(g.surface(centroid, g.face_normals[visible], obj),
                            self.lights, self.eye, self.stats)
         return color[index.reshape(-1)]
 
     def _gouraud(self, face, bary):
-        corners = self.g.faces[face]                                       # (m, 3)
-        return np.einsum("mk,mkc->mc", bary, self.vertex_colors[corners])
+        corners = np.take(self.g.faces, face, axis=0)                      # (m, 3)
+        return np.einsum("mk,mkc->mc", bary, np.take(self.vertex_colors, corners, axis=0))
 
     def _phong(self, face, bary):
-        g = self.g
-        corners = g.faces[face]                                            # (m, 3)
-        position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
-        normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[corners]))
-        return illuminate(g.surface(position, normal, g.face_object[face]),
-                          self.lights, self.eye, self.stats)
+        out = np.empty((len(face), 3), dtype=bary.dtype)
+        for a in range(0, len(face), PHONG_BLOCK):
+            b = min(a + PHONG_BLOCK, len(face))
+            self._phong_block(face[a:b], bary[a:b], out[a:b])
+        return out
+
+    def _phong_block(self, face, bary, out):
+        """Phong at m points: position and normal interpolated, the normal renormalised."""
+        corners = np.take(self.corner_rows, face, axis=1)                  # (3, m) vertex ids
+        weights = np.ascontiguousarray(bary.T)                             # (3, m)
+        position = interpolate_rows(self.position_rows, corners, weights)  # (3, m)
+        normal = unit_rows(interpolate_rows(self.normal_rows, corners, weights))
+        illuminate_rows(position, normal, self.g.material(face), self.lights, self.eye,
+                        self.stats, out)
+
+
+def interpolate_rows(table: np.ndarray, corners: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(3, m) sum_k weights[k] table[:, corners[k]]: a vertex attribute at m points.
+
+    table : (3, v) coordinate rows of a vertex attribute; corners : (3, m) vertex ids of
+    each point's face; weights : (3, m) its barycentrics. Summed corner 0, 1, 2 in order.
+    """
+    out = np.empty((3, corners.shape[1]), dtype=weights.dtype)
+    term = np.empty(corners.shape[1], dtype=weights.dtype)
+    for c in range(3):
+        np.multiply(weights[0], np.take(table[c], corners[0]), out=out[c])
+        for k in (1, 2):
+            out[c] += np.multiply(weights[k], np.take(table[c], corners[k]), out=term)
+    return out
