@@ -118,7 +118,8 @@ class ScanlineWriter:
                                     np.float32, image.EXR_CHANNELS, image.EXR_EXTRA)
         else:
             spec = image.pixel_spec(self.width, self.height, 3,
-                                    np.uint8 if self.bit_depth == 8 else np.uint16)
+                                    np.uint8 if self.bit_depth == 8 else np.uint16,
+                                    extra=image.PNG_EXTRA)
         self._atomic = image.atomic_path(self.path)
         tmp = self._atomic.__enter__()
         try:
