@@ -1,0 +1,153 @@
+"""Side by side with Mesa's llvmpipe: render after load against clear + draw + finish + readback.
+
+    python benchmarks/bench_llvmpipe.py            # bunny, nefertiti (100k), icosphere (1.3M)
+    python benchmarks/bench_llvmpipe.py --quick    # fewer repeats
+
+The same view (cg4render's camera, framed on the mesh), the same formula (Phong, an
+ambient, a directional and a point light, back faces culled), 1920x1080, one thread each
+(LP_NUM_THREADS=1 for llvmpipe). The GL side is `gl_reference.py`; its image is compared
+with cg4render's on the pixels both cover. Without moderngl or Mesa's EGL the table
+prints a "skipped" row.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+os.environ.setdefault("LP_NUM_THREADS", "1")   # before Mesa loads: llvmpipe on one thread
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from common import BUNNY, MESHES, ROOT, format_table, median_time  # noqa: E402
+from gl_reference import GLReference, create_context  # noqa: E402
+
+WIDTH, HEIGHT = 1920, 1080
+MATERIAL = {"color": [0.8, 0.5, 0.3], "ka": 0.1, "kd": 0.7, "ks": 0.25, "shininess": 32}
+
+
+def icosphere_mesh(subdivisions: int = 8):
+    """The icosphere of `subdivisions` (20 4^s triangles; the YAML primitive stops at 7)."""
+    import trimesh
+
+    from cg4render.geometry.mesh import Mesh
+
+    m = trimesh.creation.icosphere(subdivisions=subdivisions)
+    return Mesh(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
+
+
+def lit_scene(mesh_path: str | None, mesh, rotate=(20.0, 30.0, 0.0)):
+    """A Scene of one object lit by ambient, directional and point lights near the object.
+
+    The point light sits above the front-right of the object's bounding sphere, so every
+    mesh, whatever its units, gets the same lighting.
+    """
+    from cg4render.geometry.mesh import apply_affine, world_from_object
+
+    def scene(point_light):
+        import yaml
+
+        from cg4render.scene import parse_yaml, scene_from_document
+
+        doc = {"image": {"width": WIDTH, "height": HEIGHT},
+               "lights": [{"type": "ambient", "color": [0.1, 0.1, 0.1]},
+                          {"type": "directional", "direction": [-0.4, -0.6, -1.0],
+                           "color": [0.7, 0.7, 0.7]},
+                          {"type": "point", "position": point_light, "color": [0.6, 0.55, 0.5]}],
+               "objects": [{**({"mesh": mesh_path} if mesh_path else {"primitive": "cube"}),
+                            "material": MATERIAL, "transform": {"rotate": list(rotate)}}]}
+        path = os.path.join(ROOT, "scenes", "bench.yaml")
+        return scene_from_document(parse_yaml(yaml.safe_dump(doc), path), path)
+
+    transform = scene([0.0, 0.0, 0.0]).objects[0].transform
+    world = apply_affine(world_from_object(transform), mesh.vertices)[:, :3]
+    centre = (world.min(axis=0) + world.max(axis=0)) / 2
+    radius = float(np.max(np.linalg.norm(world - centre, axis=1)))
+    return scene((centre + radius * np.array([1.2, 1.5, 2.0])).tolist())
+
+
+def gl_inputs(scene, meshes):
+    """(Geometry with vertex normals, lights, eye, clip_from_world): cg4render's own stages."""
+    from cg4render.geometry.mesh import recentred
+    from cg4render.render import build_geometry, camera_matrices
+
+    scene = recentred(scene, meshes)
+    g = build_geometry(scene, meshes, True, np.float64)
+    camera, _, clip_from_world = camera_matrices(scene, g.positions, WIDTH, HEIGHT)
+    return g, scene.lights, np.asarray(camera.eye), clip_from_world
+
+
+def image_difference(ours, ours_covered, theirs, theirs_covered) -> dict:
+    """Absolute RGB differences on the pixels both cover; pixels only one covers."""
+    both = ours_covered & theirs_covered
+    diff = np.abs(ours[both].astype(np.float64) - theirs[both])
+    return {"max": float(diff.max()) if diff.size else 0.0,
+            "p999": float(np.quantile(diff, 0.999)) if diff.size else 0.0,
+            "mean": float(diff.mean()) if diff.size else 0.0,
+            "one side": int(np.count_nonzero(ours_covered ^ theirs_covered)),
+            "both": int(np.count_nonzero(both))}
+
+
+def compare_case(label, mesh_path, mesh, ctx, repeat):
+    """One row of the table: our medians on 1 and 2 threads, llvmpipe's, the difference."""
+    from cg4render.render import RenderOptions, render_scene
+
+    scene = lit_scene(mesh_path, mesh)
+    meshes = [mesh]
+    times = {}
+    for threads, clock in ((1, time.process_time), (1, time.perf_counter),
+                           (2, time.perf_counter)):
+        options = RenderOptions(threads=threads, keep_buffers=False)
+        times[threads, clock], result = median_time(
+            lambda: render_scene(scene, options, meshes=meshes), repeat, clock=clock)
+    ours_cpu, ours_wall = times[1, time.process_time], times[1, time.perf_counter]
+    row = [label, len(mesh.faces), result.stats.counts.get("visible pixels", 0),
+           f"{ours_cpu * 1e3:.0f}"]
+    if ctx is None:
+        return row + ["", "", f"{ours_wall * 1e3:.0f}", "",
+                      f"{times[2, time.perf_counter] * 1e3:.0f}", "", ""]
+    gl = GLReference(ctx, *gl_inputs(scene, meshes), WIDTH, HEIGHT)
+    gl_cpu, _ = median_time(gl.draw, repeat, clock=time.process_time)
+    gl_wall, (_, gl_rgb, gl_covered) = median_time(gl.draw, repeat)
+    gl.release()
+    full = render_scene(scene, RenderOptions(threads=2), meshes=meshes)
+    d = image_difference(full.rgb, full.face >= 0, gl_rgb, gl_covered)
+    return row + [f"{gl_cpu * 1e3:.0f}", f"{ours_cpu / gl_cpu:.2f}",
+                  f"{ours_wall * 1e3:.0f}", f"{gl_wall * 1e3:.0f}",
+                  f"{times[2, time.perf_counter] * 1e3:.0f}",
+                  f"{d['max']:.1e} / {d['p999']:.1e} / {d['mean']:.1e}",
+                  f"{d['one side']} of {d['both']}"]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args(argv)
+    repeat = 3 if args.quick else 5
+    from cg4render.geometry.mesh import load_mesh_file
+
+    ctx, why = create_context()
+    cases = [("Stanford bunny", BUNNY), ("Nefertiti", os.path.join(MESHES, "nefertiti.obj")),
+             ("icosphere, 8 subdivisions", None)]
+    rows = []
+    for label, path in cases:
+        mesh = load_mesh_file(path, path, None) if path else icosphere_mesh(8)
+        rows.append(compare_case(label, path, mesh, ctx, repeat if path else 3))
+    renderer = ctx.info["GL_RENDERER"] if ctx is not None else "skipped: " + why
+    print(f"render after load, 1920x1080, Phong, ambient + directional + point light, back "
+          f"faces culled; median ms (CPU of the process, and wall); GL: {renderer}, "
+          f"LP_NUM_THREADS={os.environ['LP_NUM_THREADS']} (clear + draw + finish + readback "
+          f"of RGBA32F); RGB difference on the pixels both cover")
+    print(format_table(["mesh", "triangles", "visible px", "cg4render CPU", "llvmpipe CPU",
+                        "ratio", "cg4render wall", "llvmpipe wall", "cg4render 2 threads wall",
+                        "|RGB diff| max / 99.9% / mean", "px covered by one only"], rows))
+    if ctx is None:
+        print(f"llvmpipe: skipped: {why}")
+
+
+if __name__ == "__main__":
+    main()
