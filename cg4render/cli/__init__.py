@@ -75,6 +75,10 @@ def run_guarded(debug: bool, fn, *args, **kwargs):
         sys.exit(1)
 
 
+def _refuse(error: UserError):
+    raise error
+
+
 @click.group(cls=DefaultRenderGroup, context_settings={"help_option_names": ["-h", "--help"]},
              invoke_without_command=False)
 @click.version_option(__version__, "--version")
@@ -90,9 +94,16 @@ def main():
 
 
 @click.command("render", context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("scene", type=click.Path())   # the loader names folders in one line
+@click.argument("scenes", nargs=-1, required=True, type=click.Path(),  # the loader names
+                metavar="SCENE...")                                    # folders in one line
 @click.option("-o", "--output", default="out.png", show_default=True,
-              help="Output image; the format follows the extension (.png, .exr).")
+              help="Output image; the format follows the extension (.png, .exr). With "
+                   "several scenes a template with {stem} (the scene's file name), {hsr} "
+                   "and {shade}, such as 'out/{stem}.png', or a folder: DIR/.")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Render several scenes in this many local processes.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Send the scenes to a Dask distributed scheduler (tcp://host:8786).")
 @click.option("--hsr", type=click.Choice(HSR_CHOICES), default="zbuffer", show_default=True,
               help="Hidden-surface removal algorithm.")
 @click.option("--shade", type=click.Choice(SHADE_CHOICES), default="phong", show_default=True,
@@ -125,16 +136,29 @@ def main():
               help="Print timings per stage, triangle and fragment counts.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precision,
-               halftone_method, keep_size, linear, bit_depth, max_pixels, stats, quiet, debug,
-               separations):
-    """Render SCENE (a YAML file) to an image."""
+def render_cmd(scenes, output, jobs, scheduler, hsr, shade, width, height, no_cull, interp,
+               precision, halftone_method, keep_size, linear, bit_depth, max_pixels, stats,
+               quiet, debug, separations):
+    """Render SCENE (a YAML file) to an image; several scenes make a batch.
+
+    A batch pays start-up once, renders each scene exactly as alone, reports a failed
+    scene in one line and goes on; it exits 1 if any scene failed, 2 if none rendered.
+    """
     from cg4render.render import RenderOptions, render_to_file
 
     options = RenderOptions(
         hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
         precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
         bit_depth=int(bit_depth), max_pixels=max_pixels)
+    from cg4render.batch import is_folder_target
+
+    if len(scenes) > 1 or jobs > 1 or scheduler or "{" in output or is_folder_target(output):
+        if separations:
+            run_guarded(debug, _refuse, UserError("--separations takes one scene"))
+        from cg4render.cli.batch import render_batch
+        sys.exit(run_guarded(debug, render_batch, scenes, output, options, jobs, scheduler,
+                             stats, quiet))
+    scene = scenes[0]
     if separations:  # the cmyk plates as well: cg4render/cli/halftone.py
         from cg4render.cli.halftone import render_to_file_with_separations
         result = run_guarded(debug, render_to_file_with_separations, scene, output, options,

@@ -367,11 +367,16 @@ class Progress:
 
 
 def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
-            on_result=None) -> dict:
+            on_result=None, run=None) -> dict:
     """Run every job. Each result goes to ``on_result(job, result)`` as it arrives (then
     nothing is kept here); without it, the results come back as a dict key -> result.
-    A job whose worker dies comes back failed, like any other failure."""
+    A job whose worker dies comes back failed, like any other failure.
+
+    run : the function a worker applies to a job (a module-level function, so that it
+    pickles; it never raises), `run_job` unless given; jobs need a `key`.
+    """
     progress = progress or Progress(len(jobs), False)
+    run = run or run_job
     results = {}
 
     def done(job, res):
@@ -383,7 +388,7 @@ def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
 
     try:
         if scheduler:
-            _execute_dask(jobs, scheduler, done)
+            _execute_dask(jobs, scheduler, done, run)
         elif n_procs > 1 and len(jobs) > 1:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -391,7 +396,7 @@ def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
             # spawn, not fork: the parent may hold OpenImageIO and numpy threads
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=n_procs, mp_context=context) as pool:
-                futures = {pool.submit(run_job, job): job for job in jobs}
+                futures = {pool.submit(run, job): job for job in jobs}
                 for future in as_completed(futures):
                     job = futures[future]
                     try:
@@ -401,7 +406,7 @@ def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
                     done(job, res)
         else:
             for job in jobs:
-                done(job, run_job(job))
+                done(job, run(job))
     finally:
         progress.close()
     return results
@@ -412,7 +417,7 @@ def _failed(job, exc) -> dict:
             "error": " ".join(f"{type(exc).__name__}: {exc}".split())}
 
 
-def _execute_dask(jobs, address: str, done) -> None:
+def _execute_dask(jobs, address: str, done, run=run_job) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -425,7 +430,7 @@ def _execute_dask(jobs, address: str, done) -> None:
                         f"{' '.join(str(exc).split())}") from None
     try:
         token = uuid.uuid4().hex[:8]
-        futures = {client.submit(run_job, job, key=f"cg4render-{token}-{i}", pure=False): job
+        futures = {client.submit(run, job, key=f"cg4render-{token}-{i}", pure=False): job
                    for i, job in enumerate(jobs)}
         for future in as_completed(list(futures)):
             job = futures[future]
