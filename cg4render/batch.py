@@ -35,8 +35,8 @@ class BatchJob:
 
 
 def is_folder_target(output: str) -> bool:
-    """-o DIR/ (a trailing separator) or an existing folder: one file per scene inside."""
-    return output.endswith(("/", os.sep)) or os.path.isdir(output)
+    """-o DIR/ (a trailing separator): one {stem}.png per scene inside DIR (made if missing)."""
+    return output.endswith(("/", os.sep))
 
 
 def output_paths(scenes, output: str, hsr: str, shade: str) -> list:
