@@ -156,9 +156,14 @@ def test_interrupted_render_leaves_nothing(tmp_path):
     target.write_bytes(GOOD_BYTES)
     scene = os.path.join(REPO, "scenes", "stress", "huge_image.yaml")
     proc = subprocess.Popen([sys.executable, "-m", "cg4render", scene, "-o", str(target),
-                             "--width", "4096", "--height", "4096"], cwd=REPO,
+                             "--width", "8192", "--height", "8192"], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)
+    # interrupt a second after the streamed file was opened (its temporary name is
+    # there), so bands have been written into it
+    deadline = time.monotonic() + 60
+    while len(os.listdir(tmp_path)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, (proc.returncode, err)
