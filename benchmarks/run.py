@@ -11,12 +11,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 BENCHMARKS = [
     ("bench_core.py", []),
     ("bench_llvmpipe.py", []),
+    ("bench_batch.py", []),
     ("bench_hsr.py", []),
     ("bench_halftone.py", ["--no-flip"]),
     ("color_bench.py", []),
     ("bench_scaling.py", ["--cpu"]),
 ]
-TAKES_QUICK = {"bench_core.py", "bench_llvmpipe.py", "bench_scaling.py"}
+TAKES_QUICK = {"bench_core.py", "bench_llvmpipe.py", "bench_batch.py", "bench_scaling.py"}
 
 if __name__ == "__main__":
     quick = "--quick" in sys.argv[1:]
