@@ -378,27 +378,48 @@ def face_normals(corners: np.ndarray) -> np.ndarray:
 
     corners : (f, 3, 3) float, the three corners of each face.
     Returns (f, 3); zero for zero-area faces, and for faces whose corners are collinear
-    up to rounding (see drop_degenerate).
+    up to rounding (see nondegenerate).
     """
-    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    return unit(drop_degenerate(cross, corners))
+    e1 = corners[:, 1] - corners[:, 0]
+    e2 = corners[:, 2] - corners[:, 0]
+    cross = cross_rows(e1, e2)
+    length = np.sqrt(dot_rows3(cross, cross))
+    keep = nondegenerate(length, e1, e2)
+    # N / |N| where kept (unit() of the kept cross products, the same bits), 0 elsewhere
+    cross /= np.where(keep, length, 1.0)[:, None]
+    cross[~keep] = 0.0
+    return cross
 
 
-def drop_degenerate(cross: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """The face cross products with zero rows where the corners are collinear up to rounding.
+def cross_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(f, 3) u x v of (f, 3) rows, component by component (np.cross's arithmetic)."""
+    out = np.empty(u.shape, u.dtype)
+    np.subtract(u[:, 1] * v[:, 2], u[:, 2] * v[:, 1], out=out[:, 0])
+    np.subtract(u[:, 2] * v[:, 0], u[:, 0] * v[:, 2], out=out[:, 1])
+    np.subtract(u[:, 0] * v[:, 1], u[:, 1] * v[:, 0], out=out[:, 2])
+    return out
+
+
+def dot_rows3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(f,) a . b of (f, 3) rows, summed in np.einsum's order for length-3 rows
+    ((x0 y0 + x2 y2) + x1 y1 in float64, left to right in float32): the same bits."""
+    if a.dtype == np.float64:
+        return (a[:, 0] * b[:, 0] + a[:, 2] * b[:, 2]) + a[:, 1] * b[:, 1]
+    return (a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]) + a[:, 2] * b[:, 2]
+
+
+def nondegenerate(length: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """(f,) bool: False where the corners are collinear up to rounding.
 
     |e1 x e2| <= DEGENERATE_SIN_ULPS eps |e1| |e2|: normalising such a cross product
     would give a unit vector in a random direction, which then pollutes the averaged
     vertex normals of the face's corners (and differs between float32 and float64).
 
-    cross : (f, 3) (b - a) x (c - a); corners : (f, 3, 3). Returns (f, 3).
+    length : (f,) |e1 x e2|; e1, e2 : (f, 3) the edges b - a and c - a.
     """
-    e1 = corners[:, 1] - corners[:, 0]
-    e2 = corners[:, 2] - corners[:, 0]
-    length = np.sqrt(np.einsum("fi,fi->f", cross, cross))
-    size = np.sqrt(np.einsum("fi,fi->f", e1, e1)) * np.sqrt(np.einsum("fi,fi->f", e2, e2))
-    tol = DEGENERATE_SIN_ULPS * np.finfo(corners.dtype).eps
-    return np.where((length > tol * size)[:, None], cross, 0.0)
+    size = np.sqrt(dot_rows3(e1, e1)) * np.sqrt(dot_rows3(e2, e2))
+    tol = DEGENERATE_SIN_ULPS * np.finfo(e1.dtype).eps
+    return length > tol * size
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray) -> np.ndarray:
@@ -413,12 +434,27 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray) 
     """
     position_id = coincident_groups(vertices)
     n_positions = int(position_id.max()) + 1 if len(position_id) else 0
-    corner_position = position_id[faces].reshape(-1)                      # (3f,)
+    corner_position = np.take(position_id, faces).reshape(-1)             # (3f,)
     summed = np.zeros((n_positions, 3), dtype=face_n.dtype)
     for axis in range(3):
         summed[:, axis] = np.bincount(corner_position, weights=np.repeat(face_n[:, axis], 3),
                                       minlength=n_positions)
-    return unit(summed)[position_id]
+    return np.take(unit(summed), position_id, axis=0)
+
+
+def position_hash(u: np.ndarray) -> np.ndarray:
+    """(v,) uint64 hash of (v, 3) uint64 coordinate bits, mixed coordinate after coordinate.
+
+    Multiply-xorshift rounds (as in splitmix64), so mirror images do not collide: a
+    hash of independent products, u0 c0 ^ u1 c1 ^ u2 c2, is blind to flipping the sign
+    bits of two coordinates, and symmetric meshes (an icosphere) are full of such pairs.
+    """
+    h = np.zeros(len(u), np.uint64)
+    for axis, c in enumerate((0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9)):
+        h += u[:, axis]
+        h *= np.uint64(c)
+        h ^= h >> np.uint64(31)
+    return h
 
 
 def coincident_groups(vertices: np.ndarray) -> np.ndarray:
@@ -434,9 +470,7 @@ def coincident_groups(vertices: np.ndarray) -> np.ndarray:
                                                      else np.int32).reshape(-1, 3)
     # equal positions have equal keys, so all-distinct keys mean all-distinct positions
     # (the common case, settled with one sort of one key)
-    u = bits.astype(np.uint64)
-    key = np.sort(u[:, 0] * np.uint64(0x9E3779B97F4A7C15) ^ u[:, 1] * np.uint64(
-        0xC2B2AE3D27D4EB4F) ^ u[:, 2] * np.uint64(0x165667B19E3779F9))
+    key = np.sort(position_hash(bits.astype(np.uint64)))
     if not (key[1:] == key[:-1]).any():
         return np.arange(len(vertices), dtype=np.int64)
     order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0]))
