@@ -138,10 +138,13 @@ def main(argv=None):
         mesh = load_mesh_file(path, path, None) if path else icosphere_mesh(8)
         rows.append(compare_case(label, path, mesh, ctx, repeat if path else 3))
     renderer = ctx.info["GL_RENDERER"] if ctx is not None else "skipped: " + why
+    from bench_core import parallel_probe
+
     print(f"render after load, 1920x1080, Phong, ambient + directional + point light, back "
           f"faces culled; median ms (CPU of the process, and wall); GL: {renderer}, "
           f"LP_NUM_THREADS={os.environ['LP_NUM_THREADS']} (clear + draw + finish + readback "
-          f"of RGBA32F); RGB difference on the pixels both cover")
+          f"of RGBA32F); RGB difference on the pixels both cover; two threads of np.sin run "
+          f"{parallel_probe():.2f}x faster than one right now (2.0 = a free second core)")
     print(format_table(["mesh", "triangles", "visible px", "cg4render CPU", "llvmpipe CPU",
                         "ratio", "cg4render wall", "llvmpipe wall", "cg4render 2 threads wall",
                         "|RGB diff| max / 99.9% / mean", "px covered by one only"], rows))
