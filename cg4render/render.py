@@ -7,7 +7,6 @@ on two cores), and `Stats` records what each stage cost and what it did.
 
 from __future__ import annotations
 
-import inspect
 import itertools
 import threading
 import time
@@ -19,6 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cg4render import hsr as hsr_registry
+from cg4render import stages
+from cg4render.hsr.contract import HsrContext
 from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
 from cg4render.pipeline.chunks import map_chunks
 from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
@@ -251,11 +252,11 @@ def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, h
     face_id = np.arange(len(g.faces))
     stats.add("triangles", len(face_id))
     if cull:
-        with stats.stage("cull"):
+        with stats.stage(stages.CULL):
             face_id = face_id[front_facing(g.positions[g.faces], eye) if front is None
                               else front]
         stats.add("front-facing", len(face_id))
-    with stats.stage("transform and clip"):
+    with stats.stage(stages.TRANSFORM_AND_CLIP):
         planes = clip_planes(camera.near, camera.far, width, height)
 
         def transform_and_test(a, b):
@@ -278,7 +279,7 @@ def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, h
                                                (len(crossing), 3, 3)).copy())
         pieces = clip_triangles(pieces, camera.near, camera.far, width, height, stats)
     stats.add("after clipping", int(unclipped.sum()) + len(pieces))
-    with stats.stage("project"):
+    with stats.stage(stages.PROJECT):
         projected = project_vertices(clip_v, width, height)
         if len(crossing):
             keep = np.flatnonzero(unclipped)
@@ -307,14 +308,14 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         raise UserError(f"HSR algorithm '{options.hsr}' is not available "
                         f"(available: {', '.join(hsr_registry.available())})")
     if meshes is None:
-        with stats.stage("load meshes"):
+        with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     scene = recentred(scene, meshes)   # far from the origin: move it there, in float64
     check_extent(scene, meshes, options.precision)
     model = options.shading_model
     workers = max(1, options.threads)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        with stats.stage("geometry"):
+        with stats.stage(stages.GEOMETRY):
             g, normals = geometry_without_normals(scene, meshes, model != "flat", dtype)
             normals_done = pool.submit(timed, normals) if workers > 1 else None
         stats.note("vertex normals", "computed" if model != "flat"
@@ -324,41 +325,40 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         eye = np.asarray(camera.eye, dtype)
         front = None
         if options.cull:
-            with stats.stage("cull"):
+            with stats.stage(stages.CULL):
                 front = front_faces(g, eye, pool, workers)
         lights = default_lights(camera_from_world) if scene.default_lights else scene.lights
         stats.note("lights", ", ".join(l.type for l in lights) or "none")
         screen = visible_screen_triangles(g, clip_from_world, eye, camera, width, height,
                                           options.cull, stats, front, pool, workers)
         del front
-        with stats.stage("bands"):
+        with stats.stage(stages.BANDS):
             bands = image_bands(width, height, options.band_pixels)
             algorithm = hsr_registry.algorithm(options.hsr)
-        with stats.stage(f"hsr prepare ({options.hsr})"):
-            if "pool" in inspect.signature(algorithm.prepare).parameters:
-                state = algorithm.prepare(screen, bands, stats, pool=pool, workers=workers)
-            else:
-                state = algorithm.prepare(screen, bands, stats)
-        with stats.stage("normals" if normals_done is None else "normals (wait)"):
+        context = HsrContext(pool=pool, threads=workers, stats=stats,
+                             perspective=options.interp == "perspective")
+        with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
+            state = algorithm.prepare(screen, bands, context)
+        with stats.stage(stages.NORMALS if normals_done is None else stages.NORMALS_WAIT):
             (g.face_normals, g.vertex_normals), seconds = \
                 normals_done.result() if normals_done else timed(normals)
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
-        with stats.stage(f"shade setup ({model})"):
+        with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
             shader = Shader(model, g, lights, eye, stats)
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
         elif options.halftone_method:
             raise ValueError("halftoning needs the whole image: render without a sink")
-        _render_bands(algorithm, state, shader, bands, options, stats, sink, pool)
+        _render_bands(algorithm, state, context, shader, bands, options, sink)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats)
     else:
         result = RenderResult(None, None, None, None, None, stats, size=(width, height))
     method = options.halftone_method
     if method:
-        with stats.stage(f"halftone ({method})"):
+        with stats.stage(stages.detailed(stages.HALFTONE, method)):
             from cg4render.post.halftone import apply_halftone
             toned = apply_halftone(result.rgb.astype(np.float64), method,
                                    keep_size=options.keep_size).astype(np.float32)
@@ -377,7 +377,7 @@ def timed(fn, *args):
     return fn(*args), time.perf_counter() - t0
 
 
-def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -> None:
+def _render_bands(algorithm, state, context, shader, bands, options, sink) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
 
     Each band is resolved, shaded at its covered pixels only, and handed to
@@ -385,12 +385,12 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -
     this thread. At most 2 bands per worker are in flight, so memory stays bounded by
     the band size whatever the image size.
     """
-    perspective_interp = options.interp == "perspective"
+    stats, pool = context.stats, context.pool
     repaired = []
 
     def one_band(band):
         t0 = time.perf_counter()
-        vb = algorithm.resolve_band(state, band, perspective_interp, stats)
+        vb = algorithm.resolve_band(state, band, context)
         t1 = time.perf_counter()
         rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
         t2 = time.perf_counter()
@@ -399,9 +399,9 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -
             repaired.append(int(np.count_nonzero(~finite)))
             rgb = np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max, neginf=0.0)
         payload = sink.put(BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth))
-        stats.add_time(f"visibility ({options.hsr})", t1 - t0)
-        stats.add_time(f"shading ({shader.model})", t2 - t1)
-        stats.add_time("band output", time.perf_counter() - t2)
+        stats.add_time(stages.detailed(stages.VISIBILITY, options.hsr), t1 - t0)
+        stats.add_time(stages.detailed(stages.SHADING, shader.model), t2 - t1)
+        stats.add_time(stages.BAND_OUTPUT, time.perf_counter() - t2)
         stats.add("visible pixels", len(vb.pixels))
         return payload
 
@@ -444,16 +444,16 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
     ext = output_format(output)
     options.keep_buffers = ext == ".exr"
     stats = Stats()
-    with stats.stage("load scene"):
+    with stats.stage(stages.LOAD_SCENE):
         scene = load_scene(scene_path)
     image_size(scene, options)
     if options.halftone_method:  # halftoning needs the whole image
         result = render_scene(scene, options, stats, meshes)
-        with stats.stage("write"):
+        with stats.stage(stages.WRITE):
             write_result(output, result, options)
     else:  # bands stream into the file as they finish
         if meshes is None:
-            with stats.stage("load meshes"):
+            with stats.stage(stages.LOAD_MESHES):
                 meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
         width, height = image_size(scene, options)
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,

@@ -248,11 +248,9 @@ def test_warnock_threads_and_batches_give_the_same_answer(tmp_path, monkeypatch,
     from cg4render.hsr import warnock
     from hsr_scenes import mesh_scene, render_file
     path = mesh_scene(tmp_path, "teapot", 160, 120)
-    monkeypatch.setattr(warnock, "THREADS", 1)
-    ref, ref_stats = render_file(path, "warnock")
-    monkeypatch.setattr(warnock, "THREADS", threads)
+    ref, ref_stats = render_file(path, "warnock", threads=1)
     monkeypatch.setattr(warnock, "MAX_BATCH_PAIRS", batch)
-    other, stats = render_file(path, "warnock")
+    other, stats = render_file(path, "warnock", threads=threads)
     np.testing.assert_array_equal(ref.face, other.face)
     for name in warnock.DECISIONS:
         assert stats.counts[f"warnock {name}"] == ref_stats.counts[f"warnock {name}"]

@@ -12,6 +12,7 @@ import sys
 import click
 
 from cg4render import __version__
+from cg4render import hsr as hsr_registry
 from cg4render.errors import UserError
 
 # name -> "module:attribute" of a click command, imported on first use
@@ -25,7 +26,6 @@ SUBCOMMANDS = {
     "halftone": "cg4render.cli.halftone:halftone_cmd",
 }
 
-HSR_CHOICES = ("zbuffer", "painter", "warnock")
 SHADE_CHOICES = ("flat", "gouraud", "phong", "halftone")
 
 
@@ -93,7 +93,7 @@ def main():
 @click.argument("scene", type=click.Path())   # the loader names folders in one line
 @click.option("-o", "--output", default="out.png", show_default=True,
               help="Output image; the format follows the extension (.png, .exr).")
-@click.option("--hsr", type=click.Choice(HSR_CHOICES), default="zbuffer", show_default=True,
+@click.option("--hsr", type=click.Choice(hsr_registry.names()), default="zbuffer", show_default=True,
               help="Hidden-surface removal algorithm.")
 @click.option("--shade", type=click.Choice(SHADE_CHOICES), default="phong", show_default=True,
               help="Shading model (halftone = Phong, then a bilevel halftone).")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from cg4render import stages
 from cg4render.post.halftone import METHODS
 
 FLOAT_FORMATS = ("float", "half", "double")
@@ -83,14 +84,14 @@ def render_to_file_with_separations(scene_path: str, output: str, options, stem:
     continuous = replace(options, shade=options.shading_model, halftone=None,
                          keep_buffers=output_format(output) == ".exr")
     stats = Stats()
-    with stats.stage("load scene"):
+    with stats.stage(stages.LOAD_SCENE):
         scene = load_scene(scene_path)
     image_size(scene, continuous)
     result = render_scene(scene, continuous, stats)
-    with stats.stage("halftone (cmyk)"):   # what render_scene's halftone stage computes
+    with stats.stage(stages.detailed(stages.HALFTONE, "cmyk")):   # what render_scene's halftone stage computes
         seps = cmyk_separations(result.rgb.astype(np.float64))
         result.rgb = cmyk_composite(seps).astype(np.float32)
-    with stats.stage("write"):
+    with stats.stage(stages.WRITE):
         write_result(output, result, options)
         write_separations(stem, seps)
     stats.finish()

@@ -1,32 +1,52 @@
-"""Hidden-surface removal algorithms; each returns the same VisibilityBuffer per band.
+"""Hidden-surface removal: the registry of algorithms, each obeying hsr.contract.
 
-An algorithm is a module with `prepare(screen, bands, stats) -> state` (whole-image work:
-binning, sorting, splitting) and `resolve_band(state, band, perspective, stats)`.
+`REGISTRY` maps a name (the value of `--hsr`) to an implementation: a module path,
+imported on first use so that a render loads only the algorithm it runs, or an object
+with `prepare` and `resolve_band`. `register` adds one; the CLI, `compare` and `check`
+take their choices from `names()`.
 """
 
 from __future__ import annotations
 
 import importlib
 
-ALGORITHMS = {
+from cg4render.hsr.contract import HsrAlgorithm, HsrContext
+
+REGISTRY: dict = {
     "zbuffer": "cg4render.hsr.zbuffer",
     "painter": "cg4render.hsr.painter",
     "warnock": "cg4render.hsr.warnock",
 }
 
+__all__ = ["REGISTRY", "HsrAlgorithm", "HsrContext", "algorithm", "available", "names",
+           "register"]
+
+
+def register(name: str, implementation) -> None:
+    """Make `implementation` (a module path, a module or an object) the algorithm `name`."""
+    REGISTRY[name] = implementation
+
+
+def names() -> list:
+    """Every registered algorithm's name, in registration order."""
+    return list(REGISTRY)
+
 
 def available() -> list:
-    """Names of the algorithms whose module is present."""
-    names = []
-    for name, module in ALGORITHMS.items():
+    """Names of the registered algorithms whose implementation can be loaded."""
+    found = []
+    for name in REGISTRY:
         try:
-            importlib.import_module(module)
+            algorithm(name)
         except ModuleNotFoundError:
             continue
-        names.append(name)
-    return names
+        found.append(name)
+    return found
 
 
-def algorithm(name: str):
-    """The module implementing `name`."""
-    return importlib.import_module(ALGORITHMS[name])
+def algorithm(name: str) -> HsrAlgorithm:
+    """The implementation of `name`, imported if it is given by its module path."""
+    implementation = REGISTRY[name]
+    if isinstance(implementation, str):
+        implementation = importlib.import_module(implementation)
+    return implementation

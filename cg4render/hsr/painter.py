@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.planes import DepthPlanes, depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import bin_to_bands
@@ -703,13 +704,13 @@ def _test_pairs(s: Surfaces, planes: DepthPlanes, a: np.ndarray, b: np.ndarray, 
     return p[keep], q[keep], verdict.p_first[keep], verdict.q_first[keep]
 
 
-def prepare(screen: ScreenTriangles, bands, stats) -> Prepared:
+def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
     """Depth sort, pair tests, reordering and splitting: the paint order of the image."""
     width, height = bands[0].width, bands[-1].y1
     tally = PainterStats()
     edges = edge_table(screen)
     seen, s, order = depth_sort_order(screen, width, height, tally, edges)
-    tally.report(stats, len(screen), len(order))
+    tally.report(context.stats, len(screen), len(order))
     orig = seen[s.orig[order]]                            # (r,) triangle at each rank
     pieces = np.bincount(orig, minlength=len(screen))
     # a triangle covering no centre has no rank; it is not even scan-converted
@@ -758,7 +759,7 @@ def piece_ranks(prepared: Prepared, tri: np.ndarray, x: np.ndarray, y: np.ndarra
     return prepared.piece_rank[piece[first]]
 
 
-def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
+def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
     """Paint back to front: per pixel, the fragment with the highest paint rank is seen.
 
     The original triangles are scan-converted (their coverage is the z-buffer's, with no
@@ -767,8 +768,8 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
     so depth and barycentrics come from exactly the arithmetic the z-buffer uses.
     """
     frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
-    if stats is not None:
-        stats.add("fragments", len(frags.tri))
+    if context.stats is not None:
+        context.stats.add("fragments", len(frags.tri))
     rank = prepared.tri_rank[frags.tri]
     split = np.flatnonzero(rank == SPLIT)
     if len(split):
@@ -780,4 +781,4 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
     last = np.full(band.shape[0] * band.shape[1], -1, np.int64)
     np.maximum.at(last, frags.pixel, rank)                # the last painted wins
     winner = prepared.orig_of_rank[last]        # rank -1 (nothing painted) -> the -1 sentinel
-    return visibility_from_winners(prepared.screen, winner, band, perspective)
+    return visibility_from_winners(prepared.screen, winner, band, context.perspective)

@@ -17,13 +17,12 @@ top-left rule decides it.
 
 from __future__ import annotations
 
-import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.planes import depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import nearest_per_pixel
@@ -38,8 +37,7 @@ DISJOINT, INTERSECTING, CONTAINED, SURROUNDING = 0, 1, 2, 3
 DECISIONS = ("empty", "lone surround", "lone inside", "front surround", "pixel", "split")
 # (area, triangle) pairs per batch: a level larger than this is processed in pieces
 MAX_BATCH_PAIRS = 1 << 21
-# threads, and the open areas a level needs before its batches are shared among them
-THREADS = min(2, os.cpu_count() or 1)
+# the open areas a level needs before its batches are shared among the threads
 PARALLEL_AREAS = 64
 
 
@@ -230,9 +228,10 @@ class Subdivision:
         self.winner = np.full(width * height, -1, np.int32 if small else np.int64)
         self.tally = LevelTally()
 
-    def run(self, threads: int = 1):
+    def run(self, context: HsrContext):
         """Level by level from the whole image; once a level has areas enough, its
-        batches are shared among `threads` threads (they write disjoint pixels)."""
+        batches are shared among the context's threads (they write disjoint pixels)."""
+        threads = context.threads if context.pool is not None else 1
         root = Areas(np.array([[0, 0, self.width, self.height]], np.int64))
         tri = np.arange(len(self.screen), dtype=np.int64)
         batch = (0, root, np.zeros(len(tri), np.int64), tri)
@@ -244,8 +243,7 @@ class Subdivision:
             if len(children[0]) >= PARALLEL_AREAS:
                 limit = min(MAX_BATCH_PAIRS, -(-len(children[1]) // threads))
                 parts = list(batches(*batch, limit=max(limit, 1)))
-                with ThreadPoolExecutor(max_workers=threads) as pool:
-                    list(pool.map(lambda part: self.run_stack([part]), parts))
+                context.map(lambda part: self.run_stack([part]), parts)
                 return
         self.run_stack([batch])
 
@@ -388,17 +386,18 @@ class Prepared:
     width: int
 
 
-def prepare(screen: ScreenTriangles, bands, stats) -> Prepared:
+def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
     """Subdivide the whole image, from one area down to pixels where needed."""
     width, height = bands[0].width, bands[-1].y1
     sub = Subdivision(screen, width, height)
-    sub.run(THREADS)
-    sub.tally.report(stats)
+    sub.run(context)
+    if context.stats is not None:
+        sub.tally.report(context.stats)
     return Prepared(screen, sub.winner, width)
 
 
-def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
+def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
     """The band's rows of the subdivision's answer, as a VisibilityBuffer."""
     w = prepared.width
     winner = prepared.winner[band.y0 * w:band.y1 * w]
-    return visibility_from_winners(prepared.screen, winner, band, perspective)
+    return visibility_from_winners(prepared.screen, winner, band, context.perspective)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, rasterize_band
 
@@ -18,7 +19,7 @@ from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge
 class Prepared:
     """The whole-image state of the z-buffer: the triangles, their edges, bins per band."""
 
-    def __init__(self, screen: ScreenTriangles, bands, stats, pool=None, workers: int = 1):
+    def __init__(self, screen: ScreenTriangles, bands, pool=None, workers: int = 1):
         self.screen = screen
         self.edges = edge_table(screen, pool, workers)
         self.bins = bands_of_rows(self.edges, bands) if len(screen) else \
@@ -47,9 +48,9 @@ def bin_to_bands(screen: ScreenTriangles, bands) -> dict:
     return {b.y0: tri[cuts[i]:cuts[i + 1]] for i, b in enumerate(bands)}
 
 
-def prepare(screen: ScreenTriangles, bands, stats, pool=None, workers: int = 1) -> Prepared:
-    """The edge table, the bins and the triangle setup (in row chunks over `pool`)."""
-    return Prepared(screen, bands, stats, pool, workers)
+def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
+    """The edge table, the bins and the triangle setup (in row chunks over the pool)."""
+    return Prepared(screen, bands, context.pool, context.threads)
 
 
 def nearest_per_pixel(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray,
@@ -76,10 +77,11 @@ def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixel
     return covered, winner[covered]
 
 
-def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
+def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
+    """Rasterise the band's triangles; per pixel the largest q wins."""
     frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
-    if stats is not None:
-        stats.add("fragments", len(frags.tri))
+    if context.stats is not None:
+        context.stats.add("fragments", len(frags.tri))
     pixels, winner = nearest_at_pixels(frags.pixel, frags.tri, frags.q,
                                        band.shape[0] * band.shape[1])
-    return visibility_at_pixels(prepared.screen, pixels, winner, band, perspective)
+    return visibility_at_pixels(prepared.screen, pixels, winner, band, context.perspective)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cg4render import stages
 from cg4render.pipeline.raster import Band
 
 
@@ -97,7 +98,7 @@ class ScanlineWriter:
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
     """
 
-    STAGE = "write"  # the Stats stage that `commit` times
+    STAGE = stages.WRITE  # the Stats stage that `commit` times
 
     def __init__(self, path: str, width: int, height: int, background, linear: bool,
                  bit_depth: int, depth_dtype, object_face_start):

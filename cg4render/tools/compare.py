@@ -32,21 +32,13 @@ from dataclasses import dataclass, field
 import click
 import numpy as np
 
+from cg4render import stages
 from cg4render.errors import UserError
 from cg4render.io.image import write_bytes
 
 SHADES = ("flat", "gouraud", "phong")
 PRECISIONS = ("float64", "float32")
-# stage names of cg4render.render.Stats, grouped into the report's columns
-STAGE_GROUPS = (
-    ("load", ("load scene", "load meshes")),
-    ("geometry", ("geometry", "subdivide")),
-    ("transform and clip", ("cull", "transform and clip", "project and bin")),
-    ("visibility", ("hsr prepare", "visibility")),
-    ("shading", ("shade setup", "shading", "halftone")),
-    ("write", ("write",)),
-)
-STAGES = tuple(name for name, _ in STAGE_GROUPS) + ("other",)
+STAGES = tuple(name for name, _ in stages.GROUPS) + (stages.OTHER,)
 SORT_KEYS = ("rmse", "time", "psnr", "flip", "name")
 
 
@@ -256,15 +248,6 @@ def box_downsample(rgb: np.ndarray, n: int) -> np.ndarray:
     return blocks.mean(axis=(1, 3))
 
 
-def stage_group(name: str) -> str:
-    """'visibility (zbuffer)' -> 'visibility'; unknown stages -> 'other'."""
-    base = name.split(" (")[0]
-    for group, names in STAGE_GROUPS:
-        if base in names:
-            return group
-    return "other"
-
-
 def run_job(job: Job) -> dict:
     """Run one job; never raises: a failure comes back as status 'failed' with its message."""
     try:
@@ -299,14 +282,14 @@ def _run_job(job: Job) -> dict:
     for _ in range(job.repeat if job.kind == "case" else 1):
         stats = Stats()
         t0 = time.perf_counter()
-        with stats.stage("load scene"):
+        with stats.stage(stages.LOAD_SCENE):
             scene = load_scene(job.scene)
-        with stats.stage("load meshes"):
+        with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
         base = RenderOptions(width=job.width, height=job.height)
         width, height = image_size(scene, base)
         if job.subdivide is not None:
-            with stats.stage("subdivide"):
+            with stats.stage(stages.SUBDIVIDE):
                 scene = fixed_camera(scene, meshes, width, height)
                 scene, meshes = subdivided(scene, meshes, job.subdivide)
         options = RenderOptions(
@@ -316,10 +299,10 @@ def _run_job(job: Job) -> dict:
         result = render_scene(scene, options, stats, meshes=meshes)
         rgb = result.rgb
         if job.ssaa > 1:
-            with stats.stage("downsample"):
+            with stats.stage(stages.DOWNSAMPLE):
                 rgb = box_downsample(rgb, job.ssaa).astype(np.float32)
         if job.kind == "case":
-            with stats.stage("write"), tempfile.TemporaryDirectory() as tmp:
+            with stats.stage(stages.WRITE), tempfile.TemporaryDirectory() as tmp:
                 path = os.path.join(tmp, "case.png")
                 write_png(path, rgb)
                 with open(path, "rb") as fh:
@@ -327,7 +310,7 @@ def _run_job(job: Job) -> dict:
         total = time.perf_counter() - t0
         grouped = dict.fromkeys(STAGES, 0.0)
         for name, seconds in stats.seconds.items():
-            grouped[stage_group(name)] += seconds
+            grouped[stages.group_of(name)] += seconds
         repeats.append({"total": total, "stages": grouped, "raw": dict(stats.seconds)})
     return {
         "key": job.key, "status": "ok", "error": "",
