@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from cg4render.cli.compare import compare_cmd
 from cg4render.tools.compare import (
-    Job, box_downsample, compare_cmd, execute, pareto_front, parse_sweep, primitive_difference,
+    Job, box_downsample, execute, pareto_front, parse_sweep, primitive_difference,
     run_compare, subdivided)
 from cg4render.errors import UserError
 from cg4render.tools.imgdiff import read_image, write_image_atomic

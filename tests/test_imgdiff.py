@@ -14,8 +14,9 @@ import pytest
 from click.testing import CliRunner
 
 from cg4render.errors import UserError
+from cg4render.cli.diff import diff_cmd
 from cg4render.tools.imgdiff import (
-    Thresholds, compare_arrays, compare_files, diff_cmd, read_image, srgb_encode,
+    Thresholds, compare_arrays, compare_files, read_image, srgb_encode,
     write_image_atomic)
 
 

@@ -10,12 +10,11 @@ import os
 import click
 import numpy as np
 
+from cg4render.cli.command import command
 from cg4render.errors import UserError
 
 #: Models `cg4render color --to` can print, in print order.
 TO_CHOICES = ("rgb", "hex", "hsv", "hls", "cmy", "cmyk", "yiq", "xyz", "xyY", "tekhvc")
-
-_CONTEXT = {"help_option_names": ["-h", "--help"]}
 
 
 def parse_color_text(text: str) -> np.ndarray:
@@ -100,7 +99,7 @@ def render_chromaticity(output: str, gamut_texts=(), mark_texts=(), white: str =
     return output
 
 
-@click.command("chromaticity", context_settings=_CONTEXT)
+@command("chromaticity")
 @click.option("-o", "--output", default="cie.png", show_default=True,
               help="Image to write (PNG).")
 @click.option("--gamut", "gamuts", multiple=True, metavar="x,y;x,y;x,y",
@@ -120,9 +119,7 @@ def chromaticity_cmd(output, gamuts, marks, white, debug):
     an ISO 12647-2 offset print (CMYK), plus any --gamut and --mark you give:
         cg4render chromaticity -o cie.png --mark '#cc8040' --mark wavelength:500
     """
-    from cg4render.cli import run_guarded
-
-    run_guarded(debug, render_chromaticity, output, gamuts, marks, white)
+    render_chromaticity(output, gamuts, marks, white)
     click.echo(f"wrote {output}")
 
 
@@ -183,7 +180,7 @@ def describe_color(text: str, to=TO_CHOICES, white: str = "D65") -> list[tuple[s
     return rows
 
 
-@click.command("color", context_settings=_CONTEXT)
+@command("color")
 @click.argument("color")
 @click.option("--to", "to", default=",".join(TO_CHOICES), show_default=True,
               help="Comma-separated models to print: " + ", ".join(TO_CHOICES) + ".")
@@ -200,17 +197,12 @@ def color_cmd(color, to, white, debug):
     sRGB-encoded colour; XYZ, xyY and TekHVC are linear colorimetry (D65, Y of white = 1).
         cg4render color '#cc8040' --to hsv,hls,cmyk,yiq,xyY
     """
-    from cg4render.cli import run_guarded
-
-    def run():
-        models_wanted = [m.strip() for m in to.split(",") if m.strip()]
-        lowered = {m.lower(): m for m in TO_CHOICES}
-        unknown = [m for m in models_wanted if m.lower() not in lowered]
-        if unknown:
-            raise UserError(f"--to: unknown model {unknown[0]!r}; choose from {', '.join(TO_CHOICES)}")
-        return describe_color(color, [lowered[m.lower()] for m in models_wanted], white)
-
-    rows = run_guarded(debug, run)
+    models_wanted = [m.strip() for m in to.split(",") if m.strip()]
+    lowered = {m.lower(): m for m in TO_CHOICES}
+    unknown = [m for m in models_wanted if m.lower() not in lowered]
+    if unknown:
+        raise UserError(f"--to: unknown model {unknown[0]!r}; choose from {', '.join(TO_CHOICES)}")
+    rows = describe_color(color, [lowered[m.lower()] for m in models_wanted], white)
     width = max(len(label) for label, _ in rows)
     for label, value in rows:
         click.echo(f"{label:<{width}}  {value}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from cg4render import stages
+from cg4render.cli.command import command
 from cg4render.post.halftone import METHODS
 
 FLOAT_FORMATS = ("float", "half", "double")
@@ -99,7 +100,7 @@ def render_to_file_with_separations(scene_path: str, output: str, options, stem:
     return result
 
 
-@click.command("halftone", context_settings={"help_option_names": ["-h", "--help"]})
+@command("halftone")
 @click.argument("image", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--output", default="halftone.png", show_default=True,
               help="Bilevel 8-bit PNG (values 0 and 255 only).")
@@ -131,10 +132,8 @@ def halftone_cmd(image, output, method, keep_size, separations, linear_input, do
         cg4render halftone shaded.exr -m floyd-steinberg -o fs.png
         cg4render halftone shaded.exr -m cmyk --separations plates/shaded -o cmyk.png
     """
-    from cg4render.cli import run_guarded
-
-    w, h, plates = run_guarded(debug, halftone_file, image, output, method, keep_size,
-                               separations, linear_input, domain)
+    w, h, plates = halftone_file(image, output, method, keep_size, separations, linear_input,
+                                 domain)
     if not quiet:
         extra = f" and {len(plates)} plates ({', '.join(plates)})" if plates else ""
         click.echo(f"wrote {output} ({w}x{h}, {method}){extra}")

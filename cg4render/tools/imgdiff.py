@@ -15,7 +15,6 @@ import math
 import os
 from dataclasses import asdict, dataclass
 
-import click
 import numpy as np
 
 from cg4render.errors import UserError
@@ -363,45 +362,3 @@ def run_diff(expected_path, actual_path, thresholds: Thresholds, output=None,
         actual, _ = read_image(actual_path)
         write_difference(output, expected, actual, scale)
     return result
-
-
-@click.command("diff", context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("expected", type=click.Path(dir_okay=False))
-@click.argument("actual", type=click.Path(dir_okay=False))
-@click.option("--fail", type=float, default=DEFAULT_FAIL, show_default=True,
-              help="A pixel fails when any channel differs by more than this.")
-@click.option("--failpercent", type=float, default=DEFAULT_FAILPERCENT, show_default=True,
-              help="Percentage (not fraction) of pixels allowed to fail.")
-@click.option("--hardfail", type=float, default=DEFAULT_HARDFAIL, show_default=True,
-              help="Fail if any value differs by more than this ('inf' to disable).")
-@click.option("-o", "--output", default=None, metavar="DIFF.png",
-              help="Write |actual - expected| here, amplified (see --scale).")
-@click.option("--scale", type=float, default=None,
-              help="Multiply the difference image by this [default: 1 / max error, "
-                   "so the worst pixel is white].")
-@click.option("--quiet", is_flag=True, help="Print only PASS or FAIL.")
-@click.option("--debug", is_flag=True, help="Show tracebacks.")
-def diff_cmd(expected, actual, fail, failpercent, hardfail, output, scale, quiet, debug):
-    """Compare EXPECTED and ACTUAL under idiff's three-threshold rule.
-
-    A pixel fails when any channel differs by more than --fail; the comparison fails
-    when more than --failpercent percent of pixels fail, or any value differs by more
-    than --hardfail. Values are compared as stored (8-bit PNG: code / 255).
-
-    Exit status: 0 pass, 1 fail, 2 bad input (unreadable file, sizes differ).
-    """
-    from cg4render.cli import run_guarded
-
-    def body():
-        thresholds = Thresholds(fail, failpercent, hardfail)
-        return run_diff(expected, actual, thresholds, output, scale)
-
-    result = run_guarded(debug, body)
-    if quiet:
-        click.echo("PASS" if result.passed else "FAIL")
-    else:
-        click.echo(f"{expected} vs {actual}")
-        click.echo(result.format_report())
-        if output:
-            click.echo(f"wrote {output}")
-    raise SystemExit(0 if result.passed else 1)

@@ -18,7 +18,6 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-import click
 import numpy as np
 
 from cg4render.errors import UserError
@@ -530,8 +529,10 @@ def expand_scenes(paths) -> list:
     return out
 
 
-def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False) -> int:
-    """Check every scene; print the tables; return the exit status (0 = all sound)."""
+def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False,
+              echo=print) -> int:
+    """Check every scene; print the tables with `echo`; return the exit status (0 = all
+    sound). quiet : print only the per-scene table, not a line per render."""
     from cg4render import hsr as hsr_registry
 
     available = hsr_registry.available()
@@ -540,50 +541,21 @@ def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False) -> in
     if missing:
         raise UserError(f"HSR algorithm {', '.join(missing)} is not available "
                         f"(available: {', '.join(available)})")
-    echo = None if quiet else click.echo
-    if echo:
-        echo(run_header(precisions))
-    reports = [check_scene(p, hsrs, shadings, precisions, max_pixels, echo)
+    progress = None if quiet else echo
+    if progress:
+        progress(run_header(precisions))
+    reports = [check_scene(p, hsrs, shadings, precisions, max_pixels, progress)
                for p in expand_scenes(scenes)]
-    click.echo("")
-    click.echo(scene_header(precisions))
+    echo("")
+    echo(scene_header(precisions))
     for rep in reports:
-        click.echo(format_scene_row(rep, precisions))
+        echo(format_scene_row(rep, precisions))
     failed = [r.name for r in reports if r.failed]
     total_nan = sum(r.nonfinite for r in reports)
     errors = sum(bool(run.error) for r in reports for run in r.runs)
-    click.echo("")
-    click.echo(f"{len(reports)} scenes, {sum(len(r.runs) for r in reports)} renders "
+    echo("")
+    echo(f"{len(reports)} scenes, {sum(len(r.runs) for r in reports)} renders "
                f"({', '.join(hsrs)} x {', '.join(shadings)} x {', '.join(precisions)}): "
                f"{total_nan} NaN/Inf values; {errors} internal errors; "
                + (f"FAILED: {', '.join(failed)}" if failed else "no cracks, no double hits"))
     return 1 if failed else 0
-
-
-@click.command("check", context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("scenes", nargs=-1, required=True, type=click.Path())
-@click.option("--hsr", "hsrs", multiple=True,
-              help="HSR algorithm(s) to run (repeatable; default: every one available).")
-@click.option("--shade", "shadings", multiple=True, type=click.Choice(SHADINGS),
-              help="Shading model(s) (repeatable; default: flat, gouraud and phong).")
-@click.option("--precision", "precisions", multiple=True, type=click.Choice(PRECISIONS),
-              help="Precision(s) (repeatable; default: float64 and float32).")
-@click.option("--max-pixels", type=click.IntRange(min=1), default=16384 * 16384,
-              show_default=True, help="Refuse images larger than this many pixels.")
-@click.option("-q", "--quiet", is_flag=True, help="Print only the per-scene table.")
-@click.option("--debug", is_flag=True, help="Show tracebacks.")
-def check_cmd(scenes, hsrs, shadings, precisions, max_pixels, quiet, debug):
-    """Render SCENE... (files or folders of *.yaml) with every HSR, shading and precision.
-
-    \b
-    Prints, per render: NaN/Inf values (float64, float32), agreement of the visible face
-    with the first HSR algorithm, float32 error against float64 (max channel error
-    relative to max(1, |value|), share of pixels seeing another face) and seconds;
-    per scene: cracks/double hits of the closed meshes (culling off), signed volume and
-    peak RSS. Exit code 1 if any NaN/Inf, crack or double hit is found.
-    """
-    from cg4render.cli import run_guarded
-
-    status = run_guarded(debug, run_check, scenes, list(hsrs), list(shadings or SHADINGS),
-                         list(precisions or PRECISIONS), max_pixels, quiet)
-    sys.exit(status)

@@ -1,0 +1,47 @@
+"""The one place user errors become a line on stderr and an exit code.
+
+Every cg4render command is a `Command` (made with the `command` decorator): a
+UserError raised anywhere below it prints "cg4render: FILE:LINE: message" and exits
+with code 2; Ctrl-C exits 130; any other exception is a bug, printed as one line that
+points at `--debug`, which shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import click
+
+from cg4render.errors import UserError
+
+CONTEXT_SETTINGS = {"help_option_names": ["-h", "--help"]}
+INTERRUPTED_EXIT_CODE = 130
+INTERNAL_ERROR_EXIT_CODE = 1
+
+
+class Command(click.Command):
+    """A click command whose body's errors are reported as one line (see the module)."""
+
+    def invoke(self, ctx: click.Context):
+        debug = bool(ctx.params.get("debug"))
+        try:
+            return super().invoke(ctx)
+        except (click.exceptions.Exit, click.ClickException, click.Abort):
+            raise                        # click's own: usage errors, ctx.exit, --help
+        except UserError as exc:
+            if debug:
+                raise
+            click.echo(f"cg4render: {exc}", err=True)
+            ctx.exit(exc.exit_code)
+        except KeyboardInterrupt:
+            click.echo("cg4render: interrupted", err=True)
+            ctx.exit(INTERRUPTED_EXIT_CODE)
+        except Exception as exc:
+            if debug:
+                raise
+            click.echo(f"cg4render: internal error: {type(exc).__name__}: {exc} "
+                       "(run with --debug for the traceback)", err=True)
+            ctx.exit(INTERNAL_ERROR_EXIT_CODE)
+
+
+def command(name: str):
+    """`@click.command(name)` making a `Command` with -h/--help."""
+    return click.command(name, cls=Command, context_settings=CONTEXT_SETTINGS)

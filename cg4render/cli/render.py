@@ -1,0 +1,68 @@
+"""`cg4render SCENE` (or `cg4render render SCENE`): render a scene file to an image."""
+
+from __future__ import annotations
+
+import click
+
+from cg4render import hsr as hsr_registry
+from cg4render.cli.command import command
+
+SHADE_CHOICES = ("flat", "gouraud", "phong", "halftone")
+
+
+@command("render")
+@click.argument("scene", type=click.Path())   # the loader names folders in one line
+@click.option("-o", "--output", default="out.png", show_default=True,
+              help="Output image; the format follows the extension (.png, .exr).")
+@click.option("--hsr", type=click.Choice(hsr_registry.names()), default="zbuffer", show_default=True,
+              help="Hidden-surface removal algorithm.")
+@click.option("--shade", type=click.Choice(SHADE_CHOICES), default="phong", show_default=True,
+              help="Shading model (halftone = Phong, then a bilevel halftone).")
+@click.option("--width", type=click.IntRange(min=1), default=None,
+              help="Image width in pixels (overrides the scene).")
+@click.option("--height", type=click.IntRange(min=1), default=None,
+              help="Image height in pixels (overrides the scene).")
+@click.option("--no-cull", is_flag=True, help="Keep back faces (no back-face culling).")
+@click.option("--interp", type=click.Choice(("perspective", "screen")), default="perspective",
+              show_default=True,
+              help="Attribute interpolation: perspective-correct, or the textbook screen-space one.")
+@click.option("--precision", type=click.Choice(("float64", "float32")), default="float64",
+              show_default=True, help="Floating-point precision of the core.")
+@click.option("--halftone", "halftone_method", default=None, metavar="METHOD",
+              help="Halftone the shaded image: 2x2, 3x3, bayer2, bayer4, bayer8, "
+                   "floyd-steinberg, cmyk. (--shade halftone defaults to 3x3.)")
+@click.option("--keep-size", is_flag=True,
+              help="With a 2x2/3x3 halftone: tile cells over the image instead of growing "
+                   "each pixel into a cell (the default grows the image).")
+@click.option("--separations", metavar="STEM", default=None,
+              help="With --halftone cmyk: also write the four screened plates "
+                   "STEM_c.png, STEM_m.png, STEM_y.png, STEM_k.png (ink black on white).")
+@click.option("--linear", is_flag=True, help="Write PNG values linear (no sRGB encoding).")
+@click.option("--bit-depth", type=click.Choice(("8", "16")), default="8", show_default=True,
+              help="Bits per channel in PNG files.")
+@click.option("--max-pixels", type=click.IntRange(min=1), default=16384 * 16384,
+              show_default=True, help="Refuse images larger than this many pixels.")
+@click.option("--stats", is_flag=True,
+              help="Print timings per stage, triangle and fragment counts.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+@click.option("--debug", is_flag=True, help="Show tracebacks.")
+def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precision,
+               halftone_method, keep_size, linear, bit_depth, max_pixels, stats, quiet, debug,
+               separations):
+    """Render SCENE (a YAML file) to an image."""
+    from cg4render.render import RenderOptions, render_to_file
+
+    options = RenderOptions(
+        hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
+        precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
+        bit_depth=int(bit_depth), max_pixels=max_pixels)
+    if separations:  # the cmyk plates as well: cg4render/cli/halftone.py
+        from cg4render.cli.halftone import render_to_file_with_separations
+        result = render_to_file_with_separations(scene, output, options, separations)
+    else:
+        result = render_to_file(scene, output, options)
+    if stats and not quiet:
+        click.echo(result.stats.format_table(), err=False)
+    elif not quiet:
+        click.echo(f"wrote {output} ({result.width}x{result.height}, "
+                   f"{result.stats.total_seconds():.3f} s)")
