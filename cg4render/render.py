@@ -19,20 +19,15 @@ import numpy as np
 
 from cg4render import hsr as hsr_registry
 from cg4render import stages
-from cg4render.hsr.contract import HsrContext
-from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
-from cg4render.pipeline.chunks import map_chunks
-from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
 from cg4render.errors import UserError
-from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
-from cg4render.shading.light import default_lights
-from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
-    recentred, unit, vertex_normals, world_from_object
+from cg4render.geometry.mesh import check_extent, load_object_mesh, recentred
+from cg4render.hsr.contract import HsrContext
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
-from cg4render.pipeline.raster import BAND_PIXELS, ScreenTriangles, image_bands, project_vertices, \
-    screen_from_vertices, to_screen
+from cg4render.pipeline.raster import BAND_PIXELS, image_bands
+from cg4render.pipeline.screen import scene_to_screen
 from cg4render.scene import Scene, load_scene
-from cg4render.shading.shader import Geometry, Shader
+from cg4render.shading.light import default_lights
+from cg4render.shading.shader import Shader
 
 DEFAULT_HALFTONE = "3x3"
 
@@ -157,143 +152,6 @@ def image_size(scene: Scene, options: RenderOptions):
     return width, height
 
 
-def build_geometry(scene: Scene, meshes, need_vertex_normals: bool, dtype) -> Geometry:
-    """All objects transformed to world space and joined into one Geometry."""
-    g, normals = geometry_without_normals(scene, meshes, need_vertex_normals, dtype)
-    g.face_normals, g.vertex_normals = normals()
-    return g
-
-
-def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dtype):
-    """(Geometry whose normals are None, a function computing (face, vertex) normals).
-
-    The normals are only needed by shading, so render_scene computes them on a second
-    thread while culling, clipping and binning run on the first.
-    """
-    positions, faces, normals_from_file, face_object, vertex_object = [], [], [], [], []
-    offset = 0
-    for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
-        m = world_from_object(obj.transform)
-        world = apply_affine(m, mesh.vertices.astype(dtype))[:, :3]
-        f = mesh.faces
-        if np.linalg.det(m[:3, :3]) < 0:     # a mirror flips the winding: restore it
-            f = f[:, ::-1]
-        positions.append(world)
-        faces.append(f + offset)
-        face_object.append(np.full(len(f), k, np.int64))
-        vertex_object.append(np.full(len(world), k, np.int64))
-        if mesh.vertex_normals is not None:  # normals transform by the inverse transpose
-            n = mesh.vertex_normals @ np.linalg.inv(m[:3, :3])
-            normals_from_file.append(unit(n.astype(dtype)))
-        else:
-            normals_from_file.append(None)
-        offset += len(world)
-    positions = np.concatenate(positions)
-    faces = np.concatenate(faces)
-
-    def normals():
-        fn = face_normals(np.take(positions, faces, axis=0))
-        vn = None
-        if need_vertex_normals:
-            averaged = vertex_normals(positions, faces, fn)
-            starts = np.cumsum([0] + [len(m.vertices) for m in meshes])
-            for k, n in enumerate(normals_from_file):
-                if n is not None:
-                    averaged[starts[k]:starts[k + 1]] = n
-            vn = averaged
-        return fn, vn
-
-    mats = [o.material for o in scene.objects]
-    return Geometry(
-        positions=positions, faces=faces, face_object=np.concatenate(face_object),
-        object_face_start=np.cumsum([0] + [len(m.faces) for m in meshes]),
-        face_normals=None, vertex_normals=None, vertex_object=np.concatenate(vertex_object),
-        material_color=np.array([m.color for m in mats], dtype),
-        material_ka=np.array([m.ka for m in mats], dtype),
-        material_kd=np.array([m.kd for m in mats], dtype),
-        material_ks=np.array([m.ks for m in mats], dtype),
-        material_shininess=np.array([m.shininess for m in mats], dtype)), normals
-
-
-def camera_matrices(scene: Scene, positions: np.ndarray, width: int, height: int):
-    """(camera, camera_from_world, clip_from_world)."""
-    camera = scene.camera or frame_bounding_sphere(positions.astype(np.float64), width, height)
-    camera_from_world = lookat(camera.eye, camera.look_at, camera.up)
-    clip_from_world = perspective(camera.fov, width / height, camera.near, camera.far) @ \
-        camera_from_world
-    return camera, camera_from_world, clip_from_world
-
-
-def front_faces(g: Geometry, eye, pool=None, workers: int = 1) -> np.ndarray:
-    """(f,) front_facing of every face, in row chunks: the corners are gathered per
-    chunk and never stored (the face normals are computed apart, by mesh.face_normals)."""
-    front = np.empty(len(g.faces), bool)
-
-    def chunk(a, b):
-        c0, c1, c2 = (np.take(g.positions, g.faces[a:b, k], axis=0) for k in range(3))
-        front[a:b] = front_facing_cross(c0, cross3(c1 - c0, c2 - c0), eye)
-
-    map_chunks(pool, workers, chunk, len(g.faces))
-    return front
-
-
-def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, height,
-                             cull, stats, front=None, pool=None,
-                             workers: int = 1) -> ScreenTriangles:
-    """Cull, clip and project: culling, clip_triangles on every triangle, then to_screen,
-    with the same result (tests/test_speed_machinery.py keeps that plain path as its oracle).
-
-    Only triangles with a corner outside a clip plane go through the clipper; the rest
-    (almost all) are projected from per-vertex values. The result lists the unclipped
-    triangles first, in face order, then the clipper's output: exactly the order the
-    plane-by-plane clipper gives, which keeps every unclipped triangle in place.
-    front : (f,) front_facing of every face, if at hand (see front_faces).
-    """
-    face_id = np.arange(len(g.faces))
-    stats.add("triangles", len(face_id))
-    if cull:
-        with stats.stage(stages.CULL):
-            face_id = face_id[front_facing(g.positions[g.faces], eye) if front is None
-                              else front]
-        stats.add("front-facing", len(face_id))
-    with stats.stage(stages.TRANSFORM_AND_CLIP):
-        planes = clip_planes(camera.near, camera.far, width, height)
-
-        def transform_and_test(a, b):
-            clip = apply_affine(clip_from_world, g.positions[a:b])      # (k, 4) per vertex
-            inside = np.ones(len(clip), dtype=bool)
-            for _, plane, offset in planes:
-                inside &= plane_distance(clip, plane, offset) >= 0
-            return clip, inside
-
-        parts = map_chunks(pool, workers, transform_and_test, len(g.positions))
-        clip_v, inside_v = parts[0] if len(parts) == 1 else (
-            np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
-        corners = np.take(g.faces, face_id, axis=0)                        # (n, 3)
-        unclipped = np.take(inside_v, corners[:, 0])
-        unclipped &= np.take(inside_v, corners[:, 1])
-        unclipped &= np.take(inside_v, corners[:, 2])
-        crossing = np.flatnonzero(~unclipped)
-        pieces = ClipTriangles(clip_v[corners[crossing]], face_id[crossing],
-                               np.broadcast_to(np.eye(3, dtype=clip_v.dtype),
-                                               (len(crossing), 3, 3)).copy())
-        pieces = clip_triangles(pieces, camera.near, camera.far, width, height, stats)
-    stats.add("after clipping", int(unclipped.sum()) + len(pieces))
-    with stats.stage(stages.PROJECT):
-        projected = project_vertices(clip_v, width, height)
-        if len(crossing):
-            keep = np.flatnonzero(unclipped)
-            kept_corners, kept_face = np.take(corners, keep, axis=0), face_id[keep]
-        else:
-            kept_corners, kept_face, keep = corners, face_id, face_id
-        screen = ScreenTriangles.concat(map_chunks(
-            pool, workers, lambda a, b: screen_from_vertices(
-                *projected, kept_corners[a:b], kept_face[a:b]), len(keep)))
-        if len(pieces):
-            screen = ScreenTriangles.concat([screen, to_screen(pieces, width, height)])
-    return screen
-
-
 def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = None,
                  meshes=None, sink=None) -> RenderResult:
     """Render a loaded scene to linear float buffers.
@@ -315,23 +173,21 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     model = options.shading_model
     workers = max(1, options.threads)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        with stats.stage(stages.GEOMETRY):
-            g, normals = geometry_without_normals(scene, meshes, model != "flat", dtype)
-            normals_done = pool.submit(timed, normals) if workers > 1 else None
+        normals_done = []
+
+        def compute_normals_apart(normals):
+            if workers > 1:
+                normals_done.append(pool.submit(timed, normals))
+
+        seen = scene_to_screen(scene, meshes, width, height, dtype, options.cull,
+                               model != "flat", stats, pool, workers,
+                               on_geometry=compute_normals_apart)
         stats.note("vertex normals", "computed" if model != "flat"
                    else "skipped (flat shading)")
-        camera, camera_from_world, clip_from_world = camera_matrices(scene, g.positions,
-                                                                     width, height)
-        eye = np.asarray(camera.eye, dtype)
-        front = None
-        if options.cull:
-            with stats.stage(stages.CULL):
-                front = front_faces(g, eye, pool, workers)
-        lights = default_lights(camera_from_world) if scene.default_lights else scene.lights
-        stats.note("lights", ", ".join(l.type for l in lights) or "none")
-        screen = visible_screen_triangles(g, clip_from_world, eye, camera, width, height,
-                                          options.cull, stats, front, pool, workers)
-        del front
+        g, screen, eye = seen.geometry, seen.screen, seen.eye
+        lights = default_lights(seen.camera_from_world) if scene.default_lights \
+            else scene.lights
+        stats.note("lights", ", ".join(light.type for light in lights) or "none")
         with stats.stage(stages.BANDS):
             bands = image_bands(width, height, options.band_pixels)
             algorithm = hsr_registry.algorithm(options.hsr)
@@ -339,9 +195,9 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
                              perspective=options.interp == "perspective")
         with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
             state = algorithm.prepare(screen, bands, context)
-        with stats.stage(stages.NORMALS if normals_done is None else stages.NORMALS_WAIT):
+        with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
             (g.face_normals, g.vertex_normals), seconds = \
-                normals_done.result() if normals_done else timed(normals)
+                normals_done[0].result() if normals_done else timed(seen.normals)
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
         with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
@@ -349,26 +205,41 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
-        elif options.halftone_method:
-            raise ValueError("halftoning needs the whole image: render without a sink")
         _render_bands(algorithm, state, context, shader, bands, options, sink)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats)
     else:
         result = RenderResult(None, None, None, None, None, stats, size=(width, height))
-    method = options.halftone_method
-    if method:
-        with stats.stage(stages.detailed(stages.HALFTONE, method)):
-            from cg4render.post.halftone import apply_halftone
-            toned = apply_halftone(result.rgb.astype(np.float64), method,
-                                   keep_size=options.keep_size).astype(np.float32)
-        if toned.shape[:2] != result.rgb.shape[:2]:
-            result.alpha = np.ones(toned.shape[:2], np.float32)
-            result.depth = result.face = result.obj = None
-        result.rgb = toned
     stats.finish()
-    result.stats = stats
     return result
+
+
+def post_process(result: RenderResult, options: RenderOptions):
+    """Apply the post stages to the resolved image of `result`, in place.
+
+    The one post stage is the halftone (`options.halftone_method`, None: nothing to do);
+    a halftone that grows the image drops the per-pixel buffers, which no longer match.
+    Returns the CMYK separations (h, w, 4) float64 of a "cmyk" halftone, else None.
+    """
+    method = options.halftone_method
+    if not method:
+        return None
+    from cg4render.post.halftone import apply_halftone, cmyk_composite, cmyk_separations
+
+    separations = None
+    with result.stats.stage(stages.detailed(stages.HALFTONE, method)):
+        rgb = result.rgb.astype(np.float64)
+        if method == "cmyk":
+            separations = cmyk_separations(rgb)
+            toned = cmyk_composite(separations)
+        else:
+            toned = apply_halftone(rgb, method, keep_size=options.keep_size)
+        toned = toned.astype(np.float32)
+    if toned.shape[:2] != result.rgb.shape[:2]:
+        result.alpha = np.ones(toned.shape[:2], np.float32)
+        result.depth = result.face = result.obj = None
+    result.rgb = toned
+    return separations
 
 
 def timed(fn, *args):
@@ -432,30 +303,41 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink) -> No
 # ---------------------------------------------------------------------------------------
 # To a file
 
-def render_to_file(scene_path: str, output: str, options: RenderOptions,
-                   meshes=None) -> RenderResult:
-    """Load, render and write atomically; nothing is written if anything fails.
+def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=None,
+                   separations: str | None = None) -> RenderResult:
+    """Load, render, post-process and write atomically; nothing is written if anything fails.
 
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
+    separations : with a "cmyk" halftone, also write the four plates STEM_c.png ...
+        STEM_k.png under this stem.
     """
     from cg4render.io.image import check_writable, output_format
 
+    if separations:
+        from cg4render.post.halftone import separation_paths, write_separations
+
+        if options.halftone_method != "cmyk":
+            raise UserError(f"--separations needs --halftone cmyk "
+                            f"(not {options.halftone_method or 'no halftone'})")
     check_writable(output)
-    ext = output_format(output)
-    options.keep_buffers = ext == ".exr"
+    for path in separation_paths(separations) if separations else ():
+        check_writable(path)
+    options.keep_buffers = output_format(output) == ".exr"
     stats = Stats()
     with stats.stage(stages.LOAD_SCENE):
         scene = load_scene(scene_path)
-    image_size(scene, options)
-    if options.halftone_method:  # halftoning needs the whole image
+    width, height = image_size(scene, options)
+    if options.halftone_method:  # post stages need the whole image
         result = render_scene(scene, options, stats, meshes)
+        plates = post_process(result, options)
         with stats.stage(stages.WRITE):
             write_result(output, result, options)
+            if separations:
+                write_separations(separations, plates)
     else:  # bands stream into the file as they finish
         if meshes is None:
             with stats.stage(stages.LOAD_MESHES):
                 meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
-        width, height = image_size(scene, options)
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
                                 options.bit_depth, np.dtype(options.precision),
                                 np.cumsum([0] + [len(m.faces) for m in meshes]))

@@ -8,8 +8,7 @@ import numpy as np
 
 from cg4render.geometry.mesh import Mesh
 from cg4render.render import RenderOptions, Stats, render_scene
-from cg4render.scene import Camera, ImageSpec, Material, Scene, SceneObject, Transform, \
-    load_scene
+from cg4render.scene import Camera, ImageSpec, Material, Scene, SceneObject, Transform, load_scene
 
 MESHES = os.path.join(os.path.dirname(__file__), os.pardir, "scenes", "meshes")
 ALGORITHMS = ("zbuffer", "painter", "warnock")
@@ -32,7 +31,7 @@ def render_soup(corners: np.ndarray, hsr: str, width: int = 64, height: int = 64
     camera = camera or Camera(eye=(0, 0, 0), look_at=(0, 0, -1), fov=90, near=0.5, far=50)
     result = render_scene(soup_scene(width, height, camera),
                           RenderOptions(hsr=hsr, cull=cull, width=width, height=height,
-                                        threads=1, **options), stats, meshes=[mesh])
+                                        **{"threads": 1, **options}), stats, meshes=[mesh])
     return result, stats
 
 

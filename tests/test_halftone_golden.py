@@ -56,12 +56,14 @@ def test_bunny_cmyk_plates_golden(golden, shaded_bunny):
 def test_renderer_halftone_is_apply_halftone_of_phong(shaded_bunny, method, keep_size):
     """`--shade halftone` / `--halftone METHOD` in the renderer equal halftoning the
     Phong image: the pipeline hands the shaded image on unchanged."""
-    from cg4render.render import RenderOptions, render_scene
+    from cg4render.render import RenderOptions, post_process, render_scene
     from cg4render.scene import load_scene
 
     options = RenderOptions(shade="halftone", halftone=None if method == "3x3" else method,
                             keep_size=keep_size)
-    rendered = render_scene(load_scene(str(SCENE)), options).rgb
+    result = render_scene(load_scene(str(SCENE)), options)
+    post_process(result, options)
+    rendered = result.rgb
     expect = H.apply_halftone(shaded_bunny.astype(np.float64), method, keep_size=keep_size)
     assert np.array_equal(rendered, expect)
 

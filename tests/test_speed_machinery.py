@@ -13,22 +13,31 @@ import os
 
 import numpy as np
 import pytest
+from conftest import MESHES, write_scene
 
 import cg4render.pipeline.chunks as chunks
-from cg4render.pipeline.clip import ClipTriangles, clip_triangles
-from cg4render.pipeline.cull import front_facing
-from cg4render.hsr.zbuffer import bands_of_rows
 from cg4render.geometry.mesh import apply_affine, coincident_groups, load_object_mesh
 from cg4render.geometry.objfast import read_simple_obj
-from cg4render.pipeline.raster import (GENERAL, IDENTITY, SWAP12, ScreenTriangles, bary_kinds,
-                              edge_table, first_centre_at_or_after, image_bands,
-                              rasterize_band, spans, to_screen)
-from cg4render.render import (RenderOptions, build_geometry, camera_matrices, render_scene,
-                              render_to_file, visible_screen_triangles, write_result,
-                              Stats)
+from cg4render.geometry.world import build_geometry
+from cg4render.hsr.zbuffer import bands_of_rows
+from cg4render.pipeline.clip import ClipTriangles, clip_triangles
+from cg4render.pipeline.cull import front_facing
+from cg4render.pipeline.raster import (
+    GENERAL,
+    IDENTITY,
+    SWAP12,
+    ScreenTriangles,
+    bary_kinds,
+    edge_table,
+    first_centre_at_or_after,
+    image_bands,
+    rasterize_band,
+    spans,
+    to_screen,
+)
+from cg4render.pipeline.screen import camera_matrices, visible_screen_triangles
+from cg4render.render import RenderOptions, Stats, render_scene, render_to_file, write_result
 from cg4render.scene import load_scene
-
-from conftest import MESHES, write_scene
 
 # the bunny in clay under every light kind, seen from close up (triangles cross the
 # near plane) plus a floor plane that passes under the camera (clipped, guard band)
@@ -228,8 +237,8 @@ def test_bins_list_each_triangle_in_exactly_the_bands_it_covers():
     bands = image_bands(width, height, 7 * width)
     bins = bands_of_rows(edges, bands)
     for band in bands:
-        expect = np.flatnonzero((np.clip(edges.row_bottom, band.y0, band.y1) >
-                                 np.clip(edges.row_top, band.y0, band.y1)))
+        expect = np.flatnonzero(np.clip(edges.row_bottom, band.y0, band.y1) >
+                                 np.clip(edges.row_top, band.y0, band.y1))
         assert np.array_equal(bins[band.y0], expect)
 
 

@@ -9,18 +9,23 @@ A crack in the raster makes #front < #back somewhere; a double hit on a shared e
 
 import numpy as np
 import pytest
-
-from cg4render.pipeline.clip import ClipTriangles, clip_triangles
-from cg4render.pipeline.cull import front_facing
-from cg4render.geometry.mesh import apply_affine, load_object_mesh
+from conftest import write_scene
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from cg4render.pipeline.raster import ScreenTriangles, edge_table, image_bands, rasterize_band, to_screen
-from cg4render.render import build_geometry, camera_matrices
+from cg4render.geometry.mesh import apply_affine, load_object_mesh
+from cg4render.geometry.world import build_geometry
+from cg4render.pipeline.clip import ClipTriangles, clip_triangles
+from cg4render.pipeline.cull import front_facing
+from cg4render.pipeline.raster import (
+    ScreenTriangles,
+    edge_table,
+    image_bands,
+    rasterize_band,
+    to_screen,
+)
+from cg4render.pipeline.screen import camera_matrices
 from cg4render.scene import load_scene
-
-from conftest import write_scene
 
 
 def layer_counts(scene_path, width, height):

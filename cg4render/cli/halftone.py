@@ -1,10 +1,9 @@
-"""Halftone commands: `cg4render halftone IMAGE` (no re-render) and the render command's `--separations` (one render, print and plates)."""
+"""`cg4render halftone IMAGE`: halftone an already-rendered image without rendering again."""
 
 from __future__ import annotations
 
 import click
 
-from cg4render import stages
 from cg4render.cli.command import command
 from cg4render.post.halftone import METHODS
 
@@ -43,8 +42,8 @@ def read_linear_rgb(path: str, linear_input: bool):
 
 def halftone_file(image, output, method, keep_size, separations, linear_input, domain):
     """Read, halftone, write the bilevel PNG (and the plates); returns (w, h, plates)."""
-    from cg4render.io import image as image_io
     from cg4render.errors import UserError
+    from cg4render.io import image as image_io
     from cg4render.post.halftone import apply_halftone, cmyk_separations, write_separations
 
     if separations and method != "cmyk":
@@ -57,47 +56,6 @@ def halftone_file(image, output, method, keep_size, separations, linear_input, d
     plates = write_separations(separations, cmyk_separations(rgb)) if separations else []
     image_io.write_png(output, out)  # sRGB encoding maps 0 and 1 to codes 0 and 255
     return out.shape[1], out.shape[0], plates
-
-
-def render_to_file_with_separations(scene_path: str, output: str, options, stem: str):
-    """`cg4render SCENE --halftone cmyk --separations STEM`: render once, write the
-    simulated print to `output` (as render_to_file does) and the four plates.
-
-    Returns the RenderResult, like cg4render.render.render_to_file.
-    """
-    from dataclasses import replace
-
-    import numpy as np
-
-    from cg4render.errors import UserError
-    from cg4render.post.halftone import cmyk_composite, cmyk_separations, separation_paths, \
-        write_separations
-    from cg4render.io.image import check_writable, output_format
-    from cg4render.render import Stats, image_size, render_scene, write_result
-    from cg4render.scene import load_scene
-
-    if options.halftone_method != "cmyk":
-        raise UserError(f"--separations needs --halftone cmyk "
-                        f"(not {options.halftone_method or 'no halftone'})")
-    check_writable(output)
-    for path in separation_paths(stem):
-        check_writable(path)
-    continuous = replace(options, shade=options.shading_model, halftone=None,
-                         keep_buffers=output_format(output) == ".exr")
-    stats = Stats()
-    with stats.stage(stages.LOAD_SCENE):
-        scene = load_scene(scene_path)
-    image_size(scene, continuous)
-    result = render_scene(scene, continuous, stats)
-    with stats.stage(stages.detailed(stages.HALFTONE, "cmyk")):   # what render_scene's halftone stage computes
-        seps = cmyk_separations(result.rgb.astype(np.float64))
-        result.rgb = cmyk_composite(seps).astype(np.float32)
-    with stats.stage(stages.WRITE):
-        write_result(output, result, options)
-        write_separations(stem, seps)
-    stats.finish()
-    result.stats = stats
-    return result
 
 
 @command("halftone")

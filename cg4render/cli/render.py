@@ -56,11 +56,7 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
         hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
         precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
         bit_depth=int(bit_depth), max_pixels=max_pixels)
-    if separations:  # the cmyk plates as well: cg4render/cli/halftone.py
-        from cg4render.cli.halftone import render_to_file_with_separations
-        result = render_to_file_with_separations(scene, output, options, separations)
-    else:
-        result = render_to_file(scene, output, options)
+    result = render_to_file(scene, output, options, separations=separations)
     if stats and not quiet:
         click.echo(result.stats.format_table(), err=False)
     elif not quiet:

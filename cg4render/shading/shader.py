@@ -8,45 +8,19 @@ VisibilityBuffer, so any HSR algorithm combines with any shading.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from cg4render.hsr.visibility import VisibilityBuffer
-from cg4render.shading.light import Surface, illuminate
 from cg4render.geometry.mesh import unit
+from cg4render.geometry.world import Geometry
+from cg4render.shading.light import Surface, illuminate
 
 SHADINGS = ("flat", "gouraud", "phong")
 
 
-@dataclass
-class Geometry:
-    """All objects of the scene in world space, as one mesh.
-
-    positions : (v, 3) float; faces : (f, 3) int64 into positions
-    face_object : (f,) int64 object index; object_face_start : (k + 1,) int64 offsets
-    face_normals : (f, 3) unit; vertex_normals : (v, 3) unit or None (flat needs none)
-    materials : per object (color (k, 3), ka, kd, ks, shininess (k,))
-    """
-
-    positions: np.ndarray
-    faces: np.ndarray
-    face_object: np.ndarray
-    object_face_start: np.ndarray
-    face_normals: np.ndarray
-    vertex_normals: np.ndarray | None
-    vertex_object: np.ndarray
-    material_color: np.ndarray
-    material_ka: np.ndarray
-    material_kd: np.ndarray
-    material_ks: np.ndarray
-    material_shininess: np.ndarray
-
-    def surface(self, position, normal, obj) -> Surface:
-        """A Surface for points of objects `obj` (m,)."""
-        return Surface(position, normal, self.material_color[obj], self.material_ka[obj],
-                       self.material_kd[obj], self.material_ks[obj],
-                       self.material_shininess[obj])
+def surface(g: Geometry, position, normal, obj) -> Surface:
+    """A Surface for points of objects `obj` (m,) of the world geometry `g`."""
+    return Surface(position, normal, g.material_color[obj], g.material_ka[obj],
+                   g.material_kd[obj], g.material_ks[obj], g.material_shininess[obj])
 
 
 class Shader:
@@ -63,21 +37,9 @@ class Shader:
         if model == "gouraud":
             g = geometry
             # lit once per vertex, clamped to [0, 1] per vertex (Gouraud 1971)
-            lit = illuminate(g.surface(g.positions, g.vertex_normals, g.vertex_object),
+            lit = illuminate(surface(g, g.positions, g.vertex_normals, g.vertex_object),
                              lights, eye, stats)
             self.vertex_colors = np.clip(lit, 0.0, 1.0)
-
-    def shade(self, vb: VisibilityBuffer) -> np.ndarray:
-        """(h, w, 3) linear RGB of the covered pixels (zero elsewhere)."""
-        h, w = vb.face.shape
-        rgb = np.zeros((h * w, 3), dtype=vb.bary.dtype)
-        covered = np.flatnonzero(vb.face.reshape(-1) >= 0)
-        if len(covered) == 0:
-            return rgb.reshape(h, w, 3)
-        face = vb.face.reshape(-1)[covered]
-        bary = vb.bary.reshape(-1, 3)[covered]
-        rgb[covered] = self.shade_points(face, bary)
-        return rgb.reshape(h, w, 3)
 
     def shade_points(self, face: np.ndarray, bary: np.ndarray) -> np.ndarray:
         """(m, 3) linear RGB of m visible points: face (m,) ids, bary (m, 3) in the face."""
@@ -90,7 +52,7 @@ class Shader:
         visible, index = np.unique(face, return_inverse=True)
         centroid = g.positions[g.faces[visible]].mean(axis=1)             # (u, 3)
         obj = g.face_object[visible]
-        color = illuminate(g.surface(centroid, g.face_normals[visible], obj),
+        color = illuminate(surface(g, centroid, g.face_normals[visible], obj),
                            self.lights, self.eye, self.stats)
         return color[index.reshape(-1)]
 
@@ -103,5 +65,5 @@ class Shader:
         corners = g.faces[face]                                            # (m, 3)
         position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
         normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[corners]))
-        return illuminate(g.surface(position, normal, g.face_object[face]),
+        return illuminate(surface(g, position, normal, g.face_object[face]),
                           self.lights, self.eye, self.stats)

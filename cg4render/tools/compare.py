@@ -231,11 +231,12 @@ def fixed_camera(scene, meshes, width, height):
     so that every sweep level and the supersampled reference see the same view."""
     if scene.camera is not None:
         return scene
-    from cg4render.pipeline.camera import frame_bounding_sphere
-    from cg4render.render import build_geometry
+    from cg4render.geometry.world import geometry_without_normals
+    from cg4render.pipeline.screen import camera_matrices
 
-    g = build_geometry(scene, meshes, need_vertex_normals=False, dtype=np.float64)
-    return dataclasses.replace(scene, camera=frame_bounding_sphere(g.positions, width, height))
+    g, _ = geometry_without_normals(scene, meshes, False, np.float64)
+    camera, _, _ = camera_matrices(scene, g.positions, width, height)
+    return dataclasses.replace(scene, camera=camera)
 
 
 def box_downsample(rgb: np.ndarray, n: int) -> np.ndarray:
@@ -272,9 +273,9 @@ def _warm_imports(job: Job) -> None:
 
 def _run_job(job: Job) -> dict:
     _warm_imports(job)
-    from cg4render.io.image import write_png
     from cg4render.geometry.mesh import load_object_mesh
-    from cg4render.render import RenderOptions, Stats, image_size, render_scene
+    from cg4render.io.image import write_png
+    from cg4render.render import RenderOptions, Stats, image_size, post_process, render_scene
     from cg4render.scene import load_scene
 
     repeats, png, result, rgb = [], None, None, None
@@ -296,6 +297,7 @@ def _run_job(job: Job) -> dict:
             precision=job.precision, halftone=job.halftone, keep_size=True,
             threads=job.threads, keep_buffers=job.ssaa == 1)  # ids only at 1 sample/pixel
         result = render_scene(scene, options, stats, meshes=meshes)
+        post_process(result, options)
         rgb = result.rgb
         if job.ssaa > 1:
             with stats.stage(stages.DOWNSAMPLE):

@@ -209,28 +209,26 @@ def watertight_check(scene, meshes, precision: str, max_pixels: int, closed) -> 
     shared edge that neither triangle covers) leaves #front < #back; a double hit
     (both cover it) leaves #front > #back.
     """
-    from cg4render.pipeline.clip import ClipTriangles, clip_triangles
-    from cg4render.pipeline.cull import front_facing
     from cg4render.geometry.mesh import apply_affine, recentred
-    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band, to_screen
-    from cg4render.render import RenderOptions, build_geometry, camera_matrices, image_size
+    from cg4render.pipeline.cull import front_facing
+    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band
+    from cg4render.pipeline.screen import scene_to_screen
+    from cg4render.render import RenderOptions, image_size
 
     if not any(closed):
         return Watertight("no closed mesh")
     dtype = np.dtype(precision)
     width, height = image_size(scene, RenderOptions(max_pixels=max_pixels))
     scene = recentred(scene, meshes)                  # as render_scene does
-    g = build_geometry(scene, meshes, need_vertex_normals=False, dtype=dtype)
-    camera, _, clip_from_world = camera_matrices(scene, g.positions, width, height)
-    face_id = np.flatnonzero(np.asarray(closed)[g.face_object])
-    clip_v = apply_affine(clip_from_world, g.positions)                 # (v, 4)
-    if section_in_view(clip_v.astype(np.float64), g.faces[face_id], camera.near, camera.far):
+    seen = scene_to_screen(scene, meshes, width, height, dtype, cull=False)
+    g, camera = seen.geometry, seen.camera
+    closed_face = np.asarray(closed)[g.face_object]
+    clip_v = apply_affine(seen.clip_from_world, g.positions)            # (v, 4)
+    if section_in_view(clip_v.astype(np.float64), g.faces[closed_face], camera.near,
+                       camera.far):
         return Watertight("clipped")
-    tris = ClipTriangles(clip_v[g.faces[face_id]], face_id,
-                         np.broadcast_to(np.eye(3, dtype=dtype), (len(face_id), 3, 3)).copy())
-    tris = clip_triangles(tris, camera.near, camera.far, width, height)
-    screen = to_screen(tris, width, height)
-    facing = front_facing(g.positions[g.faces[screen.face]], np.asarray(camera.eye, dtype))
+    screen = seen.screen.take(np.flatnonzero(closed_face[seen.screen.face]))
+    facing = front_facing(g.positions[g.faces[screen.face]], seen.eye)
     edges = edge_table(screen)
     ys = screen.xy[..., 1]
     y_lo, y_hi = ys.min(axis=1), ys.max(axis=1)
@@ -263,27 +261,19 @@ def depth_resolution(scene, meshes, precision: str, nearer: int, farther: int) -
 
     Returns {"pixels": both covered, "q": unresolved by q, "z_ndc": unresolved by z_ndc}.
     """
+    from cg4render.geometry.mesh import recentred
     from cg4render.pipeline.camera import perspective
-    from cg4render.pipeline.clip import ClipTriangles, clip_triangles
-    from cg4render.pipeline.cull import front_facing
-    from cg4render.geometry.mesh import apply_affine, recentred
-    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band, to_screen
-    from cg4render.render import RenderOptions, build_geometry, camera_matrices, image_size
+    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band
+    from cg4render.pipeline.screen import scene_to_screen
+    from cg4render.render import RenderOptions, image_size
 
     dtype = np.dtype(precision)
     width, height = image_size(scene, RenderOptions())
     scene = recentred(scene, meshes)
-    g = build_geometry(scene, meshes, need_vertex_normals=False, dtype=dtype)
-    camera, _, clip_from_world = camera_matrices(scene, g.positions, width, height)
+    seen = scene_to_screen(scene, meshes, width, height, dtype, cull=True)
+    g, camera, screen = seen.geometry, seen.camera, seen.screen
     proj = perspective(camera.fov, width / height, camera.near, camera.far)
     c0, c1 = dtype.type(-proj[2, 2]), dtype.type(proj[2, 3])
-    eye = np.asarray(camera.eye, dtype)
-    face_id = np.flatnonzero(front_facing(g.positions[g.faces], eye))
-    clip_v = apply_affine(clip_from_world, g.positions)
-    tris = ClipTriangles(clip_v[g.faces[face_id]], face_id,
-                         np.broadcast_to(np.eye(3, dtype=dtype), (len(face_id), 3, 3)).copy())
-    screen = to_screen(clip_triangles(tris, camera.near, camera.far, width, height),
-                       width, height)
     edges = edge_table(screen)
     obj_of = g.face_object[screen.face]
     out = {"pixels": 0, "q": 0, "z_ndc": 0}

@@ -1,0 +1,98 @@
+"""The geometry stage: every object of a scene moved to world space and joined into one mesh."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cg4render.geometry.mesh import (
+    apply_affine,
+    face_normals,
+    unit,
+    vertex_normals,
+    world_from_object,
+)
+from cg4render.scene import Scene
+
+
+@dataclass
+class Geometry:
+    """All objects of the scene in world space, as one mesh.
+
+    positions : (v, 3) float; faces : (f, 3) int64 into positions
+    face_object : (f,) int64 object index; object_face_start : (k + 1,) int64 offsets
+    face_normals : (f, 3) unit; vertex_normals : (v, 3) unit or None (flat needs none)
+    materials : per object (color (k, 3), ka, kd, ks, shininess (k,))
+    """
+
+    positions: np.ndarray
+    faces: np.ndarray
+    face_object: np.ndarray
+    object_face_start: np.ndarray
+    face_normals: np.ndarray
+    vertex_normals: np.ndarray | None
+    vertex_object: np.ndarray
+    material_color: np.ndarray
+    material_ka: np.ndarray
+    material_kd: np.ndarray
+    material_ks: np.ndarray
+    material_shininess: np.ndarray
+
+
+def build_geometry(scene: Scene, meshes, need_vertex_normals: bool, dtype) -> Geometry:
+    """All objects transformed to world space and joined into one Geometry."""
+    g, normals = geometry_without_normals(scene, meshes, need_vertex_normals, dtype)
+    g.face_normals, g.vertex_normals = normals()
+    return g
+
+
+def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dtype):
+    """(Geometry whose normals are None, a function computing (face, vertex) normals).
+
+    The normals are only needed by shading, so render_scene computes them on a second
+    thread while culling, clipping and binning run on the first.
+    """
+    positions, faces, normals_from_file, face_object, vertex_object = [], [], [], [], []
+    offset = 0
+    for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
+        m = world_from_object(obj.transform)
+        world = apply_affine(m, mesh.vertices.astype(dtype))[:, :3]
+        f = mesh.faces
+        if np.linalg.det(m[:3, :3]) < 0:     # a mirror flips the winding: restore it
+            f = f[:, ::-1]
+        positions.append(world)
+        faces.append(f + offset)
+        face_object.append(np.full(len(f), k, np.int64))
+        vertex_object.append(np.full(len(world), k, np.int64))
+        if mesh.vertex_normals is not None:  # normals transform by the inverse transpose
+            n = mesh.vertex_normals @ np.linalg.inv(m[:3, :3])
+            normals_from_file.append(unit(n.astype(dtype)))
+        else:
+            normals_from_file.append(None)
+        offset += len(world)
+    positions = np.concatenate(positions)
+    faces = np.concatenate(faces)
+
+    def normals():
+        fn = face_normals(np.take(positions, faces, axis=0))
+        vn = None
+        if need_vertex_normals:
+            averaged = vertex_normals(positions, faces, fn)
+            starts = np.cumsum([0] + [len(m.vertices) for m in meshes])
+            for k, n in enumerate(normals_from_file):
+                if n is not None:
+                    averaged[starts[k]:starts[k + 1]] = n
+            vn = averaged
+        return fn, vn
+
+    mats = [o.material for o in scene.objects]
+    return Geometry(
+        positions=positions, faces=faces, face_object=np.concatenate(face_object),
+        object_face_start=np.cumsum([0] + [len(m.faces) for m in meshes]),
+        face_normals=None, vertex_normals=None, vertex_object=np.concatenate(vertex_object),
+        material_color=np.array([m.color for m in mats], dtype),
+        material_ka=np.array([m.ka for m in mats], dtype),
+        material_kd=np.array([m.kd for m in mats], dtype),
+        material_ks=np.array([m.ks for m in mats], dtype),
+        material_shininess=np.array([m.shininess for m in mats], dtype)), normals

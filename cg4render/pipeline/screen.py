@@ -1,0 +1,165 @@
+"""Scene -> screen triangles: the camera, back-face culling, clipping and the viewport.
+
+`scene_to_screen` is the whole front end in one call (render, stress and compare use
+it); its stages are `camera_matrices`, `front_faces` and `visible_screen_triangles`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cg4render import stages
+from cg4render.geometry.mesh import apply_affine
+from cg4render.geometry.world import Geometry, geometry_without_normals
+from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
+from cg4render.pipeline.chunks import map_chunks
+from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
+from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
+from cg4render.pipeline.raster import (
+    ScreenTriangles,
+    project_vertices,
+    screen_from_vertices,
+    to_screen,
+)
+from cg4render.scene import Scene
+
+
+class _NoStats:
+    """Stats that record nothing (for callers that time nothing)."""
+
+    def stage(self, name):
+        from contextlib import nullcontext
+        return nullcontext()
+
+    def add(self, name, count):
+        pass
+
+
+@dataclass
+class ScreenScene:
+    """A scene seen from its camera.
+
+    geometry : the world-space Geometry (its normals still None: see `normals`)
+    normals : () -> (face normals (f, 3), vertex normals (v, 3) or None), computed apart
+        because only shading needs them
+    camera : the scene's Camera, or the one framing the objects' bounding sphere
+    camera_from_world, clip_from_world : (4, 4) float64
+    eye : (3,) the eye in the core's precision
+    screen : ScreenTriangles (n,), the front-facing (unless cull=False) clipped triangles
+    """
+
+    geometry: Geometry
+    normals: object
+    camera: object
+    camera_from_world: np.ndarray
+    clip_from_world: np.ndarray
+    eye: np.ndarray
+    screen: ScreenTriangles
+
+
+def scene_to_screen(scene: Scene, meshes, width: int, height: int, dtype, cull: bool = True,
+                    need_vertex_normals: bool = False, stats=None, pool=None, workers: int = 1,
+                    on_geometry=None) -> ScreenScene:
+    """World transforms, camera, culling, clipping and the viewport for a whole scene.
+
+    scene : a Scene already recentred (geometry.mesh.recentred) if far from the origin
+    meshes : the objects' Meshes, in scene order
+    on_geometry : called with the `normals` function as soon as the geometry is built,
+        so the caller can compute the normals on another thread meanwhile
+    """
+    stats = stats or _NoStats()
+    with stats.stage(stages.GEOMETRY):
+        g, normals = geometry_without_normals(scene, meshes, need_vertex_normals, dtype)
+        if on_geometry is not None:
+            on_geometry(normals)
+    camera, camera_from_world, clip_from_world = camera_matrices(scene, g.positions,
+                                                                 width, height)
+    eye = np.asarray(camera.eye, dtype)
+    front = None
+    if cull:
+        with stats.stage(stages.CULL):
+            front = front_faces(g, eye, pool, workers)
+    screen = visible_screen_triangles(g, clip_from_world, eye, camera, width, height, cull,
+                                      stats, front, pool, workers)
+    return ScreenScene(g, normals, camera, camera_from_world, clip_from_world, eye, screen)
+
+
+def camera_matrices(scene: Scene, positions: np.ndarray, width: int, height: int):
+    """(camera, camera_from_world, clip_from_world)."""
+    camera = scene.camera or frame_bounding_sphere(positions.astype(np.float64), width, height)
+    camera_from_world = lookat(camera.eye, camera.look_at, camera.up)
+    clip_from_world = perspective(camera.fov, width / height, camera.near, camera.far) @ \
+        camera_from_world
+    return camera, camera_from_world, clip_from_world
+
+
+def front_faces(g: Geometry, eye, pool=None, workers: int = 1) -> np.ndarray:
+    """(f,) front_facing of every face, in row chunks: the corners are gathered per
+    chunk and never stored (the face normals are computed apart, by mesh.face_normals)."""
+    front = np.empty(len(g.faces), bool)
+
+    def chunk(a, b):
+        c0, c1, c2 = (np.take(g.positions, g.faces[a:b, k], axis=0) for k in range(3))
+        front[a:b] = front_facing_cross(c0, cross3(c1 - c0, c2 - c0), eye)
+
+    map_chunks(pool, workers, chunk, len(g.faces))
+    return front
+
+
+def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, height,
+                             cull, stats, front=None, pool=None,
+                             workers: int = 1) -> ScreenTriangles:
+    """Cull, clip and project: culling, clip_triangles on every triangle, then to_screen,
+    with the same result (tests/test_speed_machinery.py keeps that plain path as its oracle).
+
+    Only triangles with a corner outside a clip plane go through the clipper; the rest
+    (almost all) are projected from per-vertex values. The result lists the unclipped
+    triangles first, in face order, then the clipper's output: exactly the order the
+    plane-by-plane clipper gives, which keeps every unclipped triangle in place.
+    front : (f,) front_facing of every face, if at hand (see front_faces).
+    """
+    face_id = np.arange(len(g.faces))
+    stats.add("triangles", len(face_id))
+    if cull:
+        with stats.stage(stages.CULL):
+            face_id = face_id[front_facing(g.positions[g.faces], eye) if front is None
+                              else front]
+        stats.add("front-facing", len(face_id))
+    with stats.stage(stages.TRANSFORM_AND_CLIP):
+        planes = clip_planes(camera.near, camera.far, width, height)
+
+        def transform_and_test(a, b):
+            clip = apply_affine(clip_from_world, g.positions[a:b])      # (k, 4) per vertex
+            inside = np.ones(len(clip), dtype=bool)
+            for _, plane, offset in planes:
+                inside &= plane_distance(clip, plane, offset) >= 0
+            return clip, inside
+
+        parts = map_chunks(pool, workers, transform_and_test, len(g.positions))
+        clip_v, inside_v = parts[0] if len(parts) == 1 else (
+            np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
+        corners = np.take(g.faces, face_id, axis=0)                        # (n, 3)
+        unclipped = np.take(inside_v, corners[:, 0])
+        unclipped &= np.take(inside_v, corners[:, 1])
+        unclipped &= np.take(inside_v, corners[:, 2])
+        crossing = np.flatnonzero(~unclipped)
+        pieces = ClipTriangles(clip_v[corners[crossing]], face_id[crossing],
+                               np.broadcast_to(np.eye(3, dtype=clip_v.dtype),
+                                               (len(crossing), 3, 3)).copy())
+        pieces = clip_triangles(pieces, camera.near, camera.far, width, height, stats)
+    stats.add("after clipping", int(unclipped.sum()) + len(pieces))
+    with stats.stage(stages.PROJECT):
+        projected = project_vertices(clip_v, width, height)
+        if len(crossing):
+            keep = np.flatnonzero(unclipped)
+            kept_corners, kept_face = np.take(corners, keep, axis=0), face_id[keep]
+        else:
+            kept_corners, kept_face, keep = corners, face_id, face_id
+        screen = ScreenTriangles.concat(map_chunks(
+            pool, workers, lambda a, b: screen_from_vertices(
+                *projected, kept_corners[a:b], kept_face[a:b]), len(keep)))
+        if len(pieces):
+            screen = ScreenTriangles.concat([screen, to_screen(pieces, width, height)])
+    return screen
