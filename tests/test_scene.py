@@ -1,12 +1,11 @@
 """Scene defaults: the smallest scene is framed and lit; lights add up."""
 
 import numpy as np
+from conftest import MESHES, render_text, write_scene
 
 from cg4render.pipeline.camera import lookat
-from cg4render.shading.light import default_lights
 from cg4render.scene import Material, load_scene
-
-from conftest import MESHES, render_text, write_scene
+from cg4render.shading.light import default_lights
 
 
 def test_smallest_scene_has_every_default(tmp_path):
