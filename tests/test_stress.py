@@ -19,8 +19,14 @@ import pytest
 from cg4render import hsr
 from cg4render.geometry.mesh import load_object_mesh
 from cg4render.scene import scene_from_bytes
-from cg4render.tools.stress import (PRECISIONS, SHADINGS, check_scene, depth_resolution,
-                              mesh_topology, watertight_check)
+from cg4render.tools.stress import (
+    PRECISIONS,
+    SHADINGS,
+    check_scene,
+    depth_resolution,
+    mesh_topology,
+    watertight_check,
+)
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STRESS = os.path.join(REPO, "scenes", "stress")
@@ -39,27 +45,10 @@ MAX_PIXELS = 16384 * 16384
 
 
 HSRS = hsr.available()
-# renders that take minutes: slow, and flat shading only (the shading does not change
-# what the HSR algorithm does). None now: painter's on the slivers took ~45 s and 9 GB
-# until it stopped ordering triangles that cover no pixel centre (0.8 s, 0.2 GB)
-SLOW: set = set()
-# known bugs, outside this branch: strict, so a fix turns them into a failure to update
-# (painter's MemoryError on the 1.3 M sub-pixel faces is fixed: docs/hsr.md, Memory)
-KNOWN_BUGS: dict = {}
-
-
 def scene_hsr_cases():
-    """(scene, hsr) parameters with their marks."""
-    cases = []
-    for path, name in zip(SCENES, NAMES):
-        for h in HSRS:
-            marks = []
-            if (name, h) in SLOW or (name, h) in KNOWN_BUGS:
-                marks.append(pytest.mark.slow)
-            if (name, h) in KNOWN_BUGS:
-                marks.append(pytest.mark.xfail(strict=True, reason=KNOWN_BUGS[(name, h)]))
-            cases.append(pytest.param(path, h, marks=marks, id=f"{name}-{h}"))
-    return cases
+    """(scene, hsr) parameters, one per stress scene and algorithm."""
+    return [pytest.param(path, h, id=f"{name}-{h}") for path, name in zip(SCENES, NAMES)
+            for h in HSRS]
 
 
 @pytest.fixture(scope="module")
@@ -71,14 +60,9 @@ def reports():
     def get(path, h="zbuffer"):
         if (path, h) not in cache:
             hsrs = ["zbuffer"] if h == "zbuffer" else ["zbuffer", h]
-            cache[(path, h)] = check_scene(path, hsrs, shadings_for(path, h), PRECISIONS,
-                                           MAX_PIXELS)
+            cache[(path, h)] = check_scene(path, hsrs, SHADINGS, PRECISIONS, MAX_PIXELS)
         return cache[(path, h)]
     return get
-
-
-def shadings_for(path, h):
-    return ("flat",) if (os.path.basename(path)[:-5], h) in SLOW else SHADINGS
 
 
 @pytest.mark.parametrize("path, h", scene_hsr_cases())
@@ -87,7 +71,7 @@ def test_every_render_is_finite(path, h, reports):
     shading, both precisions (the final guard in render repaired nothing: it counts
     what it repairs); no render crashed."""
     runs = [r for r in reports(path, h).runs if r.hsr == h]
-    assert len(runs) == len(shadings_for(path, h)) * len(PRECISIONS)
+    assert len(runs) == len(SHADINGS) * len(PRECISIONS)
     assert [(r.shade, r.precision, r.error) for r in runs if r.error] == []
     assert [(r.shade, r.precision, r.nonfinite) for r in runs if r.nonfinite] == []
     assert all(r.covered > 0 for r in runs if r.precision == "float64")
@@ -117,7 +101,7 @@ def test_float32_close_to_float64(path, h, reports):
     rep = reports(path, h)
     limit = FLOAT32_ROUGH.get(rep.name, FLOAT32_TOLERANCE)
     rows = [row for row in rep.rows if row["hsr"] == h]
-    assert len(rows) == len(shadings_for(path, h))
+    assert len(rows) == len(SHADINGS)
     for row in rows:
         assert "errors" not in row, row
         assert row["f32 err"] <= limit, row

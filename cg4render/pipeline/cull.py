@@ -17,11 +17,6 @@ def front_facing(corners: np.ndarray, eye: np.ndarray) -> np.ndarray:
     return np.einsum("fi,fi->f", v, n) < 0
 
 
-def face_cross(corners: np.ndarray) -> np.ndarray:
-    """(f, 3) un-normalised face normals N = (b - a) x (c - a) of (f, 3, 3) corners."""
-    return cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-
-
 def cross3(u: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """(f, 3) u x v, component by component: the arithmetic of np.cross, without its
     axis juggling (the same bits)."""
@@ -33,6 +28,6 @@ def cross3(u: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.nd
 
 
 def front_facing_cross(a: np.ndarray, n: np.ndarray, eye: np.ndarray) -> np.ndarray:
-    """front_facing of faces with first corners a (f, 3) and N = face_cross (f, 3)."""
+    """front_facing of faces with first corners a (f, 3) and N = (b - a) x (c - a) (f, 3)."""
     v = a - eye.astype(a.dtype)
     return np.einsum("fi,fi->f", v, n) < 0

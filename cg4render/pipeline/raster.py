@@ -40,19 +40,19 @@ class ScreenTriangles:
     # (n,) int8 what `bary` is per triangle (IDENTITY, SWAP12 or GENERAL), None: not known
     bary_kind: np.ndarray | None = None
     # per-triangle constants, computed once on first use (see `setup`)
-    _setup: "TriangleSetup | None" = field(default=None, init=False, repr=False,
+    _setup: TriangleSetup | None = field(default=None, init=False, repr=False,
                                            compare=False)
 
     def __len__(self):
         return len(self.face)
 
-    def take(self, index) -> "ScreenTriangles":
+    def take(self, index) -> ScreenTriangles:
         return ScreenTriangles(self.xy[index], self.q[index], self.z[index],
                                self.face[index], self.bary[index],
                                None if self.bary_kind is None else self.bary_kind[index])
 
     @staticmethod
-    def concat(parts) -> "ScreenTriangles":
+    def concat(parts) -> ScreenTriangles:
         """The triangles of `parts`, in order."""
         parts = list(parts)
         if len(parts) == 1:
@@ -70,7 +70,7 @@ class ScreenTriangles:
         e2 = self.xy[:, 2] - self.xy[:, 0]
         return e1[:, 0] * e2[:, 1] - e2[:, 0] * e1[:, 1]
 
-    def setup(self, pool=None, workers: int = 1) -> "TriangleSetup":
+    def setup(self, pool=None, workers: int = 1) -> TriangleSetup:
         """The per-triangle constants of interpolation (computed once, then reused).
 
         Two threads may race to compute it; both get the same values.
@@ -123,7 +123,7 @@ def concat_fields(parts):
                  for f in fields(cls) if f.init))
 
 
-def triangle_setup(screen: "ScreenTriangles", pool=None, workers: int = 1) -> TriangleSetup:
+def triangle_setup(screen: ScreenTriangles, pool=None, workers: int = 1) -> TriangleSetup:
     """Gradients and corner-0 values of every triangle, in row chunks over `pool`."""
     if pool is not None and workers > 1:
         from cg4render.pipeline.chunks import map_chunks
@@ -231,18 +231,6 @@ def first_centre_at_or_after(v: np.ndarray) -> np.ndarray:
     k = k + (k + 0.5 < v)
     k = k - (k - 0.5 >= v)
     return k
-
-
-def row_ranges(screen: ScreenTriangles, y0: int, y1: int):
-    """(n,) first and end rows of each triangle's pixel centres, clamped to [y0, y1).
-
-    Row y is covered when ymin <= y + 0.5 < ymax: a centre on a horizontal top edge
-    belongs to the triangle, one on a bottom edge does not (the top-left rule).
-    """
-    ys = screen.xy[..., 1]
-    lo = first_centre_at_or_after(ys.min(axis=1))
-    hi = first_centre_at_or_after(ys.max(axis=1))
-    return np.clip(lo, y0, y1).astype(np.int64), np.clip(hi, y0, y1).astype(np.int64)
 
 
 # edge slots in EdgeTable.edge: the long edge (top to bottom corner), the short upper
@@ -449,14 +437,6 @@ def rasterize_band(screen: ScreenTriangles, edges: EdgeTable, tris: np.ndarray,
                                                             np.repeat(x0, counts))
     pixel = column + np.repeat((pair_row - band.y0) * band.width, counts)
     return Fragments(pixel, np.repeat(pair_tri, counts), q)
-
-
-def _affine_q(screen: ScreenTriangles, tri: np.ndarray):
-    """dq/dx and dq/dy of 1/w over each triangle (it is affine in screen space)."""
-    l1, l2 = barycentric_gradients(screen, tri)
-    q = screen.q[tri]
-    dq1, dq2 = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]
-    return dq1 * l1[0] + dq2 * l2[0], dq1 * l1[1] + dq2 * l2[1]
 
 
 def barycentric_gradients(screen: ScreenTriangles, tri: np.ndarray):
