@@ -5,10 +5,15 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 BENCH_STAMP := $(VENV)/.bench-stamp
 PYTEST_ARGS ?=
+.DEFAULT_GOAL := help
 
-.PHONY: venv demo test quick golden bench clean stress stress-huge constraints
+.PHONY: help venv demo test quick lint golden bench clean stress stress-huge constraints
 
 PIP := $(BIN)/python -m pip install --quiet -c constraints.txt
+
+## help: list the targets (this text comes from the `## target:` comments)
+help:
+	@sed -n 's/^## \([a-z-]*\): /\1\t/p' $(MAKEFILE_LIST) | expand -t 14
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +21,7 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PIP) -e '.[test]'
 	touch $(STAMP)
 
+## venv: make .venv and install the package with its test extra (exact versions)
 venv: $(STAMP)
 
 ## demo: install, then render the bundled default scene to out/default.png
@@ -34,6 +40,10 @@ quick: $(STAMP)
 ## golden: re-render and accept every golden reference image
 golden: $(STAMP)
 	$(BIN)/python -m pytest -m golden --update-golden $(PYTEST_ARGS)
+
+## lint: ruff over the package, tests, benchmarks and scenes (rules in pyproject.toml)
+lint: $(STAMP)
+	$(BIN)/ruff check .
 
 $(BENCH_STAMP): $(STAMP)
 	$(PIP) -e '.[test,bench]'
@@ -62,5 +72,6 @@ constraints:
 	  | grep -v -e '^cg4render' -e '^setuptools=' -e '^wheel='; } > constraints.new && mv constraints.new constraints.txt
 	rm -rf .venv-constraints
 
+## clean: remove the venv and every output folder
 clean:
 	rm -rf $(VENV) out report golden-results bench-results

@@ -166,7 +166,7 @@ def rows(rgb: np.ndarray, repeat: int, ppds, keep_size_rows: bool):
     yield ("threshold 0.5 (no halftone)", baseline.shape[:2], float("nan"),
            [mean_flip(grey_reference, baseline, p) for p in ppds])
     for label, halftone, colour in cases(keep_size_rows):
-        out, seconds = timed(lambda: halftone(rgb), repeat)
+        out, seconds = timed(lambda: halftone(rgb), repeat)  # noqa: B023 (called here)
         n = out.shape[0] // rgb.shape[0]                     # cell size of a grown image
         ref = upsample(reference if colour else grey_reference, n) if ppds else None
         flips = [mean_flip(ref, out, p * n) for p in ppds]

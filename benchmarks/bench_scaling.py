@@ -34,7 +34,7 @@ def sweep_triangles(counts, threads, repeat, clock):
     rows = []
     for n in counts:
         mesh = torus_mesh(n)
-        seconds, result = median_time(lambda: render_scene(scene, options, meshes=[mesh]),
+        seconds, result = median_time(lambda: render_scene(scene, options, meshes=[mesh]),  # noqa: B023
                                       repeat if n < 2_000_000 else 1, clock=clock)
         c = result.stats.counts
         rows.append({"triangles": len(mesh.faces), "seconds": seconds,
@@ -52,7 +52,7 @@ def sweep_pixels(sizes, threads, repeat, clock):
         scene = scene_for(BUNNY, w, h)
         meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
         options = RenderOptions(threads=threads, keep_buffers=False)
-        seconds, result = median_time(lambda: render_scene(scene, options, meshes=meshes),
+        seconds, result = median_time(lambda: render_scene(scene, options, meshes=meshes),  # noqa: B023
                                       repeat, clock=clock)
         c = result.stats.counts
         rows.append({"size": f"{w}x{h}", "megapixels": w * h / 1e6, "seconds": seconds,

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
 

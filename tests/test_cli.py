@@ -7,10 +7,9 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import MESHES, SCENES, write_scene
 
 from cg4render.io.image import read_image
-
-from conftest import MESHES, SCENES, write_scene
 
 SMALL = """
     image: {width: 48, height: 36}
@@ -94,8 +93,8 @@ def test_stats_name_the_stages_and_what_was_skipped(tmp_path):
 def test_only_what_the_scene_needs_runs(tmp_path, monkeypatch):
     """No spot factor without spotlights, no specular where ks = 0, no EXR for a PNG."""
     from cg4render.io import image
-    from cg4render.shading import light
     from cg4render.render import RenderOptions, render_to_file
+    from cg4render.shading import light
 
     called = []
     monkeypatch.setattr(light, "warn_spot_factor", lambda *a: called.append("spot"))

@@ -7,12 +7,11 @@ of view), none above, and Z equals w to float32 precision.
 """
 
 import numpy as np
+from conftest import pixel_ray_depth, write_scene
 
 from cg4render.io.image import read_image
 from cg4render.render import RenderOptions, render_scene, render_to_file
 from cg4render.scene import load_scene
-
-from conftest import pixel_ray_depth, write_scene
 
 FLOOR = """
     image: {width: 64, height: 48}

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import write_scene
 
 from cg4render import color as C
 from cg4render.errors import UserError
 from cg4render.scene import load_scene
-
-from conftest import write_scene
 
 SCENE = """\
 image: {width: 32, height: 24, background: "#102030"}

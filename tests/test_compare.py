@@ -1,4 +1,5 @@
-"""`cg4render compare`: known error figures, agreement with idiff, back ends, report files, the contact sheet in Chromium."""
+"""`cg4render compare`: known error figures, agreement with idiff, back ends, report files,
+the contact sheet in Chromium."""
 
 from __future__ import annotations
 
@@ -18,10 +19,17 @@ import pytest
 from click.testing import CliRunner
 
 from cg4render.cli.compare import compare_cmd
-from cg4render.tools.compare import (
-    Job, box_downsample, execute, pareto_front, parse_sweep, primitive_difference,
-    run_compare, subdivided)
 from cg4render.errors import UserError
+from cg4render.tools.compare import (
+    Job,
+    box_downsample,
+    execute,
+    pareto_front,
+    parse_sweep,
+    primitive_difference,
+    run_compare,
+    subdivided,
+)
 from cg4render.tools.imgdiff import read_image, write_image_atomic
 
 W, H = 32, 24

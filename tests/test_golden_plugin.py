@@ -6,10 +6,10 @@ import os
 
 import numpy as np
 import OpenImageIO  # noqa: F401  imported before pytester's in-process runs: its
-import pytest      # sys.modules snapshot would drop it and a re-import aborts
+import pytest  # sys.modules snapshot would drop it and a re-import aborts
 
-from cg4render.tools.imgdiff import read_image, write_image_atomic
 from cg4render.tools.golden import encode_golden
+from cg4render.tools.imgdiff import read_image, write_image_atomic
 
 pytest_plugins = ["pytester"]
 

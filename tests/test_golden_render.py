@@ -6,11 +6,10 @@ Regenerate with `make golden` after a deliberate change (and say why in the comm
 import os
 
 import pytest
+from conftest import SCENES
 
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
-
-from conftest import SCENES
 
 SCENE_NAMES = ["bunny", "teapot", "spot", "lights"]
 SHADINGS = ["flat", "gouraud", "phong"]

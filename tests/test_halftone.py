@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cg4render.post import halftone as H
 from cg4render.errors import UserError
+from cg4render.post import halftone as H
 
 ORDERED = ("2x2", "3x3", "bayer2", "bayer4", "bayer8")
 CELLS = {"2x2": 4, "3x3": 9, "bayer2": 4, "bayer4": 16, "bayer8": 64}

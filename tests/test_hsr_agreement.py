@@ -7,10 +7,9 @@ in eye depth (the same coverage everywhere: no pixel covered by one and not the 
 
 import numpy as np
 import pytest
+from hsr_scenes import ALGORITHMS, floor_scene, lift, mesh_scene, render_file, render_soup
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from hsr_scenes import ALGORITHMS, floor_scene, lift, mesh_scene, render_file, render_soup
 
 DEPTH_RTOL = 1e-6      # relative eye-depth tolerance for a disagreeing pixel
 MIN_AGREEMENT = 0.999

@@ -3,14 +3,21 @@ culling, and the pieces of the painter's and Warnock's machinery against oracles
 
 import numpy as np
 import pytest
+from hsr_scenes import ALGORITHMS, cyclic_sticks, piercing_pair, render_soup
 
 from cg4render.hsr import available
 from cg4render.hsr.painter import Surfaces, projections_disjoint, split_by_planes
 from cg4render.hsr.planes import depth_planes
-from cg4render.hsr.warnock import (CONTAINED, DISJOINT, INTERSECTING, SURROUNDING, Areas,
-                                   classify, triangle_table)
+from cg4render.hsr.warnock import (
+    CONTAINED,
+    DISJOINT,
+    INTERSECTING,
+    SURROUNDING,
+    Areas,
+    classify,
+    triangle_table,
+)
 from cg4render.pipeline.raster import ScreenTriangles
-from hsr_scenes import ALGORITHMS, cyclic_sticks, piercing_pair, render_soup
 
 
 def test_all_algorithms_available():
@@ -147,8 +154,9 @@ def test_split_pieces_tile_the_triangle_on_each_side():
     tri, cutter = np.arange(0, 200, 2), np.arange(1, 200, 2)
     xy, q, z, parent, did = split_by_planes(s, planes, tri, cutter, 1e-12)
     assert len(did) > 10
-    area = lambda t: 0.5 * ((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1]) -
-                            (t[:, 2, 0] - t[:, 0, 0]) * (t[:, 1, 1] - t[:, 0, 1]))
+    def area(t):
+        return 0.5 * ((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1]) -
+                      (t[:, 2, 0] - t[:, 0, 0]) * (t[:, 1, 1] - t[:, 0, 1]))
     piece_area = np.bincount(parent, area(xy), minlength=200)
     np.testing.assert_allclose(piece_area[did], area(screen.xy[did]), rtol=1e-9)
     assert (area(xy) > 0).all()                                   # winding kept
@@ -245,8 +253,9 @@ def test_warnock_threads_and_batches_give_the_same_answer(tmp_path, monkeypatch,
                                                           batch):
     """Two threads, and levels cut into batches of 300 pairs (memory bound), decide every
     area as one thread with whole levels does."""
-    from cg4render.hsr import warnock
     from hsr_scenes import mesh_scene, render_file
+
+    from cg4render.hsr import warnock
     path = mesh_scene(tmp_path, "teapot", 160, 120)
     ref, ref_stats = render_file(path, "warnock", threads=1)
     monkeypatch.setattr(warnock, "MAX_BATCH_PAIRS", batch)

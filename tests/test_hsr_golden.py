@@ -9,11 +9,10 @@ import os
 
 import numpy as np
 import pytest
+from hsr_scenes import ALGORITHMS, CASE_SCENES, case_obj_text, case_scene_text, facing_camera
 
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
-from hsr_scenes import ALGORITHMS, CASE_SCENES, case_obj_text, case_scene_text, \
-    facing_camera
 
 SCENES = os.path.join(os.path.dirname(__file__), os.pardir, "scenes")
 GOLDEN_SCENES = ["teapot", "cyclic", "pierce"]

@@ -6,11 +6,11 @@ import tracemalloc
 
 import numpy as np
 import pytest
+from hsr_scenes import render_soup
 
 from cg4render.hsr import painter
 from cg4render.hsr.painter import candidate_pairs, covered_centres
 from cg4render.pipeline.raster import Band, ScreenTriangles, edge_table, rasterize_band
-from hsr_scenes import render_soup
 
 
 def screen_of(xy: np.ndarray) -> ScreenTriangles:
@@ -102,7 +102,7 @@ def test_pair_generation_memory_is_bounded_by_the_chunk():
     tracemalloc.start()
     try:
         total = 0
-        for a, b in candidate_pairs(lo, hi, 64, 64, chunk=1 << 16):
+        for a, _ in candidate_pairs(lo, hi, 64, 64, chunk=1 << 16):
             assert len(a) <= (1 << 16) + n
             total += len(a)
         peak = tracemalloc.get_traced_memory()[1]

@@ -13,11 +13,16 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cg4render.errors import UserError
 from cg4render.cli.diff import diff_cmd
+from cg4render.errors import UserError
 from cg4render.tools.imgdiff import (
-    Thresholds, compare_arrays, compare_files, read_image, srgb_encode,
-    write_image_atomic)
+    Thresholds,
+    compare_arrays,
+    compare_files,
+    read_image,
+    srgb_encode,
+    write_image_atomic,
+)
 
 
 def write_png(path, codes):

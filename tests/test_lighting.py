@@ -9,11 +9,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import pixel_ray_depth, write_scene
 
 from cg4render.io.image import read_image
 from cg4render.render import RenderOptions, render_to_file
-
-from conftest import pixel_ray_depth, write_scene
 
 C = np.array([0.8, 0.5, 0.3])
 KA, KD, KS, N_SHINE = 0.1, 0.7, 0.2, 32.0
@@ -76,8 +75,9 @@ def lights_to_yaml(lights):
     return "[" + ", ".join(str(l).replace("'", "") for l in lights) + "]"
 
 
-def plane_point(x, y, normal=np.array([0.0, 0.0, 1.0])):
+def plane_point(x, y, normal=(0.0, 0.0, 1.0)):
     """Where the ray through pixel (x, y) meets the plane through the origin with `normal`."""
+    normal = np.asarray(normal, dtype=np.float64)
     d = pixel_ray_depth(x, y, W, H, 45.0)
     t = -(EYE @ normal) / (d @ normal)
     return EYE + t * d

@@ -1,11 +1,11 @@
 """Stage names: every stage a render times falls into one of compare's report columns."""
 
 import pytest
+from hsr_scenes import ALGORITHMS, mesh_scene
 
 from cg4render import stages
 from cg4render.render import RenderOptions, Stats, render_scene
 from cg4render.scene import load_scene
-from hsr_scenes import ALGORITHMS, mesh_scene
 
 
 @pytest.mark.parametrize("hsr", ALGORITHMS)

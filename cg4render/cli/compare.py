@@ -77,7 +77,8 @@ def compare_cmd(scenes, hsr, shade, precision, halftone, repeat, reference, swee
                    f"{report.meta['wall_seconds']:.1f} s; report in {output}/ "
                    f"({', '.join(os.path.basename(f) for f in report.files)})")
         if "error_vs_time.png" not in report.meta.get("plots", []):
-            click.echo("(no error_vs_time.png: matplotlib could not be imported)")
+            click.echo("(no error_vs_time.png: it needs matplotlib: "
+                       "pip install 'cg4render[plot]')")
     else:
         click.echo(output)
     raise SystemExit(1 if failed or failed_refs else 0)

@@ -5,8 +5,13 @@ from __future__ import annotations
 import click
 
 from cg4render.cli.command import command
-from cg4render.tools.imgdiff import DEFAULT_FAIL, DEFAULT_FAILPERCENT, DEFAULT_HARDFAIL, \
-    Thresholds, run_diff
+from cg4render.tools.imgdiff import (
+    DEFAULT_FAIL,
+    DEFAULT_FAILPERCENT,
+    DEFAULT_HARDFAIL,
+    Thresholds,
+    run_diff,
+)
 
 
 @command("diff")

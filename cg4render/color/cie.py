@@ -5,9 +5,10 @@ kept for the life of the process). Between table rows everything is linear: the 
 wavelength is the linear interpolation of the two neighbouring rows, and the spectral
 locus is the polygon through the tabulated chromaticities from 360 to 780 nm (the
 visible range colour-science also uses; 780-830 nm adds nothing visible, the chromaticity
-there moves by 2e-8), closed by the purple line from 780 nm back to 360 nm. Dominant wavelength, complementary wavelength and excitation purity
-are found by intersecting the ray from the white point with that closed polygon, so they
-are continuous in the colour (colour-science rounds to the nearest tabulated wavelength).
+there moves by 2e-8), closed by the purple line from 780 nm back to 360 nm. Dominant
+wavelength, complementary wavelength and excitation purity are found by intersecting the
+ray from the white point with that closed polygon, so they are continuous in the colour
+(colour-science rounds to the nearest tabulated wavelength).
 """
 
 from __future__ import annotations
@@ -19,7 +20,10 @@ from typing import NamedTuple
 import numpy as np
 
 from cg4render.color.models import (
-    D65_XY, xyz_to_linear_rgb, xyz_to_xyy, _as_components,
+    D65_XY,
+    _as_components,
+    xyz_to_linear_rgb,
+    xyz_to_xyy,
 )
 
 #: White points (CIE 1931 2 degree chromaticities, CIE 015:2018 table T.3).

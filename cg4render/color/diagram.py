@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cg4render.color import cie, models
+from cg4render.errors import UserError
 
 #: Gamut of NTSC 1953 (FCC): primaries and white C.
 NTSC_1953_XY = np.array([[0.67, 0.33], [0.21, 0.71], [0.14, 0.08]])
@@ -146,8 +147,11 @@ def draw_chromaticity_diagram_mapped(gamuts=(), marks=(), white_name: str = "D65
     xy_to_pixel : callable
         `(n, 2)` chromaticities -> `(n, 2)` float (column, row), row 0 at the top.
     """
-    import matplotlib
-
+    try:
+        import matplotlib
+    except ImportError:
+        raise UserError("the chromaticity diagram needs matplotlib: "
+                        "pip install 'cg4render[plot]'") from None
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon

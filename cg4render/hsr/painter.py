@@ -26,8 +26,14 @@ from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.planes import DepthPlanes, depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import bin_to_bands
-from cg4render.pipeline.raster import (Band, ScreenTriangles, edge_table, expand_runs, rasterize_band,
-                              spans)
+from cg4render.pipeline.raster import (
+    Band,
+    ScreenTriangles,
+    edge_table,
+    expand_runs,
+    rasterize_band,
+    spans,
+)
 
 # grid cells used to find candidate pairs: MIN..MAX pixels on a side
 MIN_CELL, MAX_CELL = 2.0, 512.0

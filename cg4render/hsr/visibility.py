@@ -34,7 +34,7 @@ class VisibilityBuffer:
 
     @classmethod
     def from_pixels(cls, shape, pixels: np.ndarray, face: np.ndarray, depth: np.ndarray,
-                    bary: np.ndarray) -> "VisibilityBuffer":
+                    bary: np.ndarray) -> VisibilityBuffer:
         """A buffer from its covered pixels only (pixels ascending)."""
         vb = cls.__new__(cls)
         vb.shape = tuple(shape)

@@ -26,8 +26,13 @@ from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.planes import depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import nearest_per_pixel
-from cg4render.pipeline.raster import Band, ScreenTriangles, edge_table, first_centre_at_or_after, \
-    spans
+from cg4render.pipeline.raster import (
+    Band,
+    ScreenTriangles,
+    edge_table,
+    first_centre_at_or_after,
+    spans,
+)
 
 DISJOINT, INTERSECTING, CONTAINED, SURROUNDING = 0, 1, 2, 3
 # how an area was decided (--stats names: "warnock <decision>")

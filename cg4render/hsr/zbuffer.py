@@ -13,7 +13,13 @@ import numpy as np
 
 from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
-from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, rasterize_band
+from cg4render.pipeline.raster import (
+    Band,
+    ScreenTriangles,
+    bands_of_rows,
+    edge_table,
+    rasterize_band,
+)
 
 
 class Prepared:

@@ -10,11 +10,14 @@ file holds the same bytes as one written whole.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cg4render import stages
-from cg4render.pipeline.raster import Band
+
+if TYPE_CHECKING:  # for annotations only: io sits below the pipeline
+    from cg4render.pipeline.raster import Band
 
 
 @dataclass

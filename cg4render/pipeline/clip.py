@@ -33,11 +33,11 @@ class ClipTriangles:
     def __len__(self):
         return len(self.face)
 
-    def take(self, index) -> "ClipTriangles":
+    def take(self, index) -> ClipTriangles:
         return ClipTriangles(self.clip[index], self.face[index], self.bary[index])
 
     @staticmethod
-    def concat(parts) -> "ClipTriangles":
+    def concat(parts) -> ClipTriangles:
         parts = list(parts)
         return ClipTriangles(np.concatenate([p.clip for p in parts]),
                              np.concatenate([p.face for p in parts]),

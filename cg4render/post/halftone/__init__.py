@@ -28,15 +28,39 @@ import numpy as np
 
 from cg4render.errors import UserError
 from cg4render.post.halftone.cmyk import (
-    CMYK_ANGLES, CMYK_PERIOD, CMYK_SUFFIXES, LATTICE_DOT_OFFSET, cmyk_composite,
-    cmyk_separations, lattice_cell, lookup_cdf, rgb_to_cmyk, round_dot_cdf, round_dot_spot,
-    screen_thresholds, separation_paths, write_separations)
+    CMYK_ANGLES,
+    CMYK_PERIOD,
+    CMYK_SUFFIXES,
+    LATTICE_DOT_OFFSET,
+    cmyk_composite,
+    cmyk_separations,
+    lattice_cell,
+    lookup_cdf,
+    rgb_to_cmyk,
+    round_dot_cdf,
+    round_dot_spot,
+    screen_thresholds,
+    separation_paths,
+    write_separations,
+)
 from cg4render.post.halftone.diffusion import floyd_steinberg
 from cg4render.post.halftone.intensity import (
-    DOMAINS, REC709_LUMA, clamp_rgb, intensity_of, srgb_encode)
+    DOMAINS,
+    REC709_LUMA,
+    clamp_rgb,
+    intensity_of,
+    srgb_encode,
+)
 from cg4render.post.halftone.ordered import (
-    PATTERN_2X2, PATTERN_3X3, bayer_matrix, grow_patterns, nearest_level, order_matrix,
-    pattern_cell, tile_patterns)
+    PATTERN_2X2,
+    PATTERN_3X3,
+    bayer_matrix,
+    grow_patterns,
+    nearest_level,
+    order_matrix,
+    pattern_cell,
+    tile_patterns,
+)
 
 METHODS = ("2x2", "3x3", "bayer2", "bayer4", "bayer8", "floyd-steinberg", "cmyk")
 

@@ -44,9 +44,9 @@ def floyd_steinberg(intensity: np.ndarray) -> np.ndarray:
         first = y0 * stride + (t - 2 * y0) + 1   # flat index of (y0, t - 2 y0)
         count = y1 - y0 + 1
 
-        def at(offset):
-            start = first + offset
-            return slice(start, start + (count - 1) * w + 1, w)
+        def at(offset):   # called in this iteration only
+            start = first + offset  # noqa: B023
+            return slice(start, start + (count - 1) * w + 1, w)  # noqa: B023
 
         here = at(0)
         v = value[here] + error[here]

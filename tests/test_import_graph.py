@@ -1,0 +1,118 @@
+"""The package's imports run one way: no cycle, no import of a layer above, click in cli only.
+
+Layers, top to bottom (a module may import its own layer and any layer below it):
+
+    cli > tools > render > post > shading > hsr > pipeline > geometry > scene > io > color
+
+with `cg4render` itself (the version), `errors` and `stages` as leaves that anything may
+import. Imports are read with ast, including those inside functions (lazy imports are
+still dependencies); imports under `if TYPE_CHECKING:` are annotations only and skipped.
+"""
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent.parent / "cg4render"
+LAYERS = ("color", "io", "scene", "geometry", "pipeline", "hsr", "shading", "post", "render",
+          "tools", "cli", "__main__")
+LEAVES = ("cg4render", "cg4render.errors", "cg4render.stages")
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def is_module(name: str) -> bool:
+    rel = Path(*name.split("."))
+    root = PACKAGE.parent
+    return (root / rel).with_suffix(".py").is_file() or (root / rel / "__init__.py").is_file()
+
+
+def type_checking_nodes(tree) -> set:
+    """ids of the nodes under `if TYPE_CHECKING:`."""
+    skipped = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            skipped |= {id(n) for body in node.body for n in ast.walk(body)}
+    return skipped
+
+
+def imports_of(path: Path) -> tuple[set, set]:
+    """(cg4render modules imported, third-party top-level names imported) by one file."""
+    tree = ast.parse(path.read_text())
+    skipped = type_checking_nodes(tree)
+    ours, theirs = set(), set()
+    for node in ast.walk(tree):
+        if id(node) in skipped:
+            continue
+        if isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [f"{node.module}.{alias.name}" if is_module(f"{node.module}.{alias.name}")
+                     else node.module for alias in node.names]
+        else:
+            continue
+        for name in names:
+            (ours if name.split(".")[0] == "cg4render" else theirs).add(
+                name if name.startswith("cg4render") else name.split(".")[0])
+    return ours, theirs
+
+
+def graph() -> dict:
+    return {module_name(p): imports_of(p) for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def layer(module: str) -> int:
+    if module in LEAVES:
+        return -1
+    return LAYERS.index(module.split(".")[1])
+
+
+def test_every_module_is_in_a_layer():
+    assert [m for m in graph() if m not in LEAVES and m.split(".")[1] not in LAYERS] == []
+
+
+def test_no_import_of_a_layer_above():
+    upward = [(m, dep) for m, (deps, _) in graph().items() for dep in deps
+              if layer(dep) > layer(m)]
+    assert upward == []
+
+
+def test_no_import_cycle():
+    edges = {m: {d for d in deps if d != m} for m, (deps, _) in graph().items()}
+    state, cycles = {}, []
+
+    def visit(node, trail):
+        state[node] = "open"
+        for nxt in sorted(edges.get(node, ())):
+            if state.get(nxt) == "open":
+                cycles.append(trail[trail.index(nxt):] + [nxt])
+            elif nxt not in state:
+                visit(nxt, trail + [nxt])
+        state[node] = "done"
+
+    for start in sorted(edges):
+        if start not in state:
+            visit(start, [start])
+    assert cycles == []
+
+
+def test_only_the_cli_imports_click():
+    users = [m for m, (_, third) in graph().items() if "click" in third]
+    assert users and all(m.startswith("cg4render.cli") for m in users), users
+
+
+def test_the_checks_see_a_violation(tmp_path, monkeypatch):
+    """The graph reader finds an upward, a lazy and a cyclic import when there is one."""
+    fake = tmp_path / "cg4render"
+    (fake / "color").mkdir(parents=True)
+    (fake / "__init__.py").write_text("")
+    (fake / "color" / "__init__.py").write_text("")
+    (fake / "color" / "a.py").write_text("def f():\n    from cg4render.render import x\n")
+    (fake / "render.py").write_text("from cg4render.color import a\n")
+    monkeypatch.setattr(__import__(__name__), "PACKAGE", fake)
+    found = graph()
+    assert "cg4render.render" in found["cg4render.color.a"][0]
+    assert [(m, d) for m, (deps, _) in found.items() for d in deps
+            if layer(d) > layer(m)] == [("cg4render.color.a", "cg4render.render")]
