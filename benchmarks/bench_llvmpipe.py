@@ -73,7 +73,8 @@ def lit_scene(mesh_path: str | None, mesh, rotate=(20.0, 30.0, 0.0)):
 def gl_inputs(scene, meshes):
     """(Geometry with vertex normals, lights, eye, clip_from_world): cg4render's own stages."""
     from cg4render.geometry.mesh import recentred
-    from cg4render.render import build_geometry, camera_matrices
+    from cg4render.geometry.world import build_geometry
+    from cg4render.pipeline.screen import camera_matrices
 
     scene = recentred(scene, meshes)
     g = build_geometry(scene, meshes, True, np.float64)
@@ -103,7 +104,7 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
                            (2, time.perf_counter)):
         options = RenderOptions(threads=threads, keep_buffers=False)
         times[threads, clock], result = median_time(
-            lambda: render_scene(scene, options, meshes=meshes), repeat, clock=clock)
+            lambda o=options: render_scene(scene, o, meshes=meshes), repeat, clock=clock)
     ours_cpu, ours_wall = times[1, time.process_time], times[1, time.perf_counter]
     row = [label, len(mesh.faces), result.stats.counts.get("visible pixels", 0),
            f"{ours_cpu * 1e3:.0f}"]

@@ -38,7 +38,7 @@ void main() {
 # where N.L > 0, R = 2 (N.L) N - L, f_att = 1 / (a0 + a1 d + a2 d^2) (shading/light.py)
 FRAGMENT_SHADER = """
 #version 330
-#define MAX_LIGHTS %d
+#define MAX_LIGHTS MAX_LIGHTS_VALUE
 uniform vec3 eye;
 uniform vec3 ambient;
 uniform vec3 color;
@@ -76,7 +76,7 @@ void main() {
     }
     frag = vec4(intensity, 1.0);
 }
-""" % MAX_LIGHTS
+""".replace("MAX_LIGHTS_VALUE", str(MAX_LIGHTS))
 
 
 def create_context():

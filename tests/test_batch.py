@@ -4,12 +4,11 @@ import os
 
 import pytest
 from click.testing import CliRunner
+from conftest import write_scene
 
-from cg4render.batch import output_paths
 from cg4render.cli import main
 from cg4render.errors import UserError
-
-from conftest import write_scene
+from cg4render.tools.batch import output_paths
 
 # three small scenes of different kinds: a primitive with the default lights, two
 # objects lit by a point light, a generated mesh seen through an explicit camera

@@ -14,7 +14,7 @@ def render_batch(scenes, output: str, options, jobs: int, scheduler: str | None,
 
     Returns the exit code: 0 all rendered, 1 some failed, 2 none could be rendered.
     """
-    from cg4render.batch import exit_code, plan, run_batch, summary
+    from cg4render.tools.batch import exit_code, plan, run_batch, summary
     from cg4render.tools.compare import Progress
 
     batch = plan(scenes, output, options)

@@ -18,7 +18,6 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-import click
 import numpy as np
 
 from cg4render.errors import UserError
@@ -210,28 +209,26 @@ def watertight_check(scene, meshes, precision: str, max_pixels: int, closed) -> 
     shared edge that neither triangle covers) leaves #front < #back; a double hit
     (both cover it) leaves #front > #back.
     """
-    from cg4render.pipeline.clip import ClipTriangles, clip_triangles
-    from cg4render.pipeline.cull import front_facing
     from cg4render.geometry.mesh import apply_affine, recentred
-    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band, to_screen
-    from cg4render.render import RenderOptions, build_geometry, camera_matrices, image_size
+    from cg4render.pipeline.cull import front_facing
+    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band
+    from cg4render.pipeline.screen import scene_to_screen
+    from cg4render.render import RenderOptions, image_size
 
     if not any(closed):
         return Watertight("no closed mesh")
     dtype = np.dtype(precision)
     width, height = image_size(scene, RenderOptions(max_pixels=max_pixels))
     scene = recentred(scene, meshes)                  # as render_scene does
-    g = build_geometry(scene, meshes, need_vertex_normals=False, dtype=dtype)
-    camera, _, clip_from_world = camera_matrices(scene, g.positions, width, height)
-    face_id = np.flatnonzero(np.asarray(closed)[g.face_object])
-    clip_v = apply_affine(clip_from_world, g.positions)                 # (v, 4)
-    if section_in_view(clip_v.astype(np.float64), g.faces[face_id], camera.near, camera.far):
+    seen = scene_to_screen(scene, meshes, width, height, dtype, cull=False)
+    g, camera = seen.geometry, seen.camera
+    closed_face = np.asarray(closed)[g.face_object]
+    clip_v = apply_affine(seen.clip_from_world, g.positions)            # (v, 4)
+    if section_in_view(clip_v.astype(np.float64), g.faces[closed_face], camera.near,
+                       camera.far):
         return Watertight("clipped")
-    tris = ClipTriangles(clip_v[g.faces[face_id]], face_id,
-                         np.broadcast_to(np.eye(3, dtype=dtype), (len(face_id), 3, 3)).copy())
-    tris = clip_triangles(tris, camera.near, camera.far, width, height)
-    screen = to_screen(tris, width, height)
-    facing = front_facing(g.positions[g.faces[screen.face]], np.asarray(camera.eye, dtype))
+    screen = seen.screen.take(np.flatnonzero(closed_face[seen.screen.face]))
+    facing = front_facing(g.positions[g.faces[screen.face]], seen.eye)
     edges = edge_table(screen)
     ys = screen.xy[..., 1]
     y_lo, y_hi = ys.min(axis=1), ys.max(axis=1)
@@ -264,27 +261,19 @@ def depth_resolution(scene, meshes, precision: str, nearer: int, farther: int) -
 
     Returns {"pixels": both covered, "q": unresolved by q, "z_ndc": unresolved by z_ndc}.
     """
+    from cg4render.geometry.mesh import recentred
     from cg4render.pipeline.camera import perspective
-    from cg4render.pipeline.clip import ClipTriangles, clip_triangles
-    from cg4render.pipeline.cull import front_facing
-    from cg4render.geometry.mesh import apply_affine, recentred
-    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band, to_screen
-    from cg4render.render import RenderOptions, build_geometry, camera_matrices, image_size
+    from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band
+    from cg4render.pipeline.screen import scene_to_screen
+    from cg4render.render import RenderOptions, image_size
 
     dtype = np.dtype(precision)
     width, height = image_size(scene, RenderOptions())
     scene = recentred(scene, meshes)
-    g = build_geometry(scene, meshes, need_vertex_normals=False, dtype=dtype)
-    camera, _, clip_from_world = camera_matrices(scene, g.positions, width, height)
+    seen = scene_to_screen(scene, meshes, width, height, dtype, cull=True)
+    g, camera, screen = seen.geometry, seen.camera, seen.screen
     proj = perspective(camera.fov, width / height, camera.near, camera.far)
     c0, c1 = dtype.type(-proj[2, 2]), dtype.type(proj[2, 3])
-    eye = np.asarray(camera.eye, dtype)
-    face_id = np.flatnonzero(front_facing(g.positions[g.faces], eye))
-    clip_v = apply_affine(clip_from_world, g.positions)
-    tris = ClipTriangles(clip_v[g.faces[face_id]], face_id,
-                         np.broadcast_to(np.eye(3, dtype=dtype), (len(face_id), 3, 3)).copy())
-    screen = to_screen(clip_triangles(tris, camera.near, camera.far, width, height),
-                       width, height)
     edges = edge_table(screen)
     obj_of = g.face_object[screen.face]
     out = {"pixels": 0, "q": 0, "z_ndc": 0}
@@ -530,8 +519,10 @@ def expand_scenes(paths) -> list:
     return out
 
 
-def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False) -> int:
-    """Check every scene; print the tables; return the exit status (0 = all sound)."""
+def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False,
+              echo=print) -> int:
+    """Check every scene; print the tables with `echo`; return the exit status (0 = all
+    sound). quiet : print only the per-scene table, not a line per render."""
     from cg4render import hsr as hsr_registry
 
     available = hsr_registry.available()
@@ -540,50 +531,21 @@ def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False) -> in
     if missing:
         raise UserError(f"HSR algorithm {', '.join(missing)} is not available "
                         f"(available: {', '.join(available)})")
-    echo = None if quiet else click.echo
-    if echo:
-        echo(run_header(precisions))
-    reports = [check_scene(p, hsrs, shadings, precisions, max_pixels, echo)
+    progress = None if quiet else echo
+    if progress:
+        progress(run_header(precisions))
+    reports = [check_scene(p, hsrs, shadings, precisions, max_pixels, progress)
                for p in expand_scenes(scenes)]
-    click.echo("")
-    click.echo(scene_header(precisions))
+    echo("")
+    echo(scene_header(precisions))
     for rep in reports:
-        click.echo(format_scene_row(rep, precisions))
+        echo(format_scene_row(rep, precisions))
     failed = [r.name for r in reports if r.failed]
     total_nan = sum(r.nonfinite for r in reports)
     errors = sum(bool(run.error) for r in reports for run in r.runs)
-    click.echo("")
-    click.echo(f"{len(reports)} scenes, {sum(len(r.runs) for r in reports)} renders "
+    echo("")
+    echo(f"{len(reports)} scenes, {sum(len(r.runs) for r in reports)} renders "
                f"({', '.join(hsrs)} x {', '.join(shadings)} x {', '.join(precisions)}): "
                f"{total_nan} NaN/Inf values; {errors} internal errors; "
                + (f"FAILED: {', '.join(failed)}" if failed else "no cracks, no double hits"))
     return 1 if failed else 0
-
-
-@click.command("check", context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("scenes", nargs=-1, required=True, type=click.Path())
-@click.option("--hsr", "hsrs", multiple=True,
-              help="HSR algorithm(s) to run (repeatable; default: every one available).")
-@click.option("--shade", "shadings", multiple=True, type=click.Choice(SHADINGS),
-              help="Shading model(s) (repeatable; default: flat, gouraud and phong).")
-@click.option("--precision", "precisions", multiple=True, type=click.Choice(PRECISIONS),
-              help="Precision(s) (repeatable; default: float64 and float32).")
-@click.option("--max-pixels", type=click.IntRange(min=1), default=16384 * 16384,
-              show_default=True, help="Refuse images larger than this many pixels.")
-@click.option("-q", "--quiet", is_flag=True, help="Print only the per-scene table.")
-@click.option("--debug", is_flag=True, help="Show tracebacks.")
-def check_cmd(scenes, hsrs, shadings, precisions, max_pixels, quiet, debug):
-    """Render SCENE... (files or folders of *.yaml) with every HSR, shading and precision.
-
-    \b
-    Prints, per render: NaN/Inf values (float64, float32), agreement of the visible face
-    with the first HSR algorithm, float32 error against float64 (max channel error
-    relative to max(1, |value|), share of pixels seeing another face) and seconds;
-    per scene: cracks/double hits of the closed meshes (culling off), signed volume and
-    peak RSS. Exit code 1 if any NaN/Inf, crack or double hit is found.
-    """
-    from cg4render.cli import run_guarded
-
-    status = run_guarded(debug, run_check, scenes, list(hsrs), list(shadings or SHADINGS),
-                         list(precisions or PRECISIONS), max_pixels, quiet)
-    sys.exit(status)
