@@ -4,9 +4,10 @@
     python benchmarks/bench_batch.py --quick    # 30 scenes
 
 The scenes are generated: primitives and the Utah teapot, each with its own rotation,
-material and lights. Per-scene overhead is the one command's wall time less the scenes'
-own render_to_file seconds (load, render, write, as `--stats` reports them), per scene:
-what the batch adds, start-up included.
+material and lights. "Beyond the scenes" is a command's wall time less the scenes' own
+render_to_file seconds (load, render, write, as `--stats` reports them), per scene:
+start-up included. The per-scene overhead is that of the one command less that of a
+batch of one scene (the start-up), spread over the other n - 1 scenes.
 """
 
 from __future__ import annotations
@@ -85,12 +86,15 @@ def main(argv=None):
         out = os.path.join(tmp, "out")
         one, stats_out = wall([CLI, *scenes, "-o", out + "/", "--stats"])
         own = scene_seconds(stats_out)
+        alone, alone_out = wall([CLI, scenes[0], "-o", out + "/", "--stats"])
+        start_up = alone - scene_seconds(alone_out)
         t0 = time.perf_counter()
         for s in scenes[:separate_n]:
             subprocess.run([CLI, s, "-o", os.path.join(tmp, "single.png"), "-q"], check=True)
         separate = (time.perf_counter() - t0) * n / separate_n
         two, _ = wall([CLI, *scenes, "-o", out + "/", "-q", "-j", "2"])
         on_dask = dask_batch(scenes, out)
+    per_scene = (one - own - start_up) / (n - 1)
     rows = [["one command", f"{one:.2f}", f"{one / n * 1e3:.1f}", f"{(one - own) / n * 1e3:.1f}"],
             [f"{n} separate commands ({separate_n} run, scaled)", f"{separate:.2f}",
              f"{separate / n * 1e3:.1f}", f"{(separate - own) / n * 1e3:.1f}"],
@@ -100,7 +104,11 @@ def main(argv=None):
              f"{on_dask / n * 1e3:.1f}" if on_dask else "", ""]]
     print(f"{n} scenes of 320x240 (primitives and the teapot, 3 lights, Phong) to PNG; the "
           f"scenes' own load + render + write: {own / n * 1e3:.1f} ms each (one command)")
-    print(format_table(["case", "wall s", "ms per scene", "overhead ms per scene"], rows))
+    print(format_table(["case", "wall s", "ms per scene", "beyond the scenes, ms per scene"],
+                       rows))
+    print(f"start-up of one command (a batch of one scene, beyond the scene): "
+          f"{start_up * 1e3:.0f} ms; per-scene overhead of the batch beyond start-up and "
+          f"the scenes themselves: {per_scene * 1e3:.1f} ms")
 
 
 if __name__ == "__main__":
