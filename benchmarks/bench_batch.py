@@ -6,8 +6,8 @@
 The scenes are generated: primitives and the Utah teapot, each with its own rotation,
 material and lights. "Beyond the scenes" is a command's wall time less the scenes' own
 render_to_file seconds (load, render, write, as `--stats` reports them), per scene:
-start-up included. The per-scene overhead is that of the one command less that of a
-batch of one scene (the start-up), spread over the other n - 1 scenes.
+start-up included. The per-scene overhead of the batch itself (planning, the back end,
+the results) is measured in this process: `run_batch` less its scenes' own seconds.
 """
 
 from __future__ import annotations
@@ -61,6 +61,19 @@ def scene_seconds(stats_output: str) -> float:
     return sum(float(s) for s in re.findall(r"\(\d+x\d+, ([0-9.]+) s\)", stats_output))
 
 
+def in_process_overhead(scenes, out_dir) -> float:
+    """Seconds per scene that run_batch spends beyond its scenes' render_to_file calls."""
+    from cg4render.render import RenderOptions
+    from cg4render.tools.batch import plan, run_batch
+
+    jobs = plan(scenes, out_dir + "/", RenderOptions())
+    run_batch(jobs[:2])                       # imports, trimesh among them
+    t0 = time.perf_counter()
+    results = run_batch(jobs)
+    total = time.perf_counter() - t0
+    return (total - sum(r["seconds"] for r in results)) / len(jobs)
+
+
 def dask_batch(scenes, out_dir) -> float | None:
     """Wall seconds of the batch on a 2-worker Dask LocalCluster (started beforehand)."""
     try:
@@ -88,13 +101,13 @@ def main(argv=None):
         own = scene_seconds(stats_out)
         alone, alone_out = wall([CLI, scenes[0], "-o", out + "/", "--stats"])
         start_up = alone - scene_seconds(alone_out)
+        per_scene = in_process_overhead(scenes, out)
         t0 = time.perf_counter()
         for s in scenes[:separate_n]:
             subprocess.run([CLI, s, "-o", os.path.join(tmp, "single.png"), "-q"], check=True)
         separate = (time.perf_counter() - t0) * n / separate_n
         two, _ = wall([CLI, *scenes, "-o", out + "/", "-q", "-j", "2"])
         on_dask = dask_batch(scenes, out)
-    per_scene = (one - own - start_up) / (n - 1)
     rows = [["one command", f"{one:.2f}", f"{one / n * 1e3:.1f}", f"{(one - own) / n * 1e3:.1f}"],
             [f"{n} separate commands ({separate_n} run, scaled)", f"{separate:.2f}",
              f"{separate / n * 1e3:.1f}", f"{(separate - own) / n * 1e3:.1f}"],
@@ -107,8 +120,8 @@ def main(argv=None):
     print(format_table(["case", "wall s", "ms per scene", "beyond the scenes, ms per scene"],
                        rows))
     print(f"start-up of one command (a batch of one scene, beyond the scene): "
-          f"{start_up * 1e3:.0f} ms; per-scene overhead of the batch beyond start-up and "
-          f"the scenes themselves: {per_scene * 1e3:.1f} ms")
+          f"{start_up * 1e3:.0f} ms; the batch's own overhead per scene (in process, beyond "
+          f"render_to_file): {per_scene * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":
