@@ -89,14 +89,14 @@ def illuminate_rows(position: np.ndarray, normal: np.ndarray, material: Material
         view = unit_rows(eye.astype(dtype)[:, None] - position)            # V, (3, m)
         term = np.empty(m, dtype)
         for light in direct:
-            to_light, gain = direction_and_gain_rows(light, position)      # L (3, m), (m,) or None
+            to_light, gain = light_direction_and_gain(light, position)      # L (3, m), (m,) or None
             n_dot_l = dot3(normal, to_light)
             # diffuse (Lambert): kd C max(N.L, 0)
             kd_lit = np.maximum(n_dot_l, 0.0)
             kd_lit *= material.kd
             highlight = None
             if len(specular_rows):
-                highlight = specular_rows_term(normal, to_light, n_dot_l, view, material.ks,
+                highlight = specular(normal, to_light, n_dot_l, view, material.ks,
                                                material.shininess, specular_rows)
             for c in range(3):
                 np.multiply(kd_lit, color[c], out=term)
@@ -110,7 +110,7 @@ def illuminate_rows(position: np.ndarray, normal: np.ndarray, material: Material
     return out
 
 
-def specular_rows_term(normal, to_light, n_dot_l, view, ks, shininess, rows) -> np.ndarray:
+def specular(normal, to_light, n_dot_l, view, ks, shininess, rows) -> np.ndarray:
     """(m,) ks max(R.V, 0)^n with R = 2 (N.L) N - L, only where N.L > 0, only at `rows`.
 
     normal, to_light, view : (3, m); n_dot_l : (m,); ks, shininess : (m,) or scalars.
@@ -141,15 +141,6 @@ def specular_rows_term(normal, to_light, n_dot_l, view, ks, shininess, rows) -> 
     return out
 
 
-def specular(s: Surface, to_light, n_dot_l, view, rows) -> np.ndarray:
-    """(m,) ks max(R.V, 0)^n with R = 2 (N.L) N - L, only where N.L > 0, only at `rows`.
-
-    to_light, view : (m, 3); n_dot_l : (m,).
-    """
-    return specular_rows_term(s.normal.T, to_light.T, n_dot_l, view.T, s.ks, s.shininess,
-                              rows)
-
-
 def dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(m,) a . b of coordinate rows a, b (3, m) (or (3, 1)), summed in a fixed order.
 
@@ -160,6 +151,16 @@ def dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if a.dtype == np.float64:
         return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
     return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
+
+
+def dot_vector(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(m,) a . v for coordinate rows a (3, m) and one vector v (3,), term by term.
+
+    Not a BLAS product (v @ a): BLAS kernels round differently in their vector body and
+    their tail, so a point's bits would depend on where it falls in the batch (the band
+    size), and streamed and whole-image renders would differ in the last bit.
+    """
+    return (a[0] * v[0] + a[1] * v[1]) + a[2] * v[2]
 
 
 def unit_rows(v: np.ndarray) -> np.ndarray:
@@ -178,7 +179,7 @@ def normalise_rows(v: np.ndarray, length: np.ndarray) -> np.ndarray:
     return v
 
 
-def direction_and_gain_rows(light: Light, position: np.ndarray):
+def light_direction_and_gain(light: Light, position: np.ndarray):
     """Unit vectors L (3, m) (or (3, 1)) from each point towards the light, and its gain.
 
     position : (3, m). gain : (m,) f_att, times the Warn spot factor and flaps for spot
@@ -194,7 +195,7 @@ def direction_and_gain_rows(light: Light, position: np.ndarray):
     if not representable:
         # a light farther than the precision reaches (1e300 in float32): work this light
         # out in float64; its direction and gain are small numbers again
-        to_light, gain = direction_and_gain_rows(light, position.astype(np.float64))
+        to_light, gain = light_direction_and_gain(light, position.astype(np.float64))
         return to_light.astype(dtype), gain.astype(dtype)
     offset = np.asarray(light.position, dtype)[:, None] - position          # (3, m)
     # |offset| scaled by its largest component, so d^2 cannot overflow (d ~ 1e200)
@@ -216,32 +217,10 @@ def direction_and_gain_rows(light: Light, position: np.ndarray):
     gain = np.maximum(denominator, 1.0 / MAX_ATTENUATION_GAIN, out=denominator)
     gain = np.divide(1.0, gain, out=gain)
     if light.type == "spot":
-        gain *= warn_spot_factor_rows(light, to_light)
+        gain *= warn_spot_factor(light, to_light)
     if light.flaps:
-        gain *= inside_flaps_rows(light, position)
+        gain *= inside_flaps(light, position)
     return to_light, gain
-
-
-def light_direction_and_gain(light: Light, position: np.ndarray):
-    """Unit vector L from each point towards the light, and the light's scalar gain there.
-
-    position : (m, 3). Returns ((m, 3), (m,)): gain = f_att, times the Warn spot factor
-    and flaps for spot lights; 1 for directional lights.
-    """
-    m = len(position)
-    to_light, gain = direction_and_gain_rows(light, np.ascontiguousarray(position.T))
-    gain = np.ones(m, position.dtype) if gain is None else gain
-    return np.broadcast_to(to_light.T, (m, 3)), gain
-
-
-def dot_rows(a: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(m,) a . v for rows a (m, 3) and one vector v (3,), written out term by term.
-
-    Not a BLAS product (a @ v): BLAS kernels round differently in their vector body and
-    their tail, so a row's bits would depend on where it falls in the batch (the band
-    size), and streamed and whole-image renders would differ in the last bit.
-    """
-    return (a[:, 0] * v[0] + a[:, 1] * v[1]) + a[:, 2] * v[2]
 
 
 def unit_direction(direction) -> np.ndarray:
@@ -250,17 +229,12 @@ def unit_direction(direction) -> np.ndarray:
     return unit(d / max(float(np.max(np.abs(d))), np.finfo(np.float64).tiny))
 
 
-def warn_spot_factor_rows(light: Light, to_light: np.ndarray) -> np.ndarray:
+def warn_spot_factor(light: Light, to_light: np.ndarray) -> np.ndarray:
     """(m,) Warn model: max(-L.S, 0)^m inside the cutoff cone about S, 0 outside; L (3, m)."""
     s = unit_direction(light.direction).astype(to_light.dtype)
-    cos_angle = -((to_light[0] * s[0] + to_light[1] * s[1]) + to_light[2] * s[2])
+    cos_angle = -dot_vector(to_light, s)
     inside = cos_angle >= np.cos(np.radians(light.cutoff))
     return np.where(inside, np.power(np.maximum(cos_angle, 0.0), light.exponent), 0.0)
-
-
-def warn_spot_factor(light: Light, to_light: np.ndarray) -> np.ndarray:
-    """Warn model: max(-L.S, 0)^m inside the cutoff cone about S, 0 outside; L (m, 3)."""
-    return warn_spot_factor_rows(light, to_light.T)
 
 
 def light_frame(light: Light) -> np.ndarray:
@@ -276,7 +250,7 @@ def light_frame(light: Light) -> np.ndarray:
     return np.stack([x, np.cross(z, x), z])
 
 
-def inside_flaps_rows(light: Light, position: np.ndarray) -> np.ndarray:
+def inside_flaps(light: Light, position: np.ndarray) -> np.ndarray:
     """(m,) 1 where the point lies within every flap range [lo, hi] in the light's frame.
 
     position : (3, m).
@@ -285,15 +259,9 @@ def inside_flaps_rows(light: Light, position: np.ndarray) -> np.ndarray:
     frame = light_frame(light).astype(position.dtype)
     ok = np.ones(position.shape[1], dtype=bool)
     for axis, (lo, hi) in light.flaps.items():
-        e = frame["xyz".index(axis)]
-        coord = (offset[0] * e[0] + offset[1] * e[1]) + offset[2] * e[2]   # in the light's frame
+        coord = dot_vector(offset, frame["xyz".index(axis)])   # the point in the light's frame
         ok &= (coord >= lo) & (coord <= hi)
     return ok.astype(position.dtype)
-
-
-def inside_flaps(light: Light, position: np.ndarray) -> np.ndarray:
-    """(m,) 1 where the point (m, 3) lies within every flap range in the light's frame."""
-    return inside_flaps_rows(light, np.ascontiguousarray(position.T))
 
 
 def default_lights(camera_from_world: np.ndarray) -> tuple:
