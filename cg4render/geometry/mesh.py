@@ -392,7 +392,8 @@ def face_normals(corners: np.ndarray) -> np.ndarray:
 
 
 def cross_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(f, 3) u x v of (f, 3) rows, component by component (np.cross's arithmetic)."""
+    """(f, 3) u x v of (f, 3) rows, component by component: the arithmetic of np.cross
+    without its axis juggling (the same bits)."""
     out = np.empty(u.shape, u.dtype)
     np.subtract(u[:, 1] * v[:, 2], u[:, 2] * v[:, 1], out=out[:, 0])
     np.subtract(u[:, 2] * v[:, 0], u[:, 0] * v[:, 2], out=out[:, 1])

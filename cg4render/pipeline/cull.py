@@ -17,16 +17,6 @@ def front_facing(corners: np.ndarray, eye: np.ndarray) -> np.ndarray:
     return np.einsum("fi,fi->f", v, n) < 0
 
 
-def cross3(u: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """(f, 3) u x v, component by component: the arithmetic of np.cross, without its
-    axis juggling (the same bits)."""
-    out = np.empty(np.broadcast_shapes(u.shape, v.shape), u.dtype) if out is None else out
-    np.subtract(u[:, 1] * v[:, 2], u[:, 2] * v[:, 1], out=out[:, 0])
-    np.subtract(u[:, 2] * v[:, 0], u[:, 0] * v[:, 2], out=out[:, 1])
-    np.subtract(u[:, 0] * v[:, 1], u[:, 1] * v[:, 0], out=out[:, 2])
-    return out
-
-
 def front_facing_cross(a: np.ndarray, n: np.ndarray, eye: np.ndarray) -> np.ndarray:
     """front_facing of faces with first corners a (f, 3) and N = (b - a) x (c - a) (f, 3)."""
     v = a - eye.astype(a.dtype)

@@ -11,12 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render import stages
-from cg4render.geometry.mesh import apply_affine
+from cg4render.geometry.mesh import apply_affine, cross_rows
 from cg4render.geometry.world import Geometry, geometry_without_normals
 from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
 from cg4render.pipeline.chunks import map_chunks
 from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
-from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
+from cg4render.pipeline.cull import front_facing, front_facing_cross
 from cg4render.pipeline.raster import (
     ScreenTriangles,
     project_vertices,
@@ -102,7 +102,7 @@ def front_faces(g: Geometry, eye, pool=None, workers: int = 1) -> np.ndarray:
 
     def chunk(a, b):
         c0, c1, c2 = (np.take(g.positions, g.faces[a:b, k], axis=0) for k in range(3))
-        front[a:b] = front_facing_cross(c0, cross3(c1 - c0, c2 - c0), eye)
+        front[a:b] = front_facing_cross(c0, cross_rows(c1 - c0, c2 - c0), eye)
 
     map_chunks(pool, workers, chunk, len(g.faces))
     return front
