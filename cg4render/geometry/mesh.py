@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.errors import UserError
+from cg4render.geometry.vector import unit
 from cg4render.scene import SceneObject, Transform
 
 MESH_FORMATS = (".obj", ".ply")
@@ -360,13 +361,6 @@ def recentred(scene, meshes):
 
 # ---------------------------------------------------------------------------------------
 # Normals
-
-def unit(v: np.ndarray, eps: float = 0.0) -> np.ndarray:
-    """Normalise vectors along the last axis; zero-length vectors stay zero (no NaN)."""
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))
-    safe = np.where(length > eps, length, 1.0)
-    return np.where((length > eps)[..., None], v / safe[..., None], 0.0)
-
 
 # a face whose |e1 x e2| is within this many ulps of |e1| |e2| (sin of its angle ~ 0)
 # is degenerate: rounding, not geometry, set its normal's direction

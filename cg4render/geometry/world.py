@@ -9,10 +9,10 @@ import numpy as np
 from cg4render.geometry.mesh import (
     apply_affine,
     face_normals,
-    unit,
     vertex_normals,
     world_from_object,
 )
+from cg4render.geometry.vector import unit
 from cg4render.scene import Scene
 
 

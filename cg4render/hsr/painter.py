@@ -25,10 +25,10 @@ import numpy as np
 from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.planes import DepthPlanes, depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
-from cg4render.hsr.zbuffer import bin_to_bands
 from cg4render.pipeline.raster import (
     Band,
     ScreenTriangles,
+    bands_of_rows,
     edge_table,
     expand_runs,
     rasterize_band,
@@ -728,7 +728,7 @@ def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
     by_tri = by_tri[np.argsort(orig[by_tri], kind="stable")]          # ranks of pieces
     piece_start = np.r_[0, np.cumsum(np.where(pieces > 1, pieces, 0))]
     bins = {y0: tris[tri_rank[tris] != UNSEEN]
-            for y0, tris in bin_to_bands(screen, bands).items()}
+            for y0, tris in bands_of_rows(edges, bands).items()}
     return Prepared(screen, edges, bins, tri_rank, piece_start, s.xy[order[by_tri]], by_tri,
                     np.r_[orig, -1])
 

@@ -33,27 +33,6 @@ class Prepared:
         screen.setup(pool, workers)  # once here, not raced for by the first bands
 
 
-def bin_to_bands(screen: ScreenTriangles, bands) -> dict:
-    """Triangle indices per band: {band.y0: (k,) int64}, each band's list ascending."""
-    if not len(screen):
-        return {b.y0: np.zeros(0, np.int64) for b in bands}
-    ys = screen.xy[..., 1]
-    rows = bands[0].y1 - bands[0].y0
-    height = bands[-1].y1
-    top = np.clip(np.floor(ys.min(axis=1) - 0.5), 0, height - 1) // rows
-    bottom = np.clip(np.ceil(ys.max(axis=1)), 0, height - 1) // rows
-    visible = (ys.max(axis=1) >= 0) & (ys.min(axis=1) <= height)
-    top, bottom = top[visible].astype(np.int64), bottom[visible].astype(np.int64)
-    index = np.flatnonzero(visible)
-    n_bins = bottom - top + 1
-    tri = np.repeat(index, n_bins)
-    band_of = np.repeat(top - np.cumsum(n_bins) + n_bins, n_bins) + np.arange(int(n_bins.sum()))
-    order = np.argsort(band_of, kind="stable")
-    tri, band_of = tri[order], band_of[order]
-    cuts = np.searchsorted(band_of, np.arange(len(bands) + 1))
-    return {b.y0: tri[cuts[i]:cuts[i + 1]] for i, b in enumerate(bands)}
-
-
 def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
     """The edge table, the bins and the triangle setup (in row chunks over the pool)."""
     return Prepared(screen, bands, context.pool, context.threads)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.geometry.mesh import unit
+from cg4render.geometry.vector import unit
 from cg4render.scene import Light
 
 # a light exactly on the surface (d = 0, a0 = 0) would give f_att = inf: cap it

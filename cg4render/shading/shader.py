@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cg4render.geometry.mesh import unit
+from cg4render.geometry.vector import unit
 from cg4render.geometry.world import Geometry
 from cg4render.shading.light import Surface, illuminate
 
