@@ -11,7 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render import stages
-from cg4render.geometry.mesh import apply_affine, cross_rows
+from cg4render.geometry.mesh import apply_affine
+from cg4render.geometry.vector import cross_rows
 from cg4render.geometry.world import Geometry, geometry_without_normals
 from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
 from cg4render.pipeline.chunks import map_chunks

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.geometry.mesh import unit
+from cg4render.geometry.vector import dot_rows3, unit
 from cg4render.scene import Light
 
 # a light exactly on the surface (d = 0, a0 = 0) would give f_att = inf: cap it
@@ -144,13 +144,11 @@ def specular(normal, to_light, n_dot_l, view, ks, shininess, rows) -> np.ndarray
 def dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(m,) a . b of coordinate rows a, b (3, m) (or (3, 1)), summed in a fixed order.
 
-    The order is the one np.einsum's length-3 kernels use ((x0 y0 + x2 y2) + x1 y1 in
-    float64, left to right in float32), so the images keep the bits they had when the
-    dot products were einsums; any fixed order keeps them independent of the batch.
+    The order is np.einsum's for length-3 rows (geometry.vector.dot_rows3), so the
+    images keep the bits they had when the dot products were einsums; any fixed order
+    keeps a point's bits independent of the batch it is in.
     """
-    if a.dtype == np.float64:
-        return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
-    return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
+    return dot_rows3(a.T, b.T)
 
 
 def dot_vector(a: np.ndarray, v: np.ndarray) -> np.ndarray:
