@@ -151,14 +151,18 @@ def test_failed_write_leaves_nothing(tmp_path):
 
 
 def test_interrupted_render_leaves_nothing(tmp_path):
-    """Ctrl-C in the middle of a render: exit 130, one line, the earlier image intact."""
+    """Ctrl-C while the image is being written: exit 130, one line, the earlier image intact."""
     target = tmp_path / "image.png"
     target.write_bytes(GOOD_BYTES)
     scene = os.path.join(REPO, "scenes", "stress", "huge_image.yaml")
+    # a shell's background job inherits SIGINT ignored; the child gets the default back
     proc = subprocess.Popen([sys.executable, "-m", "cg4render", scene, "-o", str(target),
                              "--width", "4096", "--height", "4096"], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 60   # interrupt once the temporary file exists
+    while len(os.listdir(tmp_path)) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, (proc.returncode, err)

@@ -9,6 +9,9 @@ file holds the same bytes as one written whole.
 
 from __future__ import annotations
 
+import os
+import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -94,6 +97,20 @@ class ImageAssembler:
         """Called in band order on the main thread (nothing left to do)."""
 
 
+@contextmanager
+def silenced_stderr():
+    """Send file descriptor 2 to /dev/null for the block (C libraries print there)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 class ScanlineWriter:
     """Streams bands, in order, into a PNG or EXR file through OpenImageIO scanlines.
 
@@ -162,7 +179,13 @@ class ScanlineWriter:
         from cg4render.errors import UserError
 
         out, self._out = self._out, None
-        closed = out.close() if out is not None else True
+        if out is None:
+            closed = True
+        elif kind is None:
+            closed = out.close()
+        else:  # the file is discarded: libpng's complaint about missing rows is noise
+            with silenced_stderr():
+                closed = out.close()
         error = None
         if kind is None and self.next_row != self.height:
             error = RuntimeError(f"only {self.next_row} of {self.height} rows were written")
