@@ -200,3 +200,75 @@ def test_screen_space_interpolation_differs_only_under_perspective(tmp_path):
     np.testing.assert_allclose(flat_p, flat_s, atol=1e-6)
     tilt_p, tilt_s = both((35, 0, 0))
     assert np.abs(tilt_p - tilt_s).max() > 1e-3
+
+
+def spot_frame(direction, up=(0.0, 1.0, 0.0)):
+    from cg4render.scene import Light
+    from cg4render.shading.light import light_frame
+
+    return light_frame(Light(type="spot", direction=tuple(direction), up=tuple(up)))
+
+
+@pytest.mark.parametrize("up, axis", [((0, 1, 0), 1), ((1, 0, 0), 0)])
+def test_a_flap_edge_falls_where_the_up_vector_puts_the_light_frame_y_axis(tmp_path, up, axis):
+    """Spot at (0.3, -0.2, 2) pointing -z; y = up made perpendicular to z, so with up = +y
+    the flap y <= 0.55 lights world y <= 0.35 and with up = +x it lights world x <= 0.85.
+    Every pixel is lit exactly where its plane point P satisfies that (no ambient)."""
+    position = np.array([0.3, -0.2, 2.0])
+    spot = {"type": "spot", "position": position.tolist(), "direction": [0, 0, -1], "cutoff": 80,
+            "exponent": 0, "color": [1, 1, 1], "up": list(up), "flaps": "{y: [-9, 0.55]}"}
+    img = render_plane(tmp_path, lights_to_yaml([spot]))
+    points = np.array([[plane_point(x, y) for x in range(W)] for y in range(H)])  # (H, W, 3)
+    expected = points[..., axis] - position[axis] <= 0.55
+    on_plane = np.abs(points[..., :2]).max(axis=-1) < 2
+    lit = img[..., :3].max(axis=-1) > 0
+    assert expected[on_plane].any() and (~expected[on_plane]).any()
+    np.testing.assert_array_equal(lit[on_plane], expected[on_plane])
+
+
+def test_the_light_frame_is_orthonormal_right_handed_and_follows_up():
+    direction = np.array([0.4, -1.0, 0.7])
+    z = direction / np.linalg.norm(direction)
+    up = np.array([0.2, 1.0, -0.1])
+    frame = spot_frame(direction, up)
+    np.testing.assert_allclose(frame @ frame.T, np.eye(3), atol=1e-15)
+    np.testing.assert_allclose(np.cross(frame[0], frame[1]), frame[2], atol=1e-15)
+    np.testing.assert_allclose(frame[2], z, atol=1e-15)
+    # y is up with its component along z removed (Gram-Schmidt), then normalised
+    y = up - (up @ z) * z
+    np.testing.assert_allclose(frame[1], y / np.linalg.norm(y), atol=1e-15)
+
+
+def test_the_light_frame_turns_continuously_across_the_old_switch_over_at_y_0_9():
+    """Directions (0, -1, -t) cross |z_y| = 0.9 at t = 0.4843; a step of 1e-6 in t turns
+    the frame by about 1e-6, not by 90 degrees."""
+    t0 = math.sqrt(1 / 0.81 - 1)
+    below, above = spot_frame((0, -1, -(t0 - 1e-6))), spot_frame((0, -1, -(t0 + 1e-6)))
+    assert np.abs(below - above).max() < 1e-5
+    # x = up x z stays -x world for up = +y and z in the y-z plane below the horizon: no turn
+    for t in np.linspace(0.1, 3.0, 30):
+        np.testing.assert_allclose(spot_frame((0, -1, -t))[0], [-1, 0, 0], atol=1e-15)
+
+
+def test_a_flapped_floor_bar_keeps_its_orientation_either_side_of_the_old_switch_over(tmp_path):
+    """A spot over a floor with flaps x: [-0.3, 0.3] lights a bar along the spot's y axis:
+    at [0, -1, -0.45] (|y| = 0.912) and [0, -1, -0.5] (|y| = 0.894) the same vertical bar."""
+    shapes = []
+    for tilt in (0.45, 0.5):
+        path = write_scene(tmp_path, f"""
+            image: {{width: 64, height: 64}}
+            camera: {{eye: [0, 6, 0.01], look_at: [0, 0, 0], up: [0, 0, -1], fov: 60}}
+            lights:
+              - {{type: spot, position: [0, 2, 1], direction: [0, -1, -{tilt}], cutoff: 60,
+                 color: [1, 1, 1], flaps: {{x: [-0.3, 0.3]}}}}
+            objects:
+              - primitive: plane
+                size: 8
+            """)
+        out = str(tmp_path / f"floor{tilt}.exr")
+        render_to_file(path, out, RenderOptions(shade="phong"))
+        lit = read_image(out)[..., :3].max(axis=-1) > 0.2
+        rows, cols = np.nonzero(lit)
+        shapes.append((np.ptp(rows) + 1, np.ptp(cols) + 1))
+    for height, width in shapes:
+        assert height > 3 * width   # taller than wide: the bar runs along the image's y

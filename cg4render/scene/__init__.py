@@ -125,7 +125,8 @@ class Light:
     """One light. `direction` is the way the light travels (directional) or points (spot).
 
     flaps : dict axis -> (lo, hi), Warn's flaps in the light's frame (z along the spot
-    direction); no light outside them.
+    direction, y along `up` made perpendicular to it, x = y cross z); no light outside them.
+    up : a spot's up vector, which fixes its frame (as a camera's up does).
     """
 
     type: str
@@ -136,6 +137,7 @@ class Light:
     cutoff: float = 180.0
     exponent: float = 0.0
     flaps: dict = field(default_factory=dict)
+    up: tuple = (0.0, 1.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -196,7 +198,7 @@ LIGHT_KEYS = {
     "directional": {"type", "color", "direction"},
     "point": {"type", "color", "position", "attenuation", "flaps"},
     "spot": {"type", "color", "position", "direction", "attenuation", "cutoff", "exponent",
-             "flaps"},
+             "flaps", "up"},
 }
 TOP_KEYS = {"image", "camera", "lights", "materials", "objects"}
 IMAGE_KEYS = {"width", "height", "background"}
@@ -442,12 +444,17 @@ def _read_camera(r: _Reader, doc) -> Camera | None:
         r.fail("camera.look_at is too far from camera.eye (the distance overflows)", line)
     if not np.any(view):
         r.fail("camera.look_at must differ from camera.eye", line)
-    # both scaled to a largest component of 1 first, so the products cannot overflow
-    view, up = view / np.max(np.abs(view)), np.divide(cam.up, np.max(np.abs(cam.up)))
-    if np.linalg.norm(np.cross(view, up)) <= 1e-12 * np.linalg.norm(view) * \
-            np.linalg.norm(up):
+    if _parallel(view, cam.up):
         r.fail("camera.up must not be parallel to the view direction", line)
     return cam
+
+
+def _parallel(a, b) -> bool:
+    """Whether two nonzero vectors are parallel: |a x b| <= 1e-12 |a| |b|."""
+    # both scaled to a largest component of 1 first, so the products cannot overflow
+    a = np.divide(a, np.max(np.abs(a)))
+    b = np.divide(b, np.max(np.abs(b)))
+    return bool(np.linalg.norm(np.cross(a, b)) <= 1e-12 * np.linalg.norm(a) * np.linalg.norm(b))
 
 
 def _read_lights(r: _Reader, doc) -> list:
@@ -484,8 +491,20 @@ def _read_lights(r: _Reader, doc) -> list:
             cutoff=r.number(m, "cutoff", 30.0 if kind == "spot" else 180.0, what,
                             lo=0, hi=180),
             exponent=r.number(m, "exponent", 0.0, what, lo=0, hi=MAX_EXPONENT),
-            flaps=_read_flaps(r, m, what)))
+            flaps=_read_flaps(r, m, what),
+            up=r.vector(m, "up", d.up, what, nonzero=True)))
+        if kind == "spot" and ("up" in m or lights[-1].flaps):
+            _check_spot_up(r, m, lights[-1], what, item_line)
     return lights
+
+
+def _check_spot_up(r: _Reader, m, light, what: str, item_line) -> None:
+    """A spot's frame needs an `up` that is not parallel to its direction (its flaps use it)."""
+    if _parallel(light.direction, light.up):
+        given = "its up" if "up" in m else "the default up [0, 1, 0]"
+        r.fail(f"{what}.direction is parallel to {given}: give an up key not parallel to it "
+               "(the flaps' y axis), e.g. up: [0, 0, -1]",
+               r.line_of(m, "up") if "up" in m else (m.line or item_line))
 
 
 def _read_attenuation(r: _Reader, m, what) -> tuple:

@@ -144,15 +144,17 @@ def warn_spot_factor(light: Light, to_light: np.ndarray) -> np.ndarray:
 
 
 def light_frame(light: Light) -> np.ndarray:
-    """(3, 3) rows = the light's x, y, z axes in world space; z along its direction.
+    """(3, 3) rows = the light's x, y, z axes in world space, a right-handed orthonormal frame.
 
-    A point light without a direction uses the world axes.
+    For a spot, z is its direction, y is its `up` made perpendicular to z (Gram-Schmidt:
+    y = (u - (u.z) z) / |u - (u.z) z|) and x = y cross z = (u cross z) / |u cross z|, so
+    the frame turns continuously with the direction and exactly as `up` says; `up` must
+    not be parallel to z (the loader refuses it). A point light uses the world axes.
     """
     if light.type != "spot":
         return np.eye(3)
     z = unit_direction(light.direction)
-    helper = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    x = unit(np.cross(helper, z))
+    x = unit(np.cross(unit_direction(light.up), z))
     return np.stack([x, np.cross(z, x), z])
 
 

@@ -155,6 +155,14 @@
   expect: lo <= hi
   line: 5
   why: a flap range upside down
+- file: light_spot_up_parallel.yaml
+  expect: parallel to the default up
+  line: 3
+  why: a spot with flaps straight down, no up to fix its frame
+- file: light_spot_up_given_parallel.yaml
+  expect: parallel to its up
+  line: 5
+  why: a spot whose up is its direction
 - file: lights_not_list.yaml
   expect: lights must be a list
   line: 2
