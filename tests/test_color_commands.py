@@ -138,3 +138,71 @@ def test_cmyk_print_gamut_lab_conversion_matches_colour_science():
         warnings.simplefilter("ignore")
         ref = colour.Lab_to_XYZ(lab, colour.XYZ_to_xy(D50_XYZ))
     assert np.allclose(lab_to_xyz(lab), ref, rtol=0, atol=1e-12)
+
+
+def color_rows(*args):
+    from click.testing import CliRunner
+
+    from cg4render.cli import main
+
+    result = CliRunner().invoke(main, ["color", *args])
+    return result, dict(line.split("  ", 1) for line in result.output.splitlines() if "  " in line)
+
+
+def test_a_700_nm_light_has_its_dominant_wavelength_at_the_red_end_of_the_locus():
+    """Every 1 nm row from 699 to 780 nm has one chromaticity; a ray from the white that
+    meets the purple line at that end meets the locus."""
+    from cg4render.color import cie
+
+    for nm in (700.0, 720.0, 780.0):
+        dom = cie.dominant_wavelength(cie.wavelength_to_xy(nm))
+        assert 698.9 <= float(dom.wavelength) <= 780.0, nm   # not purple: on the locus
+    result, rows = color_rows("wavelength:700", "--to", "rgb")
+    assert result.exit_code == 0
+    assert rows["dominant wavelength"].strip().startswith("699.0 nm")
+    # a real purple stays purple
+    assert float(cie.dominant_wavelength([0.5, 0.2]).wavelength) < 0
+
+
+def test_exact_d65_grey_is_achromatic_and_no_value_prints_as_minus_zero():
+    result, rows = color_rows("{xyY: [0.3127, 0.329, 0.5]}", "--to", "yiq,hsv,xyY")
+    assert result.exit_code == 0
+    assert "achromatic" in rows["dominant wavelength"]
+    assert "-0.000000" not in result.output
+    # just above the stated purity a colour has its wavelength again
+    result, rows = color_rows("{xyY: [0.3137, 0.329, 0.5]}", "--to", "rgb")
+    assert rows["dominant wavelength"].strip().endswith("(white D65)")
+
+
+@pytest.mark.parametrize("name, hexcode", [("red", "#ff0000"), ("green", "#008000"),
+                                           ("Rebecca Purple", "#663399"), ("grey", "#808080")])
+def test_css_colour_names_are_taken_wherever_a_colour_is(tmp_path, name, hexcode):
+    from cg4render.color.parse import parse_color
+    from cg4render.scene import load_scene
+
+    np.testing.assert_array_equal(parse_color(name), parse_color(hexcode))
+    result, rows = color_rows(name, "--to", "hex")
+    assert rows["hex"].strip() == hexcode
+    scene = tmp_path / "s.yaml"
+    scene.write_text(f"image: {{background: {name}}}\nobjects:\n  - primitive: cube\n"
+                     f"    material: {{color: '{name}'}}\n")
+    loaded = load_scene(str(scene))
+    assert loaded.image.background == tuple(parse_color(hexcode))
+    assert loaded.objects[0].material.color == tuple(parse_color(hexcode))
+
+
+def test_a_misspelt_colour_name_is_one_line_with_a_suggestion():
+    result, _ = color_rows("redd")
+    assert result.exit_code == 2
+    assert "did you mean 'red'" in result.output and len(result.output.strip().splitlines()) == 1
+
+
+def test_a_wavelength_mark_is_drawn_at_its_spectral_chromaticity_and_in_srgb():
+    from cg4render.cli.color import mark_from_text
+    from cg4render.color import cie, models
+
+    mark = mark_from_text("wavelength:500")
+    np.testing.assert_allclose(mark.xy, cie.wavelength_to_xy(500.0))
+    mapped = models.linear_rgb_to_xyy(mark.linear_rgb)[:2]
+    assert np.linalg.norm(mapped - mark.xy) > 0.1       # the sRGB point is far inside
+    assert mark_from_text("#cc8040").xy is None          # an sRGB colour is its own point

@@ -71,7 +71,7 @@ def test_wavelength_and_kelvin():
 
 @pytest.mark.parametrize("bad", [
     [1, 2], [1, 2, "x"], [1, -0.5, 0], [float("nan"), 0, 0], [True, 0, 0],
-    "red", "#12345", "cc8040", {"hsv": [0, 1.5, 1]}, {"hsv": [0, 1]}, {"hls": [0, 2, 0]},
+    "notacolour", "#12345", "cc8040", {"hsv": [0, 1.5, 1]}, {"hsv": [0, 1]}, {"hls": [0, 2, 0]},
     {"cmyk": [0, 0, 0]}, {"cmy": [0, 0, 1.2]}, {"yiq": [0.5, 0.6, 0.6]},
     {"xyY": [0.7, 0.1, 0.5]}, {"xyY": [0.3, 0.0, 0.5]}, {"wavelength": 900}, {"wavelength": "a"},
     {"kelvin": 10}, {"lab": [50, 0, 0]}, {"hsv": [0, 1, 1], "hls": [0, 0.5, 1]}, 12, None,

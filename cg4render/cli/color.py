@@ -18,12 +18,43 @@ TO_CHOICES = ("rgb", "hex", "hsv", "hls", "cmy", "cmyk", "yiq", "xyz", "xyY", "t
 _CONTEXT = {"help_option_names": ["-h", "--help"]}
 
 
-def parse_color_text(text: str) -> np.ndarray:
-    """A colour from the command line -> linear RGB (3,).
+def color_value_from_text(text: str):
+    """A colour from the command line -> the value a scene would hold (list, str or dict).
 
     Accepts what a scene accepts, written as YAML ("[0.8, 0.5, 0.3]", "{hsv: [25, 0.6, 0.8]}")
-    or in a shorter form: "#cc8040", "0.8,0.5,0.3" (linear RGB), "hsv:25,0.6,0.8",
-    "wavelength:550", "kelvin:6500".
+    or in a shorter form: "#cc8040", "red" (a CSS name), "0.8,0.5,0.3" (linear RGB),
+    "hsv:25,0.6,0.8", "wavelength:550", "kelvin:6500".
+
+    Raises
+    ------
+    ValueError
+        One line saying what is wrong.
+    """
+    raw = text.strip()
+    if raw.startswith("#"):
+        return raw
+    if raw.startswith(("[", "{")):
+        import yaml
+
+        try:
+            return yaml.safe_load(raw)
+        except yaml.YAMLError as exc:
+            raise ValueError(f"not valid YAML ({exc.problem or exc})") from None
+    if ":" in raw:
+        name, _, rest = raw.partition(":")
+        numbers = [_number(part) for part in rest.split(",")]
+        return {name.strip(): numbers[0] if len(numbers) == 1 else numbers}
+    parts = raw.split(",")
+    if len(parts) == 1:
+        return raw  # a CSS colour name
+    if len(parts) != 3:
+        raise ValueError("use '#rrggbb', a CSS name, r,g,b (linear), model:values such as "
+                         "hsv:25,0.6,0.8, or YAML such as '{hsv: [25, 0.6, 0.8]}'")
+    return [_number(part) for part in parts]
+
+
+def parse_color_text(text: str) -> np.ndarray:
+    """A colour from the command line (`color_value_from_text`) -> linear RGB (3,).
 
     Raises
     ------
@@ -32,30 +63,24 @@ def parse_color_text(text: str) -> np.ndarray:
     """
     from cg4render.color.parse import parse_color
 
-    raw = text.strip()
     try:
-        if raw.startswith("#"):
-            return parse_color(raw)
-        if raw.startswith(("[", "{")):
-            import yaml
-
-            try:
-                value = yaml.safe_load(raw)
-            except yaml.YAMLError as exc:
-                raise ValueError(f"not valid YAML ({exc.problem or exc})") from None
-            return parse_color(value)
-        if ":" in raw:
-            name, _, rest = raw.partition(":")
-            numbers = [_number(part) for part in rest.split(",")]
-            value = numbers[0] if len(numbers) == 1 else numbers
-            return parse_color({name.strip(): value})
-        parts = raw.split(",")
-        if len(parts) != 3:
-            raise ValueError("use '#rrggbb', r,g,b (linear), model:values such as "
-                             "hsv:25,0.6,0.8, or YAML such as '{hsv: [25, 0.6, 0.8]}'")
-        return parse_color([_number(part) for part in parts])
+        return parse_color(color_value_from_text(text))
     except ValueError as exc:
         raise UserError(f"colour {text!r}: {exc}") from None
+
+
+def mark_from_text(text: str):
+    """A `--mark` colour -> diagram Mark, with its own chromaticity when that lies outside sRGB."""
+    from cg4render.color.diagram import Mark
+    from cg4render.color.parse import spectral_chromaticity
+
+    from cg4render.color import models
+
+    linear = parse_color_text(text)
+    own = spectral_chromaticity(color_value_from_text(text))
+    if own is not None and np.allclose(own, models.linear_rgb_to_xyy(linear)[:2], atol=1e-9):
+        own = None  # inside the gamut: the mapping kept its chromaticity
+    return Mark(text, linear, own)
 
 
 def _number(part: str) -> float:
@@ -91,10 +116,10 @@ def write_rgb8(pixels: np.ndarray, path: str) -> None:
 
 def render_chromaticity(output: str, gamut_texts=(), mark_texts=(), white: str = "D65") -> str:
     """Draw the diagram with the given extra gamuts and marks, write it to `output`."""
-    from cg4render.color.diagram import Gamut, Mark, draw_chromaticity_diagram
+    from cg4render.color.diagram import Gamut, draw_chromaticity_diagram
 
     gamuts = [Gamut(f"--gamut {i + 1}", parse_gamut_text(t)) for i, t in enumerate(gamut_texts)]
-    marks = [Mark(t, parse_color_text(t)) for t in mark_texts]
+    marks = [mark_from_text(t) for t in mark_texts]
     pixels = draw_chromaticity_diagram(gamuts=gamuts, marks=marks, white_name=white)
     write_rgb8(pixels, output)
     return output
@@ -107,7 +132,9 @@ def render_chromaticity(output: str, gamut_texts=(), mark_texts=(), white: str =
               help="Draw a gamut polygon through these chromaticities (repeatable).")
 @click.option("--mark", "marks", multiple=True, metavar="COLOR",
               help="Mark a colour (any form `cg4render color` takes) with the line from the "
-                   "white through it to its dominant and complementary wavelengths (repeatable).")
+                   "white through it to its dominant and complementary wavelengths (repeatable). "
+                   "A wavelength or black body is marked where it lies (on the locus or the "
+                   "Planckian locus) and, labelled 'in sRGB', where it is mapped into the gamut.")
 @click.option("--white", type=click.Choice(("D65", "C")), default="D65", show_default=True,
               help="White point the marks are measured from.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
@@ -135,7 +162,9 @@ def describe_color(text: str, to=TO_CHOICES, white: str = "D65") -> list[tuple[s
     displayable = bool(np.all(linear <= 1.0 + 1e-12))
 
     def nums(values, fmt="{:.6f}"):
-        return " ".join(fmt.format(float(v)) for v in np.atleast_1d(values))
+        # + 0.0 turns -0.0 into 0.0, and a value that rounds to zero prints without a sign
+        return " ".join(fmt.format(float(v) + 0.0).replace("-0.000000", "0.000000")
+                        for v in np.atleast_1d(values))
 
     rows = [("colour", text)]
     for name in to:
@@ -171,15 +200,17 @@ def describe_color(text: str, to=TO_CHOICES, white: str = "D65") -> list[tuple[s
     dom = cie.dominant_wavelength(xy, white_xy)
     comp = cie.complementary_wavelength(xy, white_xy)
     wl = float(dom.wavelength)
-    if np.isnan(wl):
-        rows.append(("dominant wavelength", f"none (achromatic, white {white})"))
+    if np.isnan(wl) or dom.purity < cie.ACHROMATIC_PURITY:
+        rows.append(("dominant wavelength", f"none (achromatic: purity below "
+                                            f"{cie.ACHROMATIC_PURITY:g}, white {white})"))
     elif wl < 0:
         rows.append(("dominant wavelength", f"none: purple; complementary {cie.format_wavelength(wl)}"))
     else:
-        rows.append(("dominant wavelength", f"{cie.format_wavelength(wl)} (white {white})"))
+        red_end = "; 699-780 nm share this end of the locus" if wl >= 699.0 else ""
+        rows.append(("dominant wavelength", f"{cie.format_wavelength(wl)} (white {white}{red_end})"))
         cw = float(comp.wavelength)
         rows.append(("complementary", cie.format_wavelength(cw) if cw > 0 else "none (purple)"))
-    rows.append(("excitation purity", f"{float(dom.purity):.6f}"))
+    rows.append(("excitation purity", nums(dom.purity)))
     return rows
 
 
@@ -194,7 +225,7 @@ def color_cmd(color, to, white, debug):
     """Print COLOR in every colour model, with its dominant wavelength and purity.
 
     \b
-    COLOR is any scene colour: '#cc8040' (sRGB hex), 0.8,0.5,0.3 (linear RGB),
+    COLOR is any scene colour: '#cc8040' (sRGB hex), red (a CSS name), 0.8,0.5,0.3 (linear RGB),
     hsv:25,0.6,0.8, 'cmyk:0,0.4,0.7,0.2', wavelength:550, kelvin:6500, or YAML such as
     '{xyY: [0.3127, 0.329, 0.5]}'. HSV, HLS, CMY, CMYK, YIQ and hex are of the
     sRGB-encoded colour; XYZ, xyY and TekHVC are linear colorimetry (D65, Y of white = 1).

@@ -39,6 +39,18 @@ ACHROMATIC_XY = 1e-9
 #: Wavelength range of the spectral locus and the ends of the purple line (nm).
 LOCUS_RANGE = (360.0, 780.0)
 
+#: In the 1 nm table every row from 699 nm to 780 nm has one chromaticity (to 1e-7): the
+#: locus ends in a point. A ray that meets the purple line within this xy distance of that
+#: end (the length of the 698-699 nm segment, 2.3e-5) meets the locus's red end, rounding
+#: aside; its wavelength continues the locus's (698 nm at the far edge, 699 nm at the end).
+RED_END_XY = 2.5e-5
+
+#: Excitation purity below which `cg4render color` calls a colour achromatic: xy within
+#: about 2e-4 of the white, well inside a just-noticeable difference (MacAdam ellipses are
+#: 1e-3 across near the white), and above the 6e-5 by which the sRGB white (1, 1, 1) and
+#: the rounded D65 chromaticity (0.3127, 0.3290) differ.
+ACHROMATIC_PURITY = 1e-3
+
 #: Slack on the segment parameter, so a ray through a table vertex is never lost.
 _VERTEX_SLACK = 1e-12
 
@@ -344,6 +356,12 @@ def dominant_wavelength(xy, white_xy=D65_XY) -> DominantWavelength:
     xy_wavelength = np.where(purple[:, None], white - t_back[:, None] * d, xy_boundary)
     purity = 1.0 / t_fwd  # |xy - white| = 1 * |d|, boundary at t_fwd * |d|
 
+    # a purple-line hit at the locus's red end is a locus hit (RED_END_XY)
+    from_red_end = np.hypot(*np.moveaxis(xy_boundary - purple_line()[1], -1, 0))
+    red_end = purple & (from_red_end <= RED_END_XY)
+    wavelength = np.where(red_end, _red_end_wavelength(from_red_end), wavelength)
+    xy_wavelength = np.where(red_end[:, None], xy_boundary, xy_wavelength)
+
     wavelength = np.where(grey, np.nan, wavelength)
     purity = np.where(grey, 0.0, purity)
     xy_boundary = np.where(grey[:, None], white, xy_boundary)
@@ -352,6 +370,13 @@ def dominant_wavelength(xy, white_xy=D65_XY) -> DominantWavelength:
     return DominantWavelength(wavelength.reshape(lead), purity.reshape(lead),
                               xy_boundary.reshape(lead + (2,)),
                               xy_wavelength.reshape(lead + (2,)))
+
+
+def _red_end_wavelength(distance: np.ndarray) -> np.ndarray:
+    """Wavelength at which the locus comes within `distance` (xy) of its red end, 600-699 nm."""
+    wl = np.arange(600.0, 700.0)
+    from_end = np.hypot(*np.moveaxis(wavelength_to_xy(wl) - purple_line()[1], -1, 0))
+    return np.interp(distance, from_end[::-1], wl[::-1])  # from_end falls with wl
 
 
 def complementary_wavelength(xy, white_xy=D65_XY) -> DominantWavelength:

@@ -64,10 +64,15 @@ class Gamut:
 
 @dataclass
 class Mark:
-    """A colour to mark with its dominant and complementary wavelength."""
+    """A colour to mark with its dominant and complementary wavelength.
+
+    xy : (2,) float, the colour's own chromaticity where it differs from that of
+    `linear_rgb` (a spectral colour mapped into the sRGB gamut); None otherwise.
+    """
 
     label: str
     linear_rgb: np.ndarray
+    xy: np.ndarray | None = None
 
 
 def horseshoe_fill(extent=(0.0, 0.8, 0.0, 0.9), step: float = 0.001) -> np.ndarray:
@@ -272,6 +277,14 @@ def _draw_marks(ax, marks, white_xy, white_name) -> None:
         if xyz.sum() <= 0:
             continue  # black has no chromaticity
         xy = models.xyz_to_xyy(xyz)[:2]
+        label = mark.label
+        if mark.xy is not None:
+            # the displayable colour, then the colour itself (on the locus) with the lines
+            ax.plot([xy[0]], [xy[1]], marker="s", markersize=6, markeredgecolor="black",
+                    markerfacecolor=tuple(np.clip(models.srgb_encode(mark.linear_rgb), 0, 1)),
+                    markeredgewidth=1.0, linestyle="none", zorder=10,
+                    label=f"{mark.label} in sRGB (mapped toward the white)")
+            xy, label = np.asarray(mark.xy, dtype=np.float64), f"{mark.label} (its chromaticity)"
         dom = cie.dominant_wavelength(xy, white_xy)
         comp = cie.complementary_wavelength(xy, white_xy)
         encoded = np.clip(models.srgb_encode(cie.desaturate_into_gamut(mark.linear_rgb)), 0, 1)
@@ -290,5 +303,5 @@ def _draw_marks(ax, marks, white_xy, white_name) -> None:
                                                                 fc="white", ec="none", alpha=0.85))
         ax.plot([xy[0]], [xy[1]], marker="o", markersize=8, markerfacecolor=tuple(encoded),
                 markeredgecolor="black", markeredgewidth=1.0, linestyle="none", zorder=10,
-                label=f"{mark.label}: {cie.format_wavelength(float(dom.wavelength))}, "
+                label=f"{label}: {cie.format_wavelength(float(dom.wavelength))}, "
                       f"purity {float(dom.purity):.2f}")

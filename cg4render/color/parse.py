@@ -4,6 +4,7 @@ Accepted forms (the value of a scene's `color:` key, or a `cg4render color` argu
 
     [0.8, 0.5, 0.3]          linear RGB (what the renderer computes with); >= 0, may exceed 1
     "#cc8040" / "#c84"       sRGB-encoded hex, as on the web and in colour pickers
+    "red" / "rebeccapurple"  a CSS named colour (CSS Color 4, 148 names; sRGB-encoded hex)
     {hsv: [25, 0.6, 0.8]}    H degrees, S, V in [0, 1]   -- of sRGB-encoded RGB
     {hls: [25, 0.55, 0.6]}   H degrees, L, S in [0, 1]   -- of sRGB-encoded RGB
     {cmy: [c, m, y]}         in [0, 1], C = 1 - R'       -- of sRGB-encoded RGB
@@ -24,7 +25,11 @@ channel is 1 (`cg4render.color.cie.desaturate_into_gamut`).
 
 from __future__ import annotations
 
+import csv
+import difflib
+import functools
 import math
+import os
 import re
 
 import numpy as np
@@ -85,6 +90,29 @@ def _parse_hex(text: str) -> np.ndarray:
         digits = "".join(c * 2 for c in digits)
     encoded = np.array([int(digits[k:k + 2], 16) for k in (0, 2, 4)], dtype=np.float64) / 255.0
     return models.srgb_decode(encoded)
+
+
+_CSS_FILE = os.path.join(os.path.dirname(__file__), "data", "css_colors.csv")
+
+
+@functools.lru_cache(maxsize=1)
+def css_colors() -> dict:
+    """The CSS Color 4 named colours shipped with the package: name -> "#rrggbb" (sRGB)."""
+    with open(_CSS_FILE, newline="") as fh:
+        rows = csv.reader(line for line in fh if not line.startswith("#"))
+        next(rows)  # header
+        return {name: hexcode for name, hexcode in rows}
+
+
+def _parse_name(text: str) -> np.ndarray:
+    """A CSS colour name (any case, spaces ignored) -> linear RGB."""
+    key = text.strip().lower().replace(" ", "")
+    names = css_colors()
+    if key not in names:
+        hint = difflib.get_close_matches(key, list(names), n=1)
+        extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+        raise ValueError(f"colour {text!r} is not #rrggbb hex or a CSS colour name{extra}")
+    return _parse_hex(names[key])
 
 
 def _parse_model(name: str, value) -> np.ndarray:
@@ -168,7 +196,7 @@ def parse_color(value) -> np.ndarray:
             raise ValueError(f"RGB {list(value)!r} has a negative component")
         return rgb
     if isinstance(value, str):
-        return _parse_hex(value)
+        return _parse_hex(value) if value.strip().startswith("#") else _parse_name(value)
     if isinstance(value, dict):
         if len(value) != 1:
             raise ValueError(f"a colour mapping needs exactly one model key, got {sorted(map(str, value))}")
@@ -176,5 +204,21 @@ def parse_color(value) -> np.ndarray:
         key = str(name)
         key = "xyY" if key.lower() == "xyy" else key.lower()
         return np.asarray(_parse_model(key, inner), dtype=np.float64)
-    raise ValueError(f"cannot read {value!r} as a colour (use [r, g, b], \"#rrggbb\" or "
-                     "{model: values})")
+    raise ValueError(f"cannot read {value!r} as a colour (use [r, g, b], \"#rrggbb\", a CSS "
+                     "name or {model: values})")
+
+
+def spectral_chromaticity(value) -> np.ndarray | None:
+    """The xy of a `{wavelength: nm}` or `{kelvin: K}` colour as it is, before the gamut
+    mapping of `parse_color` moves it into sRGB; None for every other form (its xy is its
+    linear RGB's). Call it on a value `parse_color` accepts."""
+    if not isinstance(value, dict) or len(value) != 1:
+        return None
+    (name, inner), = value.items()
+    if str(name).lower() not in ("wavelength", "kelvin"):
+        return None
+    from cg4render.color import cie  # loads the CIE table
+
+    if str(name).lower() == "wavelength":
+        return np.asarray(cie.wavelength_to_xy(float(inner)), dtype=np.float64)
+    return np.asarray(cie.blackbody_xy(float(inner)), dtype=np.float64)
