@@ -252,3 +252,26 @@ def test_encode_golden_rules():
         encode_golden(np.array([[[np.inf, 0, 0]]]))
     with pytest.raises(ValueError, match="c in 1..4"):
         encode_golden(np.zeros((2, 2, 5)))
+
+
+def test_the_renderers_exr_is_checked_on_its_colour_channels(pytester, tmp_path):
+    """Z is +inf on the background and ids are -1: the PNG reference holds R G B A only,
+    and a changed colour still fails."""
+    from cg4render.render import RenderOptions, render_to_file
+
+    scene = os.path.join(os.path.dirname(__file__), os.pardir, "scenes", "lights.yaml")
+    exr = tmp_path / "lights.exr"
+    render_to_file(scene, str(exr), RenderOptions(width=80, height=60))
+    pytester.makeini("[pytest]\n")
+    pytester.makepyfile(test_exr=f"""
+        def test_exr(golden):
+            golden.check({str(exr)!r}, "lights_exr")
+    """)
+    pytester.runpytest("--update-golden").assert_outcomes(passed=1)
+    codes = codes_of(pytester.path / "golden" / "lights_exr.png")
+    assert codes.shape == (60, 80, 4)
+    pytester.runpytest().assert_outcomes(passed=1)
+    render_to_file(scene, str(exr), RenderOptions(width=80, height=60, shade="flat"))
+    result = pytester.runpytest()
+    result.assert_outcomes(failed=1)
+    assert "differs from" in result.stdout.str()

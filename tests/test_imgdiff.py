@@ -281,3 +281,87 @@ def test_cli_group_dispatches_diff(tmp_path):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert "PASS" in proc.stdout
+
+
+@pytest.fixture(scope="module")
+def rendered_exr(tmp_path_factory):
+    """The renderer's own EXR (R G B A Z objectid primid; Z = +inf on the background)."""
+    from cg4render.render import RenderOptions, render_to_file
+
+    folder = tmp_path_factory.mktemp("exr")
+    out = folder / "lights.exr"
+    render_to_file(str(Path(__file__).parent.parent / "scenes" / "lights.yaml"), str(out),
+                   RenderOptions(width=80, height=60))
+    return out
+
+
+def edited_exr(source, target, edit):
+    """Copy an EXR with its channel names, after `edit(pixels, names)` changes the pixels."""
+    import OpenImageIO as oiio
+
+    buf = oiio.ImageBuf(str(source))
+    pixels = np.array(buf.get_pixels(oiio.FLOAT))
+    names = list(buf.spec().channelnames)
+    edit(pixels, names)
+    spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], oiio.FLOAT)
+    spec.channelnames = tuple(names)
+    out = oiio.ImageOutput.create(str(target))
+    assert out.open(str(target), spec) and out.write_image(pixels)
+    out.close()
+    return target
+
+
+def test_the_renderers_exr_passes_against_itself_with_infinite_depth(rendered_exr):
+    import OpenImageIO as oiio
+
+    z = np.array(oiio.ImageBuf(str(rendered_exr)).get_pixels(oiio.FLOAT))[..., 4]
+    assert np.isinf(z).any()                       # the background is there
+    r = invoke(rendered_exr, rendered_exr)
+    assert r.exit_code == 0 and "PASS" in r.output
+
+
+def test_an_exr_id_channel_that_differs_is_named(tmp_path, rendered_exr):
+    def shift_ids(pixels, names):
+        ids = pixels[..., names.index("primid")]
+        ids[ids >= 0] += 1                          # every seen pixel names another face
+
+    other = edited_exr(rendered_exr, tmp_path / "ids.exr", shift_ids)
+    r = invoke(rendered_exr, other)
+    assert r.exit_code == 1 and "channel primid:" in r.output
+    assert "channel objectid" not in r.output and "channel Z" not in r.output
+    assert invoke(rendered_exr, other, "--channels", "R,G,B").exit_code == 0
+
+
+def test_exr_ids_may_differ_on_a_stated_share_of_pixels(tmp_path, rendered_exr):
+    def one_id(pixels, names):
+        pixels[30, 40, names.index("objectid")] += 1    # 1 of 4800 pixels = 0.021 %
+
+    other = edited_exr(rendered_exr, tmp_path / "one.exr", one_id)
+    assert invoke(rendered_exr, other, "--failpercent", 0.02).exit_code == 1
+    assert invoke(rendered_exr, other, "--failpercent", 0.025).exit_code == 0
+
+
+def test_exr_depth_infinity_against_a_finite_depth_fails_naming_z(tmp_path, rendered_exr):
+    def fill_background(pixels, names):
+        z = pixels[..., names.index("Z")]
+        z[np.isinf(z)] = 50.0
+
+    def nudge(pixels, names):
+        pixels[..., names.index("Z")] *= 1 + 1e-6     # within the relative 1e-5
+
+    r = invoke(rendered_exr, edited_exr(rendered_exr, tmp_path / "z.exr", fill_background))
+    assert r.exit_code == 1 and "channel Z:" in r.output
+    assert invoke(rendered_exr, edited_exr(rendered_exr, tmp_path / "n.exr", nudge)).exit_code == 0
+
+
+def test_an_exr_colour_channel_that_differs_is_named(tmp_path, rendered_exr):
+    def brighter_blue(pixels, names):
+        pixels[20:30, 20:30, names.index("B")] += 0.5
+
+    r = invoke(rendered_exr, edited_exr(rendered_exr, tmp_path / "b.exr", brighter_blue))
+    assert r.exit_code == 1 and "(channel B)" in r.output
+    r = invoke(rendered_exr, tmp_path / "b.exr", "--channels", "R,G")
+    assert r.exit_code == 0
+    r = invoke(rendered_exr, tmp_path / "b.exr", "--channels", "R,X")
+    assert r.exit_code == 2 and "no channel 'X'" in r.output
+

@@ -203,10 +203,13 @@ def _load_actual(image_or_path, linear):
     """Image or file -> (codes (h, w, c) uint8, description)."""
     import numpy as np
 
-    from cg4render.tools.imgdiff import read_image
+    from cg4render.tools.imgdiff import is_data_channel, read_image
 
     if isinstance(image_or_path, (str, os.PathLike)):
         pixels, spec = read_image(image_or_path)
+        # a reference PNG holds colour: an EXR's Z and id channels are not part of it
+        colour = [k for k, n in enumerate(spec.channelnames) if not is_data_channel(n)]
+        pixels = pixels[..., colour[:4]]
         if linear is None:  # float files (EXR) hold linear light, integer files display codes
             linear = spec.format.basetype in _float_basetypes()
         return encode_golden(pixels, linear=linear), os.fspath(image_or_path)

@@ -6,6 +6,13 @@ the pixels fail, or when any single channel value differs by more than ``hardfai
 Errors are absolute differences of the stored values (for an 8-bit PNG, code / 255,
 i.e. display-encoded values), exactly as ``idiff`` reads the two files.
 
+Files with named channels (the renderer's EXR: R G B A Z primid objectid) are compared
+channel by channel: colour channels (R, G, B, A, Y and any unnamed) under the rule above;
+data channels by their own rule, a pixel differing when the values are not equal (equal
+infinities are equal: Z is +inf on the background), for depth also not within
+``DEPTH_RTOL``; a data channel fails when more than ``failpercent`` percent of its pixels
+differ. NaN never matches.
+
 ``cg4render diff expected.png actual.png`` is the command-line face of this module.
 """
 
@@ -13,7 +20,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import click
 import numpy as np
@@ -27,6 +34,14 @@ from cg4render.io.image import quantize, write_pixels
 DEFAULT_FAIL = 0.004
 DEFAULT_FAILPERCENT = 0.02
 DEFAULT_HARDFAIL = 0.012
+
+#: Channels compared by their values' own rule, not as colour: depth, then identifiers.
+DEPTH_CHANNELS = ("Z", "depth", "Z.Z")
+ID_CHANNELS = ("primid", "objectid", "id")
+
+#: Two depths match within this relative difference (float32 depth keeps 6e-8; a float32
+#: and a float64 core differ by up to ~1e-6 in depth).
+DEPTH_RTOL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -89,6 +104,8 @@ class DiffResult:
     failpercent: float
     hardfail: float
     passed: bool
+    #: one line per data channel (Z, ids) that differs: "Z: 12 pixels (0.5%) differ ..."
+    channel_failures: tuple = ()
 
     @property
     def npixels(self) -> int:
@@ -107,7 +124,9 @@ class DiffResult:
                            f"{self.failpercent:g}% of {self.npixels} pixels "
                            f"({self.allowed_failures:g} allowed)")
         if self.max_error > self.hardfail:
-            reasons.append(f"max error {self.max_error:.6g} is over hardfail {self.hardfail:g}")
+            reasons.append(f"max error {self.max_error:.6g} is over hardfail {self.hardfail:g} "
+                           f"(channel {self.channel_names[self.max_channel]})")
+        reasons.extend(self.channel_failures)
         return "; ".join(reasons)
 
     def format_report(self) -> str:
@@ -142,6 +161,7 @@ class DiffResult:
         out["channel_names"] = list(self.channel_names)
         out["expected_at_max"] = list(self.expected_at_max)
         out["actual_at_max"] = list(self.actual_at_max)
+        out["channel_failures"] = list(self.channel_failures)
         for key, value in out.items():
             if isinstance(value, float) and not math.isfinite(value):
                 out[key] = None
@@ -164,8 +184,14 @@ def _as_image(array, what: str) -> np.ndarray:
         raise UserError(f"{what}: expected numbers, got dtype {image.dtype}")
     image = image.astype(np.float32)
     if not np.isfinite(image).all():
-        raise UserError(f"{what}: the image holds NaN or Inf values")
+        raise UserError(f"{what}: the image holds NaN or Inf values"
+                        + (f" in channel {_first_bad_channel(image)}" if image.shape[2] > 1 else ""))
     return image
+
+
+def _first_bad_channel(image: np.ndarray) -> str:
+    bad = int(np.flatnonzero(~np.isfinite(image).all(axis=(0, 1)))[0])
+    return ("R", "G", "B", "A")[bad] if image.shape[2] <= 4 else f"c{bad}"
 
 
 def _image_buf(image: np.ndarray):
@@ -251,16 +277,78 @@ def read_image(path) -> tuple[np.ndarray, object]:
         if pixels.shape[0] != 1:
             raise UserError("volume images are not supported", path=path)
         pixels = pixels[0]
-    if not np.isfinite(pixels).all():
-        raise UserError("the image holds NaN or Inf values", path=path)
     return pixels, buf.spec()
 
 
-def compare_files(expected_path, actual_path, thresholds: Thresholds | None = None) -> DiffResult:
-    """`compare_arrays` on two image files, read as ``idiff`` reads them."""
+def is_data_channel(name: str) -> bool:
+    """Whether a channel holds depth or identifiers (compared by value, not as colour)."""
+    return name in DEPTH_CHANNELS or name in ID_CHANNELS or name.lower().endswith("id")
+
+
+def channel_differences(expected: np.ndarray, actual: np.ndarray, name: str) -> int:
+    """Pixels where a data channel differs. expected, actual : (h, w) float -> count.
+
+    Equal values match, equal infinities included; depth also within DEPTH_RTOL of the
+    larger magnitude; ids only when equal. NaN never matches.
+    """
+    same = expected == actual
+    if name in DEPTH_CHANNELS:
+        with np.errstate(invalid="ignore"):
+            near = np.abs(expected - actual) <= DEPTH_RTOL * np.maximum(np.abs(expected),
+                                                                         np.abs(actual))
+        same |= np.isfinite(expected) & np.isfinite(actual) & near
+    return int(np.count_nonzero(~same))
+
+
+def select_channels(pixels: np.ndarray, names, wanted, path) -> tuple[np.ndarray, tuple]:
+    """Pick channels by name. pixels : (h, w, c); wanted : names or None (all)."""
+    names = tuple(names)
+    if not wanted:
+        return pixels, names
+    missing = [n for n in wanted if n not in names]
+    if missing:
+        raise UserError(f"no channel {missing[0]!r} (channels: {', '.join(names)})", path=path)
+    return pixels[..., [names.index(n) for n in wanted]], tuple(wanted)
+
+
+def compare_files(expected_path, actual_path, thresholds: Thresholds | None = None,
+                  channels=None) -> DiffResult:
+    """Compare two image files channel by channel, read as ``idiff`` reads them.
+
+    Colour channels go through `compare_arrays`; depth and id channels through
+    `channel_differences`, failing when more than ``failpercent`` percent of pixels differ.
+
+    channels : sequence of str, optional
+        Only these channels, by name (``["R", "G", "B"]``); default all.
+    """
+    thresholds = thresholds or Thresholds()
     expected, spec = read_image(expected_path)
-    actual, _ = read_image(actual_path)
-    return compare_arrays(expected, actual, thresholds, channel_names=tuple(spec.channelnames))
+    actual, actual_spec = read_image(actual_path)
+    expected, names = select_channels(expected, spec.channelnames, channels, expected_path)
+    actual, actual_names = select_channels(actual, actual_spec.channelnames, channels,
+                                           actual_path)
+    if names != actual_names and len(names) == len(actual_names):
+        raise UserError(f"channels differ: {', '.join(names)} (expected) vs "
+                        f"{', '.join(actual_names)} (actual)")
+    data = [k for k, n in enumerate(names) if is_data_channel(n)] if len(names) == len(
+        actual_names) else []
+    colour = [k for k in range(len(names)) if k not in data]
+    if not colour:
+        raise UserError("no colour channel to compare (choose some with --channels)")
+    result = compare_arrays(expected[..., colour], actual[..., colour], thresholds,
+                            channel_names=tuple(names[k] for k in colour))
+    failures = []
+    for k in data:
+        if expected.shape[:2] != actual.shape[:2]:
+            break  # compare_arrays has refused the sizes already
+        count = channel_differences(expected[..., k], actual[..., k], names[k])
+        if count > thresholds.allowed_failures(result.npixels):
+            failures.append(f"channel {names[k]}: {count} pixels "
+                            f"({100.0 * count / result.npixels:.3g}%) differ (allowed: "
+                            f"{thresholds.failpercent:g}%)")
+    if not failures:
+        return result
+    return replace(result, channel_failures=tuple(failures), passed=False)
 
 
 def difference_image(expected, actual, gain: float | None = None) -> tuple[np.ndarray, float]:
@@ -355,12 +443,14 @@ def write_difference(path, expected, actual, gain: float | None = None) -> float
 
 
 def run_diff(expected_path, actual_path, thresholds: Thresholds, output=None,
-             scale: float | None = None) -> DiffResult:
+             scale: float | None = None, channels=None) -> DiffResult:
     """Compare two files, optionally writing the difference image; the `diff` command's body."""
-    result = compare_files(expected_path, actual_path, thresholds)
+    result = compare_files(expected_path, actual_path, thresholds, channels)
     if output:
-        expected, _ = read_image(expected_path)
-        actual, _ = read_image(actual_path)
+        expected, spec = read_image(expected_path)
+        actual, actual_spec = read_image(actual_path)
+        expected, _ = select_channels(expected, spec.channelnames, channels, expected_path)
+        actual, _ = select_channels(actual, actual_spec.channelnames, channels, actual_path)
         write_difference(output, expected, actual, scale)
     return result
 
@@ -379,14 +469,20 @@ def run_diff(expected_path, actual_path, thresholds: Thresholds, output=None,
 @click.option("--scale", type=float, default=None,
               help="Multiply the difference image by this [default: 1 / max error, "
                    "so the worst pixel is white].")
+@click.option("--channels", default=None, metavar="R,G,B",
+              help="Compare only these channels, by name [default: all; Z and ids by value].")
 @click.option("--quiet", is_flag=True, help="Print only PASS or FAIL.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def diff_cmd(expected, actual, fail, failpercent, hardfail, output, scale, quiet, debug):
+def diff_cmd(expected, actual, fail, failpercent, hardfail, output, scale, channels, quiet,
+             debug):
     """Compare EXPECTED and ACTUAL under idiff's three-threshold rule.
 
     A pixel fails when any channel differs by more than --fail; the comparison fails
     when more than --failpercent percent of pixels fail, or any value differs by more
-    than --hardfail. Values are compared as stored (8-bit PNG: code / 255).
+    than --hardfail. Values are compared as stored (8-bit PNG: code / 255). In an EXR,
+    depth (Z) and id channels (primid, objectid) are compared by value instead: equal
+    values (and equal infinities) match, Z within a relative 1e-5, and the channel fails
+    when more than --failpercent percent of its pixels differ.
 
     Exit status: 0 pass, 1 fail, 2 bad input (unreadable file, sizes differ).
     """
@@ -394,7 +490,8 @@ def diff_cmd(expected, actual, fail, failpercent, hardfail, output, scale, quiet
 
     def body():
         thresholds = Thresholds(fail, failpercent, hardfail)
-        return run_diff(expected, actual, thresholds, output, scale)
+        wanted = [c.strip() for c in channels.split(",") if c.strip()] if channels else None
+        return run_diff(expected, actual, thresholds, output, scale, wanted)
 
     result = run_guarded(debug, body)
     if quiet:
