@@ -364,3 +364,13 @@ def test_write_separations_round_trip(tmp_path):
 def test_write_separations_missing_folder_is_a_user_error(tmp_path):
     with pytest.raises(UserError):
         H.write_separations(tmp_path / "nope" / "plate", np.zeros((2, 2, 4)))
+
+
+def test_separations_create_the_plates_folder_or_say_why_not(tmp_path):
+    seps = H.cmyk_separations(np.full((4, 6, 3), 0.3))
+    paths = H.write_separations(tmp_path / "fresh" / "plates" / "bunny", seps)
+    assert [p.rsplit("_", 1)[1] for p in paths] == ["c.png", "m.png", "y.png", "k.png"]
+    assert all((tmp_path / "fresh" / "plates" / f"bunny_{ink}.png").is_file() for ink in "cmyk")
+    (tmp_path / "afile").write_text("in the way")
+    with pytest.raises(UserError, match="cannot create the plates' folder"):
+        H.write_separations(tmp_path / "afile" / "bunny", seps)

@@ -68,6 +68,7 @@ def render_to_file_with_separations(scene_path: str, output: str, options, stem:
     import numpy as np
 
     from cg4render.errors import UserError
+    from cg4render.post.halftone.cmyk import make_plate_folder
     from cg4render.post.halftone import cmyk_composite, cmyk_separations, separation_paths, \
         write_separations
     from cg4render.io.image import check_writable, output_format
@@ -78,6 +79,7 @@ def render_to_file_with_separations(scene_path: str, output: str, options, stem:
         raise UserError(f"--separations needs --halftone cmyk "
                         f"(not {options.halftone_method or 'no halftone'})")
     check_writable(output)
+    make_plate_folder(stem)
     for path in separation_paths(stem):
         check_writable(path)
     continuous = replace(options, shade=options.shading_model, halftone=None,

@@ -266,7 +266,11 @@ def read_image(path) -> tuple[np.ndarray, object]:
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise UserError("no such image file", path=path)
-    buf = oiio.ImageBuf(path)
+    # the stored values: a PNG's colour where alpha is 0 too (OpenImageIO would
+    # premultiply by alpha on reading, and lose it, unless asked not to)
+    config = oiio.ImageSpec()
+    config.attribute("oiio:UnassociatedAlpha", 1)
+    buf = oiio.ImageBuf(path, 0, 0, config)
     pixels = buf.get_pixels(oiio.FLOAT) if not buf.has_error else None
     if buf.has_error or pixels is None:
         message = buf.geterror().strip().splitlines()

@@ -180,10 +180,24 @@ def separation_paths(path_stem) -> list[str]:
     return [f"{stem}_{s}.png" for s in CMYK_SUFFIXES]
 
 
+def make_plate_folder(path_stem) -> None:
+    """Create the folder the plates of `path_stem` go into ("plates/bunny": plates/), as
+    `mkdir -p` would; a path in the way is a one-line UserError."""
+    from cg4render.errors import UserError
+
+    folder = os.path.dirname(os.path.abspath(os.fspath(path_stem)))
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"cannot create the plates' folder {folder}: {exc.strerror}",
+                        os.fspath(path_stem)) from None
+
+
 def write_separations(path_stem, seps: np.ndarray) -> list[str]:
     """Write four 8-bit greyscale PNG plates: ink is black (0), paper is white (255).
 
-    Each file goes to a temporary file beside it and is renamed into place
+    The stem's folder is created if missing (`make_plate_folder`). Each file goes to a
+    temporary file beside it and is renamed into place
     (cg4render.io.image.write_pixels), so no plate is ever half-written; every target is
     checked for writability before the first is written.
 
@@ -204,6 +218,7 @@ def write_separations(path_stem, seps: np.ndarray) -> list[str]:
     if seps.ndim != 3 or seps.shape[2] != 4:
         raise ValueError(f"expected (h, w, 4) separations, got shape {seps.shape}")
     paths = separation_paths(path_stem)
+    make_plate_folder(path_stem)
     for path in paths:
         check_writable(path)
     for ink, path in enumerate(paths):
