@@ -108,9 +108,12 @@ class Stats:
         lines.append(f"{'total (wall)':<22}{self.total_seconds():>10.4f}")
         lines.append("")
         lines += [f"{name:<22}{count:>10}" for name, count in self.counts.items()]
-        if self.notes:
+        notes = dict(self.notes)
+        if self.counts.get("lit points") and not self.counts.get("specular points"):
+            notes["specular"] = "skipped (ks = 0)"
+        if notes:
             lines.append("")
-            lines += [f"{name:<22}{text}" for name, text in self.notes.items()]
+            lines += [f"{name:<22}{text}" for name, text in notes.items()]
         return "\n".join(lines)
 
 

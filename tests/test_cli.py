@@ -185,3 +185,22 @@ def test_bad_halftone_and_oversized_output_fail_before_rendering(tmp_path):
     r = run(scene, "--halftone", "3x3", "--max-pixels", 2000, "-o", tmp_path / "o.png")
     assert r.returncode == 2 and "144x108" in r.stderr
     assert sorted(os.listdir(tmp_path)) == ["scene.yaml"]
+
+
+def test_stats_count_specular_points_over_every_batch(tmp_path):
+    """A small band size splits the shading into many batches; the count is the sum:
+    every visible pixel of a ks > 0 cube under one light is a specular point."""
+    from cg4render.render import RenderOptions, Stats, render_scene
+    from cg4render.scene import load_scene
+
+    scene = write_scene(tmp_path, """
+        image: {width: 64, height: 48}
+        lights: [{type: directional, direction: [-1, -1, -1]}]
+        objects:
+          - {primitive: cube, material: {ks: 0.5}}
+        """)
+    stats = Stats()
+    result = render_scene(load_scene(scene), RenderOptions(band_pixels=256), stats)
+    visible = int(np.count_nonzero(result.face >= 0))
+    assert visible > 256
+    assert stats.counts["specular points"] == stats.counts["lit points"] == visible

@@ -50,9 +50,9 @@ def illuminate(s: Surface, lights, eye: np.ndarray, stats=None) -> np.ndarray:
         return intensity
     view = unit(eye.astype(dtype)[None, :] - s.position)                  # V, (m, 3)
     specular_rows = np.flatnonzero(s.ks > 0)                               # no R.V where ks = 0
-    if stats is not None:
-        stats.note("specular", f"{len(specular_rows)} of {len(s.ks)} points"
-                   if len(specular_rows) else "skipped (ks = 0)")
+    if stats is not None:   # summed over every batch of the render
+        stats.add("lit points", len(s.ks))
+        stats.add("specular points", len(specular_rows))
     for light in direct:
         to_light, gain = light_direction_and_gain(light, s.position)      # L (m, 3), (m,)
         n_dot_l = np.einsum("mi,mi->m", s.normal, to_light)
