@@ -120,7 +120,9 @@ class Stats:
 @dataclass
 class RenderResult:
     """rgb : (h, w, 3) float32 linear; alpha : (h, w) float32; depth : (h, w) float
-    (eye-space, +inf empty); face, obj : (h, w) int64 (-1 empty), None if not kept."""
+    (eye-space, +inf empty); face, obj : (h, w) int64 (-1 empty), None if not kept: face
+    is the scene-wide face index (objects' faces in scene order), `primid` the face's row
+    in its own mesh; object_face_start : (objects + 1,) int64, the first face of each."""
 
     rgb: np.ndarray | None
     alpha: np.ndarray | None
@@ -129,6 +131,15 @@ class RenderResult:
     obj: np.ndarray | None
     stats: Stats = field(default_factory=Stats)
     size: tuple | None = None     # (width, height) when the image went straight to a file
+    object_face_start: np.ndarray | None = None
+
+    @property
+    def primid(self):
+        """(h, w) int64, the face's row in its mesh as loaded (-1 empty), or None."""
+        if self.face is None:
+            return None
+        from cg4render.io.bands import mesh_local_rows
+        return mesh_local_rows(self.face, self.obj, self.object_face_start)
 
     @property
     def width(self):
@@ -356,7 +367,8 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             raise ValueError("halftoning needs the whole image: render without a sink")
         _render_bands(algorithm, state, shader, bands, options, stats, sink, pool)
     if isinstance(sink, ImageAssembler):
-        result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats)
+        result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
+                              object_face_start=g.object_face_start)
     else:
         result = RenderResult(None, None, None, None, None, stats, size=(width, height))
     method = options.halftone_method
@@ -476,7 +488,7 @@ def write_result(output: str, result: RenderResult, options: RenderOptions) -> N
         empty = result.face is None
         image.write_exr(output, result.rgb, result.alpha,
                         np.full((h, w), np.inf) if empty else result.depth,
-                        np.full((h, w), -1) if empty else result.face,
+                        np.full((h, w), -1) if empty else result.primid,
                         np.full((h, w), -1) if empty else result.obj)
     else:
         image.write_png(output, result.rgb, linear=options.linear, bit_depth=options.bit_depth)

@@ -204,3 +204,33 @@ def test_stats_count_specular_points_over_every_batch(tmp_path):
     visible = int(np.count_nonzero(result.face >= 0))
     assert visible > 256
     assert stats.counts["specular points"] == stats.counts["lit points"] == visible
+
+
+@pytest.mark.parametrize("band_pixels", [None, 300])
+def test_exr_primid_is_the_faces_row_in_its_own_mesh(tmp_path, band_pixels):
+    """Two cubes of 12 faces: the second cube's primid runs 0..11 (its own rows), and is
+    the scene-wide face index minus 12, whole-image and streamed alike."""
+    from cg4render.render import RenderOptions, render_scene, render_to_file
+    from cg4render.scene import load_scene
+
+    scene = write_scene(tmp_path, """
+        image: {width: 64, height: 32}
+        camera: {eye: [0, 1.5, 6], look_at: [0, 0, 0]}
+        objects:
+          - {primitive: cube, transform: {translate: [-1.2, 0, 0]}}
+          - {primitive: cube, transform: {translate: [1.2, 0, 0], rotate: [0, 30, 0]}}
+        """)
+    options = RenderOptions() if band_pixels is None else RenderOptions(band_pixels=band_pixels)
+    out = str(tmp_path / "ids.exr")
+    render_to_file(scene, out, options)
+    from cg4render.tools.imgdiff import read_image as read_with_names
+
+    exr, spec = read_with_names(out)
+    names = list(spec.channelnames)
+    primid, objectid = exr[..., names.index("primid")], exr[..., names.index("objectid")]
+    face = render_scene(load_scene(scene), RenderOptions()).face
+    second = objectid == 1
+    assert second.any() and (objectid == 0).any()
+    np.testing.assert_array_equal(primid[second], face[second] - 12)
+    np.testing.assert_array_equal(primid[objectid == 0], face[objectid == 0])
+    assert primid.max() < 12 and np.all(primid[objectid < 0] == -1)

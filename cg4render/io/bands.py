@@ -40,6 +40,13 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     return rgb.reshape(h, w, 3)
 
 
+def mesh_local_rows(face: np.ndarray, obj: np.ndarray, object_face_start: np.ndarray):
+    """The face's row in its own mesh (EXR primid): scene-wide face index minus the first
+    face of its object. face, obj : (...) int64, -1 where empty -> (...) int64, -1 empty."""
+    start = np.asarray(object_face_start, np.int64)
+    return np.where(face >= 0, face - start[np.maximum(obj, 0)], -1)
+
+
 def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
@@ -143,7 +150,8 @@ class ScanlineWriter:
             return band.reshape(h, w, 3)
         rgb = dense_rgb(bp, self.background)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
-        return image.exr_pixels(rgb, alpha, depth, face, obj)
+        return image.exr_pixels(rgb, alpha, depth,
+                                mesh_local_rows(face, obj, self.object_face_start), obj)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:
         from cg4render.errors import UserError
