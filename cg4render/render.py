@@ -54,6 +54,21 @@ class RenderOptions:
     threads: int = 2
     keep_buffers: bool = True     # depth / primid / objectid images (EXR, compare)
 
+    def ineffective(self, output: str) -> list[str]:
+        """One line for each option that would change nothing when writing `output`."""
+        lines = []
+        from cg4render.post.halftone import CELL_METHODS
+
+        if self.keep_size and self.halftone_method not in CELL_METHODS:
+            lines.append("--keep-size does nothing without a 2x2 or 3x3 halftone")
+        if output.lower().endswith(".exr"):
+            if self.linear:
+                lines.append("--linear does nothing for .exr (EXR is always linear float)")
+            if self.bit_depth != 8:
+                lines.append(f"--bit-depth {self.bit_depth} does nothing for .exr "
+                             "(EXR is always 32-bit float)")
+        return lines
+
     @property
     def shading_model(self) -> str:
         return "phong" if self.shade == "halftone" else self.shade

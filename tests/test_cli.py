@@ -234,3 +234,25 @@ def test_exr_primid_is_the_faces_row_in_its_own_mesh(tmp_path, band_pixels):
     np.testing.assert_array_equal(primid[second], face[second] - 12)
     np.testing.assert_array_equal(primid[objectid == 0], face[objectid == 0])
     assert primid.max() < 12 and np.all(primid[objectid < 0] == -1)
+
+
+def test_options_that_do_nothing_are_warned_in_one_line_each(tmp_path):
+    scene = write_scene(tmp_path, SMALL)
+    r = run(scene, "-o", tmp_path / "o.exr", "--linear", "--bit-depth", "16", "--keep-size")
+    assert r.returncode == 0, r.stderr
+    warnings = r.stderr.strip().splitlines()
+    assert [w.split("warning: ")[1].split()[0] for w in warnings] == \
+        ["--keep-size", "--linear", "--bit-depth"]
+    # the same flags where they act: no word
+    r = run(scene, "-o", tmp_path / "o.png", "--linear", "--bit-depth", "16",
+            "--halftone", "3x3", "--keep-size")
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    r = run(scene, "-o", tmp_path / "q.exr", "--linear", "-q")
+    assert r.returncode == 0 and r.stderr == "" and r.stdout == ""
+
+
+def test_group_help_says_where_the_render_options_are():
+    r = run("--help")
+    assert r.returncode == 0 and "`cg4render render --help` lists every render option" in r.stdout
+    r = run("render", "--help")
+    assert "--shade" in r.stdout and "--hsr" in r.stdout

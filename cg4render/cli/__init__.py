@@ -85,6 +85,8 @@ def main():
     Render a scene (the default command):
         cg4render scene.yaml --hsr zbuffer --shade phong -o out.png
     \b
+    `cg4render render --help` lists every render option (--hsr, --shade, --width,
+    --height, --halftone, --stats, ...); they go after the scene as above.
     Other commands sit beside it; `cg4render COMMAND --help` tells more.
     """
 
@@ -135,6 +137,8 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
         hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
         precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
         bit_depth=int(bit_depth), max_pixels=max_pixels)
+    for line in [] if quiet else options.ineffective(output):
+        click.echo(f"cg4render: warning: {line}", err=True)
     if separations:  # the cmyk plates as well: cg4render/cli/halftone.py
         from cg4render.cli.halftone import render_to_file_with_separations
         result = run_guarded(debug, render_to_file_with_separations, scene, output, options,

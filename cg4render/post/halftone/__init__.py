@@ -39,9 +39,11 @@ from cg4render.post.halftone.ordered import (
     pattern_cell, tile_patterns)
 
 METHODS = ("2x2", "3x3", "bayer2", "bayer4", "bayer8", "floyd-steinberg", "cmyk")
+#: The pattern-cell methods: each pixel grows into a cell unless keep_size.
+CELL_METHODS = ("2x2", "3x3")
 
 __all__ = [
-    "METHODS", "apply_halftone", "output_shape", "check_method", "bilevel_rgb",
+    "METHODS", "CELL_METHODS", "apply_halftone", "output_shape", "check_method", "bilevel_rgb",
     "DOMAINS", "REC709_LUMA", "clamp_rgb", "intensity_of", "srgb_encode",
     "PATTERN_2X2", "PATTERN_3X3", "bayer_matrix", "grow_patterns", "nearest_level",
     "order_matrix", "pattern_cell", "tile_patterns", "floyd_steinberg",
@@ -95,7 +97,7 @@ def apply_halftone(rgb, method: str, keep_size: bool = False, *,
     if method == "floyd-steinberg":
         return bilevel_rgb(floyd_steinberg(intensity))
     matrix = order_matrix(method)
-    if method in ("2x2", "3x3") and not keep_size:
+    if method in CELL_METHODS and not keep_size:
         return bilevel_rgb(grow_patterns(intensity, matrix))
     return bilevel_rgb(tile_patterns(intensity, matrix))
 
@@ -103,7 +105,7 @@ def apply_halftone(rgb, method: str, keep_size: bool = False, *,
 def output_shape(h: int, w: int, method: str, keep_size: bool = False) -> tuple[int, int]:
     """(H', W') of apply_halftone's result for an h x w input."""
     check_method(method)
-    if method in ("2x2", "3x3") and not keep_size:
+    if method in CELL_METHODS and not keep_size:
         n = order_matrix(method).shape[0]
         return h * n, w * n
     return h, w
