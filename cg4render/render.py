@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import inspect
 import itertools
+import os
 import threading
 import time
 from collections import deque
@@ -28,6 +29,7 @@ from cg4render.shading.light import default_lights
 from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
     recentred, unit, vertex_normals, world_from_object
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
+from cg4render.io.image import OUTPUT_FORMATS
 from cg4render.pipeline.raster import BAND_PIXELS, ScreenTriangles, image_bands, project_vertices, \
     screen_from_vertices, to_screen
 from cg4render.scene import Scene, load_scene
@@ -61,12 +63,14 @@ class RenderOptions:
 
         if self.keep_size and self.halftone_method not in CELL_METHODS:
             lines.append("--keep-size does nothing without a 2x2 or 3x3 halftone")
-        if output.lower().endswith(".exr"):
+        ext = os.path.splitext(output)[1].lower()
+        fmt = OUTPUT_FORMATS.get(ext)
+        if fmt is not None and fmt.linear:
             if self.linear:
-                lines.append("--linear does nothing for .exr (EXR is always linear float)")
+                lines.append(f"--linear does nothing for {ext} (it is always linear float)")
             if self.bit_depth != 8:
-                lines.append(f"--bit-depth {self.bit_depth} does nothing for .exr "
-                             "(EXR is always 32-bit float)")
+                lines.append(f"--bit-depth {self.bit_depth} does nothing for {ext} "
+                             "(it is always float)")
         return lines
 
     @property
@@ -468,11 +472,14 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
 
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
     """
-    from cg4render.io.image import check_writable, output_format
+    from cg4render.io.image import check_writable, format_of
 
     check_writable(output)
-    ext = output_format(output)
-    options.keep_buffers = ext == ".exr"
+    fmt = format_of(output)
+    if not fmt.linear and options.bit_depth not in fmt.bit_depths:
+        raise UserError(f"--bit-depth {options.bit_depth}: {os.path.splitext(output)[1]} "
+                        f"files hold {' or '.join(map(str, fmt.bit_depths))} bits", output)
+    options.keep_buffers = fmt.aovs
     stats = Stats()
     with stats.stage("load scene"):
         scene = load_scene(scene_path)
@@ -498,12 +505,15 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
 def write_result(output: str, result: RenderResult, options: RenderOptions) -> None:
     from cg4render.io import image
 
-    if output.lower().endswith(".exr"):
+    fmt = image.format_of(output)
+    if fmt.aovs:
         h, w = result.rgb.shape[:2]
         empty = result.face is None
         image.write_exr(output, result.rgb, result.alpha,
                         np.full((h, w), np.inf) if empty else result.depth,
                         np.full((h, w), -1) if empty else result.primid,
                         np.full((h, w), -1) if empty else result.obj)
+    elif fmt.linear:
+        image.write_pixels(output, np.ascontiguousarray(result.rgb, np.float32))
     else:
         image.write_png(output, result.rgb, linear=options.linear, bit_depth=options.bit_depth)

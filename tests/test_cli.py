@@ -256,3 +256,50 @@ def test_group_help_says_where_the_render_options_are():
     assert r.returncode == 0 and "`cg4render render --help` lists every render option" in r.stdout
     r = run("render", "--help")
     assert "--shade" in r.stdout and "--hsr" in r.stdout
+
+
+@pytest.fixture(scope="module")
+def format_renders(tmp_path_factory):
+    """The same small render written as every output format, twice (in-process)."""
+    from cg4render.io.image import OUTPUT_FORMATS
+    from cg4render.render import RenderOptions, render_to_file
+
+    folder = tmp_path_factory.mktemp("formats")
+    scene = write_scene(folder, SMALL)
+    for run_no in (1, 2):
+        for ext in OUTPUT_FORMATS:
+            render_to_file(scene, str(folder / f"out{run_no}{ext}"), RenderOptions())
+    return folder
+
+
+@pytest.mark.parametrize("ext", [".tif", ".tiff", ".ppm", ".bmp", ".tga", ".jpg", ".jpeg"])
+def test_display_formats_hold_the_png_codes(format_renders, ext):
+    png = read_image(str(format_renders / "out1.png"))
+    other = read_image(str(format_renders / f"out1{ext}"))
+    assert other.shape[:2] == png.shape[:2]
+    if ext in (".jpg", ".jpeg"):   # lossy: the codes within a few steps on average
+        assert np.abs(other[..., :3] - png[..., :3]).mean() < 3 / 255
+    else:
+        np.testing.assert_array_equal(other[..., :3], png[..., :3])
+    assert (format_renders / f"out1{ext}").read_bytes() == \
+        (format_renders / f"out2{ext}").read_bytes()
+
+
+def test_hdr_holds_the_exr_colour_to_rgbe_precision(format_renders):
+    exr = read_image(str(format_renders / "out1.exr"))[..., :3]
+    hdr = read_image(str(format_renders / "out1.hdr"))
+    assert hdr.shape == exr.shape
+    # RGBE: an 8-bit mantissa per channel under a shared exponent (1/256 of the largest)
+    np.testing.assert_allclose(hdr, exr, rtol=0, atol=exr.max() / 128)
+    assert (format_renders / "out1.hdr").read_bytes() == (format_renders / "out2.hdr").read_bytes()
+
+
+def test_other_formats_follow_the_same_error_rules(tmp_path):
+    scene = write_scene(tmp_path, SMALL)
+    r = run(scene, "-o", tmp_path / "o.jpg", "--bit-depth", "16")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "hold 8 bits" in r.stderr
+    r = run(scene, "-o", tmp_path / "missing" / "o.tif")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "folder does not exist" in r.stderr
+    r = run(scene, "-o", tmp_path / "o.gif")
+    assert r.returncode == 2 and ".hdr" in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.yaml"]

@@ -94,7 +94,8 @@ def main():
 @click.command("render", context_settings={"help_option_names": ["-h", "--help"]})
 @click.argument("scene", type=click.Path())   # the loader names folders in one line
 @click.option("-o", "--output", default="out.png", show_default=True,
-              help="Output image; the format follows the extension (.png, .exr).")
+              help="Output image; the format follows the extension: .png .tif .ppm .jpg .bmp "
+                   ".tga (sRGB), .exr (linear float, Z, ids), .hdr (linear float RGB).")
 @click.option("--hsr", type=click.Choice(HSR_CHOICES), default="zbuffer", show_default=True,
               help="Hidden-surface removal algorithm.")
 @click.option("--shade", type=click.Choice(SHADE_CHOICES), default="phong", show_default=True,

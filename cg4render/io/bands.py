@@ -98,7 +98,7 @@ class ImageAssembler:
 
 
 class ScanlineWriter:
-    """Streams bands, in order, into a PNG or EXR file through OpenImageIO scanlines.
+    """Streams bands, in order, into an image file (any OUTPUT_FORMATS) through scanlines.
 
     The file is written to a temporary name and renamed into place on success only.
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
@@ -112,7 +112,9 @@ class ScanlineWriter:
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
-        self.exr = path.lower().endswith(".exr")
+        from cg4render.io.image import format_of
+
+        self.format = format_of(path)
         self.next_row = 0
         self._atomic = self._out = None
         self._background_code = None
@@ -120,9 +122,11 @@ class ScanlineWriter:
     def __enter__(self):
         from cg4render.io import image
 
-        if self.exr:
+        if self.format.aovs:
             spec = image.pixel_spec(self.width, self.height, len(image.EXR_CHANNELS),
                                     np.float32, image.EXR_CHANNELS, image.EXR_EXTRA)
+        elif self.format.linear:
+            spec = image.pixel_spec(self.width, self.height, 3, np.float32)
         else:
             spec = image.pixel_spec(self.width, self.height, 3,
                                     np.uint8 if self.bit_depth == 8 else np.uint16)
@@ -138,7 +142,7 @@ class ScanlineWriter:
     def put(self, bp: BandPixels) -> np.ndarray:
         from cg4render.io import image
 
-        if not self.exr:  # encode the covered pixels; the background is one colour
+        if not self.format.linear:  # encode the covered pixels; the background is one colour
             h, w = bp.band.shape
             if self._background_code is None:
                 tile = np.broadcast_to(self.background, (1, 64, 3))
@@ -149,6 +153,8 @@ class ScanlineWriter:
             band[bp.pixels] = image.png_pixels(bp.rgb[None], self.linear, self.bit_depth)[0]
             return band.reshape(h, w, 3)
         rgb = dense_rgb(bp, self.background)
+        if not self.format.aovs:
+            return np.ascontiguousarray(rgb, np.float32)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
         return image.exr_pixels(rgb, alpha, depth,
                                 mesh_local_rows(face, obj, self.object_face_start), obj)

@@ -1,4 +1,5 @@
-"""Image files through OpenImageIO: PNG (sRGB, 8 or 16 bit) and EXR (linear float + AOVs).
+"""Image files through OpenImageIO: display files (PNG, TIFF, JPEG, ...: sRGB, 8 or 16
+bit), EXR (linear float + AOVs) and Radiance HDR (linear float RGB).
 
 Every file is written to a temporary name beside the target and renamed into place, so
 a failed or interrupted render never leaves a half-written image nor replaces a good one.
@@ -9,12 +10,44 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+from dataclasses import dataclass
 
 import numpy as np
 
 from cg4render.errors import UserError
 
-OUTPUT_FORMATS = (".png", ".exr")
+@dataclass(frozen=True)
+class OutputFormat:
+    """How one file type is written.
+
+    linear : float values as rendered (EXR, HDR); otherwise display codes, sRGB-encoded
+    unless --linear, clamped to [0, 1]. bit_depths : the integer depths it holds.
+    aovs : it also carries Z, primid and objectid (EXR).
+    """
+
+    linear: bool = False
+    bit_depths: tuple = (8,)
+    aovs: bool = False
+
+
+#: The extensions we write (OpenImageIO picks the writer from the extension).
+OUTPUT_FORMATS = {
+    ".png": OutputFormat(bit_depths=(8, 16)),
+    ".tif": OutputFormat(bit_depths=(8, 16)),
+    ".tiff": OutputFormat(bit_depths=(8, 16)),
+    ".ppm": OutputFormat(bit_depths=(8, 16)),
+    ".jpg": OutputFormat(),
+    ".jpeg": OutputFormat(),
+    ".bmp": OutputFormat(),
+    ".tga": OutputFormat(),
+    ".exr": OutputFormat(linear=True, aovs=True),
+    ".hdr": OutputFormat(linear=True),
+}
+
+
+def format_of(path: str) -> OutputFormat:
+    """The OutputFormat of a path we can write (UserError otherwise)."""
+    return OUTPUT_FORMATS[output_format(path)]
 
 
 def output_format(path: str) -> str:
@@ -22,7 +55,7 @@ def output_format(path: str) -> str:
     ext = os.path.splitext(path)[1].lower()
     if ext not in OUTPUT_FORMATS:
         raise UserError(f"unsupported output format '{ext or '(no extension)'}' "
-                        f"(use {' or '.join(OUTPUT_FORMATS)})", path)
+                        f"(use {', '.join(OUTPUT_FORMATS)})", path)
     return ext
 
 
@@ -128,7 +161,8 @@ PNG_ENCODE_VALUES = 1 << 22
 
 
 def write_png(path: str, rgb: np.ndarray, linear: bool = False, bit_depth: int = 8) -> None:
-    """rgb : (h, w, 3) linear float -> PNG, sRGB-encoded unless `linear`, values clamped."""
+    """rgb : (h, w, 3) linear float -> PNG (or any display format by the extension: TIFF,
+    JPEG, ...), sRGB-encoded unless `linear`, values clamped."""
     write_pixels(path, png_pixels(rgb, linear, bit_depth))
 
 
