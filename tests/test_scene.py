@@ -63,3 +63,24 @@ def test_lights_of_every_kind_add_up(tmp_path):
     parts = [render([n]) for n in lights]
     np.testing.assert_allclose(render(list(lights)), sum(parts), atol=1e-6)
     assert all(p.max() > 0.05 for p in parts)
+
+
+def test_auto_camera_leaves_the_stated_margin_around_a_sphere(tmp_path):
+    """A unit sphere framed automatically: the sphere grown by FRAME_MARGIN just fills
+    the 45 degree view, so the sphere's silhouette (half-angle asin(sin 22.5 / 1.15))
+    spans tan(that) / tan(22.5) of the half-height: 85.2 of 100 pixels."""
+    import math
+
+    from cg4render.pipeline.camera import FRAME_MARGIN
+
+    result = render_text(tmp_path, """
+        image: {width: 300, height: 200}
+        objects: [{primitive: icosphere, subdivisions: 4}]
+        """)
+    rows = np.flatnonzero((result.alpha > 0).any(axis=1))
+    half = math.radians(22.5)
+    expected = 100 * math.tan(math.asin(math.sin(half) / (1 + FRAME_MARGIN))) / math.tan(half)
+    assert abs(expected - 85.2) < 0.1
+    # the icosphere is inscribed in the sphere: its extent is within a pixel (and 0.5 %) below
+    assert expected * 0.995 - 1 <= (np.ptp(rows) + 1) / 2 <= expected + 1
+    assert rows.min() > 14 and rows.max() < 200 - 14   # 7 % of the height free each side

@@ -14,6 +14,11 @@ from cg4render.scene import Camera
 
 AUTO_FOV = 45.0
 
+#: Automatic framing fits the bounding sphere grown by this fraction of its radius: the
+#: sphere's image then spans tan(asin(sin(22.5 deg) / 1.15)) / tan(22.5 deg) = 85% of the
+#: field of view, leaving at least 7% of the image height free above and below it.
+FRAME_MARGIN = 0.15
+
 
 def lookat(eye, target, up) -> np.ndarray:
     """(4, 4) camera_from_world: eye at the origin, looking down -z, up along +y."""
@@ -51,8 +56,10 @@ def viewport(ndc_xy: np.ndarray, width: int, height: int) -> np.ndarray:
 def frame_bounding_sphere(points: np.ndarray, width: int, height: int) -> Camera:
     """A camera on +z that frames the bounding sphere of `points` (n, 3).
 
-    The sphere (centre: the bounding box's centre) fits inside a 45 degree vertical
-    field of view, and inside the horizontal one for portrait images.
+    The sphere (centre: the bounding box's centre), grown by FRAME_MARGIN of its radius,
+    fits inside a 45 degree vertical field of view, and inside the horizontal one for
+    portrait images: the eye is at distance (1 + margin) r / sin(fov / 2), where the
+    grown sphere's silhouette cone just fills the view.
     """
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = (lo + hi) / 2.0
@@ -61,7 +68,7 @@ def frame_bounding_sphere(points: np.ndarray, width: int, height: int) -> Camera
     half = math.radians(AUTO_FOV) / 2.0
     if width < height:  # the horizontal field of view is the narrower one
         half = math.atan(math.tan(half) * width / height)
-    distance = radius / math.sin(half) * 1.05
+    distance = radius * (1.0 + FRAME_MARGIN) / math.sin(half)
     eye = centre + np.array([0.0, 0.0, distance])
     near = max(distance - radius * 1.5, distance * 1e-3)
     far = distance + radius * 1.5
