@@ -275,3 +275,16 @@ def test_the_renderers_exr_is_checked_on_its_colour_channels(pytester, tmp_path)
     result = pytester.runpytest()
     result.assert_outcomes(failed=1)
     assert "differs from" in result.stdout.str()
+
+
+def test_update_golden_clears_the_failed_runs_images(project):
+    p = project()
+    p.runpytest("--update-golden").assert_outcomes(passed=2)
+    project(offset=0.2)
+    p.runpytest().assert_outcomes(passed=1, failed=1)
+    results = p.path / "golden-results"
+    assert sorted(f.name for f in results.iterdir()) == \
+        ["ramp.actual.png", "ramp.diff.png", "ramp.expected.png"]
+    p.runpytest("--update-golden").assert_outcomes(passed=2)
+    assert list(results.iterdir()) == []
+    p.runpytest().assert_outcomes(passed=2)

@@ -284,7 +284,7 @@ class GoldenChecker:
 
         if not reference.is_file():
             if s.update:
-                self._write_reference(reference, codes)
+                self._write_reference(name, reference, codes)
                 return None
             self._fail(name, reference, codes, None,
                        f"golden reference {_show(reference, s.invocation_dir)} is missing")
@@ -294,7 +294,7 @@ class GoldenChecker:
             result = compare_arrays(expected, actual, thresholds)
         except UserError as exc:
             if s.update:
-                self._write_reference(reference, codes)
+                self._write_reference(name, reference, codes)
                 return None
             self._fail(name, reference, codes, None,
                        f"golden {name!r} cannot be compared with "
@@ -303,7 +303,7 @@ class GoldenChecker:
             self._remove_stale_results(name)
             return result
         if s.update:
-            self._write_reference(reference, codes)
+            self._write_reference(name, reference, codes)
             return None
         self._fail(name, reference, codes, (expected, actual, result),
                    f"golden {name!r} differs from {_show(reference, s.invocation_dir)}")
@@ -320,9 +320,11 @@ class GoldenChecker:
             if path.is_file():
                 path.unlink()
 
-    def _write_reference(self, reference: Path, codes) -> None:
+    def _write_reference(self, name: str, reference: Path, codes) -> None:
+        """Write the reference; an earlier failed run's images of `name` go with it."""
         from cg4render.tools.imgdiff import write_image_atomic
 
+        self._remove_stale_results(name)
         write_image_atomic(reference, codes.astype("float32") / 255.0, dtype="uint8")
         self._settings.written.append(reference)
 
