@@ -391,3 +391,42 @@ def test_png_reference_is_decoded_from_srgb(scene, tmp_path):
     row = report.rows[0]
     assert 0 < row["max_error"] <= 0.5 / 255 * 2.4 + 1e-6
     assert row["rmse"] < 1e-3
+
+
+def test_a_rerun_into_the_same_folder_leaves_no_image_of_the_earlier_run(scene, tmp_path):
+    runner = CliRunner()
+    out = str(tmp_path / "r")
+    args = [scene, "--hsr", "zbuffer", "--repeat", "1", "-o", out]
+    assert runner.invoke(compare_cmd, args + ["--shade", "all"]).exit_code == 0
+    before = set(os.listdir(Path(out) / "images"))
+    (Path(out) / "notes.txt").write_text("mine")
+    assert runner.invoke(compare_cmd, args + ["--shade", "flat"]).exit_code == 0
+    after = set(os.listdir(Path(out) / "images"))
+    assert after < before and not any("gouraud" in n or "phong" in n for n in after)
+    assert {r["image"].split("/")[1] for r in load_json(out)["cases"]} <= after
+    assert (Path(out) / "notes.txt").read_text() == "mine"     # not ours: left alone
+
+
+def test_error_vs_time_has_plain_log_ticks_and_min_max_bars(monkeypatch, tmp_path):
+    import matplotlib.collections
+
+    from cg4render.tools import compare
+
+    figures_saved = []
+    monkeypatch.setattr(compare, "save_figure", lambda fig, path: figures_saved.append(fig))
+    rows = [{"status": "ok", "rmse": 0.01 * k, "hsr": "zbuffer", "shade": shade,
+             "precision": "float64", "times": {"total": {"median": t, "min": lo, "max": hi}}}
+            for k, (shade, t, lo, hi) in enumerate([("flat", 0.3, 0.25, 0.42),
+                                                   ("phong", 0.5, 0.5, 0.5),
+                                                   ("gouraud", 0.8, 0.6, 0.9)], start=1)]
+    assert compare.plot_error_vs_time(rows, str(tmp_path / "p.png"), "t")
+    ax = figures_saved[0].axes[0]
+    figures_saved[0].canvas.draw()
+    labels = [t.get_text() for t in ax.get_xticklabels() if t.get_text()]
+    # plain decimals of one or two significant digits (0.2, 0.5, 1, 20), never 3.2x10^-1
+    assert labels and all(re.fullmatch(r"0\.0*[1-9][0-9]?|[1-9][0-9]?0*", s) for s in labels), \
+        labels
+    bars = [seg for c in ax.collections if isinstance(c, matplotlib.collections.LineCollection)
+            for seg in c.get_segments()]
+    spans = sorted((round(seg[0][0], 6), round(seg[-1][0], 6)) for seg in bars)
+    assert spans == [(0.25, 0.42), (0.6, 0.9)]     # no bar where every repeat took 0.5 s

@@ -437,6 +437,23 @@ def _execute_dask(jobs, address: str, done) -> None:
         client.close()
 
 
+#: What a run writes into its report folder; a new run removes the earlier run's first,
+#: so no image of a case it no longer has stays behind (other files are left alone).
+REPORT_PLOTS = ("error_vs_time.png", "convergence.png")
+REPORT_IMAGE_SUFFIXES = (".png", ".exr")
+
+
+def remove_earlier_run(out_dir: str) -> None:
+    """Delete the images and plots an earlier run left in `out_dir` (images/*.png|exr)."""
+    images = os.path.join(out_dir, "images")
+    stale = [os.path.join(images, n) for n in sorted(os.listdir(images))
+             if n.endswith(REPORT_IMAGE_SUFFIXES)]
+    stale += [os.path.join(out_dir, n) for n in REPORT_PLOTS]
+    for path in stale:
+        if os.path.isfile(path):
+            os.unlink(path)
+
+
 # ---------------------------------------------------------------------------------------
 # Figures
 
@@ -532,6 +549,7 @@ class Assembler:
         self.reference_kind = reference_kind
         self.images = os.path.join(out_dir, "images")
         os.makedirs(self.images, exist_ok=True)
+        remove_earlier_run(out_dir)
         self.refs, self.ids, self.pending, self.rows = {}, {}, {}, {}
         self.references = []
         # which job gives the z-buffer's primitive ids of each (scene, level)
@@ -765,9 +783,23 @@ def save_figure(fig, path: str) -> None:
     write_bytes(path, buf.getvalue())
 
 
+def log_seconds_axis(ax) -> None:
+    """A log x axis whose ticks are 1, 2 and 5 times powers of ten, written as plain
+    numbers (0.02, 0.5, 1, 20), with unlabelled minor ticks between: never 3.2x10^-1."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_xscale("log")
+    axis = ax.xaxis
+    axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_locator(LogLocator(base=10.0, subs=tuple(range(1, 10))))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def plot_error_vs_time(rows, path: str, title: str) -> bool:
-    """error_vs_time.png: each case a point (median time on a log axis, RMSE), one marker
-    per HSR, one colour per shading, float32 hollow, the Pareto front drawn. False if matplotlib is absent
+    """error_vs_time.png: each case a point (median time on a log axis, RMSE) with a bar
+    from its fastest to its slowest repeat, one marker per HSR, one colour per shading,
+    float32 hollow, the Pareto front (of the medians) drawn. False if matplotlib is absent
     (a dependency, imported only here and by `cg4render chromaticity`)."""
     try:
         import matplotlib
@@ -792,6 +824,10 @@ def plot_error_vs_time(rows, path: str, title: str) -> bool:
         else:
             style = {"facecolors": "none", "edgecolors": colours[r["shade"]], "linewidths": 1.2}
         ax.scatter(t, e, marker=markers[r["hsr"]], s=45, zorder=3, **style)
+        spread = r["times"]["total"]
+        if spread["max"] > spread["min"]:   # the fastest and slowest of the repeats
+            ax.errorbar([t], [e], xerr=[[t - spread["min"]], [spread["max"] - t]], fmt="none",
+                        ecolor=colours[r["shade"]], elinewidth=1.0, capsize=2.5, zorder=2.5)
     front = pareto_front(points)
     if len(front) > 1:
         ax.step([points[i][0] for i in front], [points[i][1] for i in front], where="post",
@@ -807,8 +843,8 @@ def plot_error_vs_time(rows, path: str, title: str) -> bool:
         ax.scatter([], [], marker="s", facecolors="none", edgecolors="black",
                    label="hollow: float32")
     if points:
-        ax.set_xscale("log")
-    ax.set_xlabel("median time per render, s (log)")
+        log_seconds_axis(ax)
+    ax.set_xlabel("median time per render, s (log); bars: fastest to slowest repeat")
     ax.set_ylabel("RMSE against the reference (linear RGB)")
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
@@ -845,7 +881,7 @@ def plot_convergence(rows, path: str, title: str) -> bool:
         ax2.plot(times, errs, marker="o", label=label)
     for ax, xlabel in ((ax1, "triangles (log)"), (ax2, "median time per render, s (log)")):
         if ok:
-            ax.set_xscale("log")
+            log_seconds_axis(ax) if ax is ax2 else ax.set_xscale("log")
         ax.set_xlabel(xlabel)
         ax.set_ylabel("RMSE against the finest Phong reference")
         ax.grid(True, which="both", alpha=0.3)
