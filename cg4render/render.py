@@ -94,6 +94,7 @@ class Stats:
         self._lock = threading.Lock()
         self._start = time.perf_counter()
         self.wall = None
+        self.progress = None   # called (bands done, bands total) after each band, if set
 
     @contextmanager
     def stage(self, name: str):
@@ -439,11 +440,16 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -
         stats.add("visible pixels", len(vb.pixels))
         return payload
 
+    committed = itertools.count(1)
+
     def commit(band, payload):
         t0 = time.perf_counter()
         sink.commit(band, payload)
         if sink.STAGE:
             stats.add_time(sink.STAGE, time.perf_counter() - t0)
+        done = next(committed)
+        if stats.progress is not None:
+            stats.progress(done, len(bands))
 
     workers = max(1, min(options.threads, len(bands)))
     if workers == 1:
@@ -467,10 +473,11 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -
 # To a file
 
 def render_to_file(scene_path: str, output: str, options: RenderOptions,
-                   meshes=None) -> RenderResult:
+                   meshes=None, progress=None) -> RenderResult:
     """Load, render and write atomically; nothing is written if anything fails.
 
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
+    progress : called (bands done, bands total) after each band (a terminal's line).
     """
     from cg4render.io.image import check_writable, format_of
 
@@ -481,6 +488,7 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
                         f"files hold {' or '.join(map(str, fmt.bit_depths))} bits", output)
     options.keep_buffers = fmt.aovs
     stats = Stats()
+    stats.progress = progress
     with stats.stage("load scene"):
         scene = load_scene(scene_path)
     image_size(scene, options)

@@ -1,6 +1,7 @@
 """The command line as a user meets it: outputs, EXR channels, errors, same bytes twice."""
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -303,3 +304,54 @@ def test_other_formats_follow_the_same_error_rules(tmp_path):
     r = run(scene, "-o", tmp_path / "o.gif")
     assert r.returncode == 2 and ".hdr" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.yaml"]
+
+
+class FakeTerminal:
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_progress_line_counts_bands_on_a_terminal_and_is_erased(tmp_path, monkeypatch):
+    from cg4render.cli.progress import BandProgress, progress_wanted
+    from cg4render.render import RenderOptions, render_to_file
+
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.setenv("TERM", "xterm")
+    terminal = FakeTerminal()
+    assert progress_wanted(terminal) and not progress_wanted(terminal, quiet=True)
+    progress = BandProgress(terminal, delay=0.0)
+    scene = write_scene(tmp_path, SMALL)
+    render_to_file(scene, str(tmp_path / "o.png"), RenderOptions(band_pixels=48 * 4),
+                   progress=progress)
+    progress.close()
+    shown = re.findall(r"band (\d+)/(\d+)", terminal.text)
+    assert shown[-1] == ("9", "9")                  # 36 rows in bands of 4 rows
+    assert [int(d) for d, _ in shown] == list(range(1, 10))
+    # erased: the last write blanks the line and returns to its start
+    assert terminal.text.endswith("\r") and terminal.text[:-1].split("\r")[-1].strip() == ""
+
+
+def test_no_progress_line_in_logs_in_ci_or_before_the_first_second(monkeypatch):
+    import io
+
+    from cg4render.cli.progress import BandProgress, progress_wanted
+
+    assert not progress_wanted(io.StringIO())          # a log file or a pipe
+    monkeypatch.setenv("CI", "true")
+    assert not progress_wanted(FakeTerminal())         # a CI service, even with a terminal
+    monkeypatch.delenv("CI")
+    monkeypatch.setenv("TERM", "dumb")
+    assert not progress_wanted(FakeTerminal())
+    terminal = FakeTerminal()
+    quick = BandProgress(terminal)                     # a render under a second
+    quick(1, 2), quick(2, 2), quick.close()
+    assert terminal.text == ""

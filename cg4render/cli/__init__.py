@@ -145,7 +145,15 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
         result = run_guarded(debug, render_to_file_with_separations, scene, output, options,
                              separations)
     else:
-        result = run_guarded(debug, render_to_file, scene, output, options)
+        from cg4render.cli.progress import BandProgress, progress_wanted
+
+        progress = BandProgress() if progress_wanted(quiet=quiet) else None
+        try:
+            result = run_guarded(debug, render_to_file, scene, output, options,
+                                 progress=progress)
+        finally:
+            if progress is not None:
+                progress.close()
     if stats and not quiet:
         click.echo(result.stats.format_table(), err=False)
     elif not quiet:
