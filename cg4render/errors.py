@@ -15,7 +15,8 @@ class UserError(Exception):
     path : str or os.PathLike, optional
         The file the error is about.
     line : int, optional
-        1-based line in that file (YAML scenes).
+        1-based line in that file (YAML scenes); None or 0 when unknown (a scene built
+        in Python).
     """
 
     exit_code = 2
@@ -25,7 +26,7 @@ class UserError(Exception):
         super().__init__(message)
         self.message = " ".join(str(message).split())  # always one line
         self.path = None if path is None else os.fspath(path)
-        self.line = line
+        self.line = line or None
 
     def __str__(self) -> str:
         where = ""

@@ -10,8 +10,10 @@ from __future__ import annotations
 import inspect
 import itertools
 import os
+import sys
 import threading
 import time
+import types
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -479,14 +481,7 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
     progress : called (bands done, bands total) after each band (a terminal's line).
     """
-    from cg4render.io.image import check_writable, format_of
-
-    check_writable(output)
-    fmt = format_of(output)
-    if not fmt.linear and options.bit_depth not in fmt.bit_depths:
-        raise UserError(f"--bit-depth {options.bit_depth}: {os.path.splitext(output)[1]} "
-                        f"files hold {' or '.join(map(str, fmt.bit_depths))} bits", output)
-    options.keep_buffers = fmt.aovs
+    options.keep_buffers = check_output(output, options).aovs
     stats = Stats()
     stats.progress = progress
     with stats.stage("load scene"):
@@ -510,6 +505,19 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
     return result
 
 
+def check_output(output: str, options: RenderOptions):
+    """Before rendering: `output` can be written, in a format that holds `options`'
+    bit depth. Returns its OutputFormat; UserError otherwise."""
+    from cg4render.io.image import check_writable, format_of
+
+    check_writable(output)
+    fmt = format_of(output)
+    if not fmt.linear and options.bit_depth not in fmt.bit_depths:
+        raise UserError(f"--bit-depth {options.bit_depth}: {os.path.splitext(output)[1]} "
+                        f"files hold {' or '.join(map(str, fmt.bit_depths))} bits", output)
+    return fmt
+
+
 def write_result(output: str, result: RenderResult, options: RenderOptions) -> None:
     from cg4render.io import image
 
@@ -525,3 +533,15 @@ def write_result(output: str, result: RenderResult, options: RenderOptions) -> N
         image.write_pixels(output, np.ascontiguousarray(result.rgb, np.float32))
     else:
         image.write_png(output, result.rgb, linear=options.linear, bit_depth=options.bit_depth)
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable: `cg4render.render(scene, **options)` is cg4render.api.render
+    (the package attribute `render` is this module once it is imported)."""
+
+    def __call__(self, scene, **options):
+        from cg4render.api import render
+        return render(scene, **options)
+
+
+sys.modules[__name__].__class__ = _CallableModule

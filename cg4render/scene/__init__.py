@@ -390,6 +390,20 @@ def scene_from_bytes(raw: bytes, path: str) -> Scene:
     return scene_from_document(parse_yaml(text, path), path)
 
 
+def document_from_data(value):
+    """Plain dicts and lists (a scene built in Python) -> the LineDict / LineList tree the
+    reader takes, every line None (unknown): errors then name the source without a line."""
+    if isinstance(value, dict):
+        out = LineDict((k, document_from_data(v)) for k, v in value.items())
+        out.line, out.key_lines = None, {}
+        return out
+    if isinstance(value, (list, tuple)):
+        out = LineList(document_from_data(v) for v in value)
+        out.line, out.item_lines = None, [None] * len(out)
+        return out
+    return value
+
+
 def scene_from_document(doc, path: str) -> Scene:
     """Validate a parsed YAML document (LineDict tree) into a Scene."""
     r = _Reader(path)
