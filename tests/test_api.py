@@ -8,13 +8,12 @@ import sys
 import numpy as np
 import pytest
 import yaml
+from conftest import MESHES, write_scene
 
 import cg4render
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
 from cg4render.tools.imgdiff import read_image
-
-from conftest import MESHES, write_scene
 
 SCENE = """
 image: {width: 48, height: 36, background: [0.1, 0.2, 0.3]}

@@ -70,10 +70,9 @@ def parse_color_text(text: str) -> np.ndarray:
 
 def mark_from_text(text: str):
     """A `--mark` colour -> diagram Mark, with its own chromaticity when that lies outside sRGB."""
+    from cg4render.color import models
     from cg4render.color.diagram import Mark
     from cg4render.color.parse import spectral_chromaticity
-
-    from cg4render.color import models
 
     linear = parse_color_text(text)
     own = spectral_chromaticity(color_value_from_text(text))

@@ -16,6 +16,7 @@ import numpy as np
 
 from cg4render.errors import UserError
 
+
 @dataclass(frozen=True)
 class OutputFormat:
     """How one file type is written.
