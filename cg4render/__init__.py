@@ -9,15 +9,15 @@ of its leaf libraries, such as cg4render.color) costs nothing else.
 
 __version__ = "0.1.0"
 
-_LAZY = {"render": "cg4render.render", "Image": "cg4render.api",
-         "UserError": "cg4render.errors"}
-
 
 def __getattr__(name):
-    # PEP 562: `cg4render.render` is the callable module cg4render.render (see there)
-    if name not in _LAZY:
-        raise AttributeError(f"module 'cg4render' has no attribute {name!r}")
-    import importlib
+    """The public face, imported on first use (PEP 562)."""
+    if name in ("render", "Image"):
+        from cg4render import render   # a callable module: cg4render.render(scene, ...)
 
-    module = importlib.import_module(_LAZY[name])
-    return module if name == "render" else getattr(module, name)
+        return render if name == "render" else render.Image
+    if name == "UserError":
+        from cg4render.errors import UserError
+
+        return UserError
+    raise AttributeError(f"module 'cg4render' has no attribute {name!r}")

@@ -2,14 +2,19 @@
 
 Each stage is a plain function over numpy arrays; `render_scene` strings them together
 band by band (bands bound the memory of fragments and buffers, and two bands run at once
-on two cores), and `Stats` records what each stage cost and what it did.
+on two cores), and `Stats` records what each stage cost and what it did. `render(scene,
+**options) -> Image` is the Python API, and this module is callable as it:
+`cg4render.render("scene.yaml", shade="phong")` (docs/api.md).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import itertools
 import os
 import sys
+import tempfile
 import threading
 import time
 import types
@@ -423,12 +428,151 @@ def write_result(output: str, result: RenderResult, options: RenderOptions) -> N
         image.write_png(output, result.rgb, linear=options.linear, bit_depth=options.bit_depth)
 
 
+# ---------------------------------------------------------------------------------------
+# The Python API: cg4render.render(scene, **options) -> Image
+
+#: Values an option may take, where they are a fixed list (the CLI's click.Choice).
+OPTION_CHOICES = {
+    "hsr": ("zbuffer", "painter", "warnock"),
+    "shade": ("flat", "gouraud", "phong", "halftone"),
+    "interp": ("perspective", "screen"),
+    "precision": ("float64", "float32"),
+    "halftone": (None, "2x2", "3x3", "bayer2", "bayer4", "bayer8", "floyd-steinberg", "cmyk"),
+    "bit_depth": (8, 16),
+}
+#: Options that are whole numbers >= 1 (None keeps the scene's value for the size).
+OPTION_COUNTS = ("width", "height", "max_pixels", "threads")
+#: Options that are True or False.
+OPTION_FLAGS = ("cull", "keep_size", "linear")
+
+
+@dataclass
+class Image:
+    """A rendered image and its buffers, as the renderer's EXR holds them.
+
+    rgb : (h, w, 3) float32
+        Linear light, not clamped (values above 1 kept).
+    alpha : (h, w) float32
+        1 where a surface is seen, 0 on the background.
+    depth : (h, w) float64 (float32 with precision="float32")
+        Eye-space depth along the view axis; +inf on the background.
+    primid : (h, w) int64
+        The face's row in its mesh as loaded; -1 on the background.
+    objectid : (h, w) int64
+        The object's index in the scene's `objects:` list; -1 on the background.
+    stats : cg4render.render.Stats
+        Seconds per stage, counts and notes (`stats.format_table()` is `--stats`).
+
+    depth, primid and objectid are None after a 2x2 / 3x3 halftone that grows the image
+    (its pixels are no longer the render's).
+    """
+
+    rgb: np.ndarray
+    alpha: np.ndarray
+    depth: np.ndarray | None
+    primid: np.ndarray | None
+    objectid: np.ndarray | None
+    stats: object
+    _result: object = dataclasses.field(repr=False)
+    _options: object = dataclasses.field(repr=False)
+
+    @property
+    def width(self) -> int:
+        return self.rgb.shape[1]
+
+    @property
+    def height(self) -> int:
+        return self.rgb.shape[0]
+
+    def save(self, path: str | os.PathLike) -> str:
+        """Write the image as the CLI would (the format follows the extension; through a
+        temporary file and a rename). Returns the path."""
+        path = os.fspath(path)
+        check_output(path, self._options)
+        write_result(path, self._result, self._options)
+        return path
+
+    def _repr_png_(self) -> bytes:
+        """The image as an 8-bit sRGB PNG, for notebooks (IPython calls this)."""
+        from cg4render.io.image import write_png
+
+        with tempfile.TemporaryDirectory() as folder:
+            path = os.path.join(folder, "image.png")
+            write_png(path, self.rgb)
+            with open(path, "rb") as fh:
+                return fh.read()
+
+
+def render_options(**options):
+    """The CLI's options by name -> a checked RenderOptions; UserError for a bad one."""
+    known = [f.name for f in dataclasses.fields(RenderOptions) if f.name != "keep_buffers"]
+    for name, value in options.items():
+        if name not in known:
+            hint = difflib.get_close_matches(name, known, n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else f" (options: {', '.join(known)})"
+            raise UserError(f"unknown render option '{name}'{extra}")
+        if name in OPTION_CHOICES and value not in OPTION_CHOICES[name]:
+            shown = ", ".join(repr(c) for c in OPTION_CHOICES[name])
+            raise UserError(f"{name}={value!r} is not one of {shown}")
+        if name in OPTION_COUNTS and value is not None and (
+                isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
+            raise UserError(f"{name}={value!r} must be a whole number >= 1")
+        if name in OPTION_FLAGS and not isinstance(value, bool):
+            raise UserError(f"{name}={value!r} must be True or False")
+    return RenderOptions(**options, keep_buffers=True)
+
+
+def load_any_scene(scene):
+    """A scene from a path, a dict shaped like the YAML, or a loaded Scene."""
+    from cg4render.scene import document_from_data, scene_from_document
+
+    if isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, (str, os.PathLike)):
+        return load_scene(scene)
+    if isinstance(scene, dict):
+        # named "<dict>" in errors; relative mesh paths start from the working folder
+        return scene_from_document(document_from_data(scene), "<dict>")
+    raise UserError(f"a scene is a path, a dict or a Scene, not {type(scene).__name__}")
+
+
+def render(scene, **options) -> Image:
+    """Render a scene; the Python face of `cg4render SCENE [options]`.
+
+    Parameters
+    ----------
+    scene : str, os.PathLike, dict or cg4render.scene.Scene
+        A scene file, a dict shaped like the YAML (relative mesh paths from the working
+        folder), or a loaded Scene.
+    **options
+        The render command's options: hsr, shade, width, height, cull, interp,
+        precision, halftone, keep_size, linear, bit_depth, max_pixels, threads.
+
+    Returns
+    -------
+    Image
+
+    Raises
+    ------
+    cg4render.UserError
+        Bad scene or option; str() is the CLI's one-line message.
+    """
+    opts = render_options(**options)
+    stats = Stats()
+    with stats.stage(stages.LOAD_SCENE):
+        loaded = load_any_scene(scene)
+    result = render_scene(loaded, opts, stats)
+    post_process(result, opts)
+    return Image(rgb=result.rgb, alpha=result.alpha, depth=result.depth,
+                 primid=result.primid, objectid=result.obj, stats=result.stats,
+                 _result=result, _options=opts)
+
+
 class _CallableModule(types.ModuleType):
-    """This module, callable: `cg4render.render(scene, **options)` is cg4render.api.render
-    (the package attribute `render` is this module once it is imported)."""
+    """This module, callable: `cg4render.render(scene, **options)` is `render` above (the
+    package attribute `cg4render.render` is this module once it is imported)."""
 
     def __call__(self, scene, **options):
-        from cg4render.api import render
         return render(scene, **options)
 
 

@@ -150,7 +150,7 @@ def test_bad_option_and_unwritable_output(tmp_path):
     r = run(scene, "-o", tmp_path / "missing" / "out.png")
     assert r.returncode == 2 and "output folder does not exist" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
-    r = run(scene, "-o", tmp_path / "out.tga")
+    r = run(scene, "-o", tmp_path / "out.gif")
     assert r.returncode == 2 and "unsupported output format" in r.stderr
     ro = tmp_path / "ro"
     ro.mkdir()

@@ -361,11 +361,6 @@ def test_write_separations_round_trip(tmp_path):
                                                           "plate_m.png", "plate_y.png"]
 
 
-def test_write_separations_missing_folder_is_a_user_error(tmp_path):
-    with pytest.raises(UserError):
-        H.write_separations(tmp_path / "nope" / "plate", np.zeros((2, 2, 4)))
-
-
 def test_separations_create_the_plates_folder_or_say_why_not(tmp_path):
     seps = H.cmyk_separations(np.full((4, 6, 3), 0.3))
     paths = H.write_separations(tmp_path / "fresh" / "plates" / "bunny", seps)

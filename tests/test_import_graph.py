@@ -5,7 +5,7 @@ Layers, top to bottom (a module may import its own layer and any layer below it)
     cli > tools > render > post > shading > hsr > pipeline > geometry > scene > io > color
 
 with `cg4render` itself (the version), `errors` and `stages` as leaves that anything may
-import. Imports are read with ast, including those inside functions (lazy imports are
+import (the package's lazy public face, PUBLIC_FACE, is the one import from above). Imports are read with ast, including those inside functions (lazy imports are
 still dependencies); imports under `if TYPE_CHECKING:` are annotations only and skipped.
 """
 
@@ -16,6 +16,10 @@ PACKAGE = Path(__file__).resolve().parent.parent / "cg4render"
 LAYERS = ("color", "io", "scene", "geometry", "pipeline", "hsr", "shading", "post", "render",
           "tools", "cli", "__main__")
 LEAVES = ("cg4render", "cg4render.errors", "cg4render.stages")
+#: The package's own public face: `cg4render.render(...)`, `cg4render.Image` and
+#: `cg4render.UserError` are imported by its __getattr__ on first use, so the package
+#: may import these (and only these) from above; no module below imports the package.
+PUBLIC_FACE = {"cg4render": {"cg4render.render", "cg4render.errors"}}
 
 
 def module_name(path: Path) -> str:
@@ -75,7 +79,7 @@ def test_every_module_is_in_a_layer():
 
 def test_no_import_of_a_layer_above():
     upward = [(m, dep) for m, (deps, _) in graph().items() for dep in deps
-              if layer(dep) > layer(m)]
+              if layer(dep) > layer(m) and dep not in PUBLIC_FACE.get(m, ())]
     assert upward == []
 
 
