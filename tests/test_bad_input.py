@@ -49,8 +49,8 @@ def prepare(case, tmp_path):
         output = str(out_dir / "no" / "such" / "folder" / "image.png")
     elif setup == "output_is_folder":
         os.mkdir(output)
-    elif setup == "output_jpg":
-        output = str(out_dir / "image.jpg")
+    elif setup == "output_gif":
+        output = str(out_dir / "image.gif")
     elif setup == "output_read_only":
         if IS_ROOT:  # root writes anywhere permissions allow; use a folder the kernel refuses
             if os.access("/proc/1", os.W_OK):
@@ -70,7 +70,7 @@ def prepare(case, tmp_path):
         scene = str(copy / case["file"])
         target = scene if setup == "unreadable_scene" else str(copy / "meshes" / "unreadable.obj")
         os.chmod(target, 0)
-    if setup not in ("output_is_folder", "output_missing_folder", "output_jpg"):
+    if setup not in ("output_is_folder", "output_missing_folder", "output_gif"):
         with open(os.path.join(out_dir, "image.png"), "wb") as fh:
             fh.write(GOOD_BYTES)     # a good file from an earlier run must survive
     return scene, output, out_dir, preexisting

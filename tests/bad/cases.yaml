@@ -355,8 +355,8 @@
 - file: output_bad_extension.yaml
   expect: unsupported output format
   line: null
-  why: -o out.jpg
-  setup: output_jpg
+  why: -o out.gif (JPEG, TIFF, HDR... are written; GIF is not)
+  setup: output_gif
 - file: output_not_writable.yaml
   expect: not writable
   line: null

@@ -1,4 +1,4 @@
-# bad input: -o out.jpg
+# bad input: -o out.gif
 image: {width: 8, height: 8}
 objects:
   - primitive: cube
