@@ -13,7 +13,7 @@ __version__ = "0.1.0"
 def __getattr__(name):
     """The public face, imported on first use (PEP 562)."""
     if name in ("render", "Image"):
-        from cg4render import render   # a callable module: cg4render.render(scene, ...)
+        from cg4render import render  # a callable module: cg4render.render(scene, ...)
 
         return render if name == "render" else render.Image
     if name == "UserError":

@@ -34,11 +34,14 @@ from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.io.image import OUTPUT_FORMATS
 from cg4render.pipeline.raster import BAND_PIXELS, image_bands
 from cg4render.pipeline.screen import scene_to_screen
+from cg4render.post.halftone import METHODS as HALFTONE_METHODS
 from cg4render.scene import Scene, load_scene
 from cg4render.shading.light import default_lights
 from cg4render.shading.shader import Shader
 
 DEFAULT_HALFTONE = "3x3"
+#: --shade: the shading models, and "halftone" (Phong, then the DEFAULT_HALFTONE).
+SHADE_MODELS = ("flat", "gouraud", "phong", "halftone")
 
 
 @dataclass
@@ -61,9 +64,9 @@ class RenderOptions:
 
     def ineffective(self, output: str) -> list[str]:
         """One line for each option that would change nothing when writing `output`."""
-        lines = []
         from cg4render.post.halftone import CELL_METHODS
 
+        lines = []
         if self.keep_size and self.halftone_method not in CELL_METHODS:
             lines.append("--keep-size does nothing without a 2x2 or 3x3 halftone")
         ext = os.path.splitext(output)[1].lower()
@@ -433,11 +436,11 @@ def write_result(output: str, result: RenderResult, options: RenderOptions) -> N
 
 #: Values an option may take, where they are a fixed list (the CLI's click.Choice).
 OPTION_CHOICES = {
-    "hsr": ("zbuffer", "painter", "warnock"),
-    "shade": ("flat", "gouraud", "phong", "halftone"),
+    "hsr": tuple(hsr_registry.names()),
+    "shade": SHADE_MODELS,
     "interp": ("perspective", "screen"),
     "precision": ("float64", "float32"),
-    "halftone": (None, "2x2", "3x3", "bayer2", "bayer4", "bayer8", "floyd-steinberg", "cmyk"),
+    "halftone": (None, *HALFTONE_METHODS),
     "bit_depth": (8, 16),
 }
 #: Options that are whole numbers >= 1 (None keeps the scene's value for the size).

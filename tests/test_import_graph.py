@@ -5,8 +5,9 @@ Layers, top to bottom (a module may import its own layer and any layer below it)
     cli > tools > render > post > shading > hsr > pipeline > geometry > scene > io > color
 
 with `cg4render` itself (the version), `errors` and `stages` as leaves that anything may
-import (the package's lazy public face, PUBLIC_FACE, is the one import from above). Imports are read with ast, including those inside functions (lazy imports are
-still dependencies); imports under `if TYPE_CHECKING:` are annotations only and skipped.
+import (the package's lazy public face, PUBLIC_FACE, is the one import from above).
+Imports are read with ast, including those inside functions (lazy imports are still
+dependencies); imports under `if TYPE_CHECKING:` are annotations only and skipped.
 """
 
 import ast

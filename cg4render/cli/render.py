@@ -6,8 +6,7 @@ import click
 
 from cg4render import hsr as hsr_registry
 from cg4render.cli.command import command
-
-SHADE_CHOICES = ("flat", "gouraud", "phong", "halftone")
+from cg4render.render import SHADE_MODELS as SHADE_CHOICES
 
 
 @command("render")
