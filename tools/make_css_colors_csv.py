@@ -16,7 +16,7 @@ OUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                    "cg4render", "color", "data", "css_colors.csv")
 
 HEADER = """\
-# CSS Color Module Level 4 named colours (W3C Recommendation, section 6.1: 148 names),
+# CSS Color Module Level 4 named colours (W3C, section 6.1 "Named Colors": 148 names),
 # sRGB-encoded hex as the specification lists them; grey/gray spellings both listed.
 # Digitisation used: matplotlib.colors.CSS4_COLORS, written by tools/make_css_colors_csv.py.
 name,hex
