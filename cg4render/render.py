@@ -2,14 +2,22 @@
 
 Each stage is a plain function over numpy arrays; `render_scene` strings them together
 band by band (bands bound the memory of fragments and buffers, and two bands run at once
-on two cores), and `Stats` records what each stage cost and what it did.
+on two cores), and `Stats` records what each stage cost and what it did. `render(scene,
+**options) -> Image` is the Python API, and this module is callable as it:
+`cg4render.render("scene.yaml", shade="phong")` (docs/api.md).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import itertools
+import os
+import sys
+import tempfile
 import threading
 import time
+import types
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -23,13 +31,17 @@ from cg4render.errors import UserError
 from cg4render.geometry.mesh import check_extent, load_object_mesh, recentred
 from cg4render.hsr.contract import HsrContext
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
+from cg4render.io.image import OUTPUT_FORMATS
 from cg4render.pipeline.raster import BAND_PIXELS, image_bands
 from cg4render.pipeline.screen import scene_to_screen
+from cg4render.post.halftone import METHODS as HALFTONE_METHODS
 from cg4render.scene import Scene, load_scene
 from cg4render.shading.light import default_lights
 from cg4render.shading.shader import Shader
 
 DEFAULT_HALFTONE = "3x3"
+#: --shade: the shading models, and "halftone" (Phong, then the DEFAULT_HALFTONE).
+SHADE_MODELS = ("flat", "gouraud", "phong", "halftone")
 
 
 @dataclass
@@ -49,6 +61,23 @@ class RenderOptions:
     band_pixels: int = BAND_PIXELS
     threads: int = 2
     keep_buffers: bool = True     # depth / primid / objectid images (EXR, compare)
+
+    def ineffective(self, output: str) -> list[str]:
+        """One line for each option that would change nothing when writing `output`."""
+        from cg4render.post.halftone import CELL_METHODS
+
+        lines = []
+        if self.keep_size and self.halftone_method not in CELL_METHODS:
+            lines.append("--keep-size does nothing without a 2x2 or 3x3 halftone")
+        ext = os.path.splitext(output)[1].lower()
+        fmt = OUTPUT_FORMATS.get(ext)
+        if fmt is not None and fmt.linear:
+            if self.linear:
+                lines.append(f"--linear does nothing for {ext} (it is always linear float)")
+            if self.bit_depth != 8:
+                lines.append(f"--bit-depth {self.bit_depth} does nothing for {ext} "
+                             "(it is always float)")
+        return lines
 
     @property
     def shading_model(self) -> str:
@@ -71,6 +100,7 @@ class Stats:
         self._lock = threading.Lock()
         self._start = time.perf_counter()
         self.wall = None
+        self.progress = None   # called (bands done, bands total) after each band, if set
 
     @contextmanager
     def stage(self, name: str):
@@ -104,16 +134,21 @@ class Stats:
         lines.append(f"{'total (wall)':<22}{self.total_seconds():>10.4f}")
         lines.append("")
         lines += [f"{name:<22}{count:>10}" for name, count in self.counts.items()]
-        if self.notes:
+        notes = dict(self.notes)
+        if self.counts.get("lit points") and not self.counts.get("specular points"):
+            notes["specular"] = "skipped (ks = 0)"
+        if notes:
             lines.append("")
-            lines += [f"{name:<22}{text}" for name, text in self.notes.items()]
+            lines += [f"{name:<22}{text}" for name, text in notes.items()]
         return "\n".join(lines)
 
 
 @dataclass
 class RenderResult:
     """rgb : (h, w, 3) float32 linear; alpha : (h, w) float32; depth : (h, w) float
-    (eye-space, +inf empty); face, obj : (h, w) int64 (-1 empty), None if not kept."""
+    (eye-space, +inf empty); face, obj : (h, w) int64 (-1 empty), None if not kept: face
+    is the scene-wide face index (objects' faces in scene order), `primid` the face's row
+    in its own mesh; object_face_start : (objects + 1,) int64, the first face of each."""
 
     rgb: np.ndarray | None
     alpha: np.ndarray | None
@@ -122,6 +157,15 @@ class RenderResult:
     obj: np.ndarray | None
     stats: Stats = field(default_factory=Stats)
     size: tuple | None = None     # (width, height) when the image went straight to a file
+    object_face_start: np.ndarray | None = None
+
+    @property
+    def primid(self):
+        """(h, w) int64, the face's row in its mesh as loaded (-1 empty), or None."""
+        if self.face is None:
+            return None
+        from cg4render.io.bands import mesh_local_rows
+        return mesh_local_rows(self.face, self.obj, self.object_face_start)
 
     @property
     def width(self):
@@ -207,7 +251,8 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
                                   options.keep_buffers, dtype, g.object_face_start)
         _render_bands(algorithm, state, context, shader, bands, options, sink)
     if isinstance(sink, ImageAssembler):
-        result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats)
+        result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
+                              object_face_start=g.object_face_start)
     else:
         result = RenderResult(None, None, None, None, None, stats, size=(width, height))
     stats.finish()
@@ -276,11 +321,16 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink) -> No
         stats.add("visible pixels", len(vb.pixels))
         return payload
 
+    committed = itertools.count(1)
+
     def commit(band, payload):
         t0 = time.perf_counter()
         sink.commit(band, payload)
         if sink.STAGE:
             stats.add_time(sink.STAGE, time.perf_counter() - t0)
+        done = next(committed)
+        if stats.progress is not None:
+            stats.progress(done, len(bands))
 
     workers = max(1, min(options.threads, len(bands)))
     if workers == 1:
@@ -304,26 +354,30 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink) -> No
 # To a file
 
 def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=None,
-                   separations: str | None = None) -> RenderResult:
+                   separations: str | None = None, progress=None) -> RenderResult:
     """Load, render, post-process and write atomically; nothing is written if anything fails.
 
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
     separations : with a "cmyk" halftone, also write the four plates STEM_c.png ...
-        STEM_k.png under this stem.
+        STEM_k.png under this stem (its folder is created if missing).
+    progress : called (bands done, bands total) after each band (a terminal's line).
     """
-    from cg4render.io.image import check_writable, output_format
+    from cg4render.io.image import check_writable
 
     if separations:
         from cg4render.post.halftone import separation_paths, write_separations
+        from cg4render.post.halftone.cmyk import make_plate_folder
 
         if options.halftone_method != "cmyk":
             raise UserError(f"--separations needs --halftone cmyk "
                             f"(not {options.halftone_method or 'no halftone'})")
-    check_writable(output)
-    for path in separation_paths(separations) if separations else ():
-        check_writable(path)
-    options.keep_buffers = output_format(output) == ".exr"
+    options.keep_buffers = check_output(output, options).aovs
+    if separations:
+        make_plate_folder(separations)
+        for path in separation_paths(separations):
+            check_writable(path)
     stats = Stats()
+    stats.progress = progress
     with stats.stage(stages.LOAD_SCENE):
         scene = load_scene(scene_path)
     width, height = image_size(scene, options)
@@ -347,15 +401,182 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
     return result
 
 
+def check_output(output: str, options: RenderOptions):
+    """Before rendering: `output` can be written, in a format that holds `options`'
+    bit depth. Returns its OutputFormat; UserError otherwise."""
+    from cg4render.io.image import check_writable, format_of
+
+    check_writable(output)
+    fmt = format_of(output)
+    if not fmt.linear and options.bit_depth not in fmt.bit_depths:
+        raise UserError(f"--bit-depth {options.bit_depth}: {os.path.splitext(output)[1]} "
+                        f"files hold {' or '.join(map(str, fmt.bit_depths))} bits", output)
+    return fmt
+
+
 def write_result(output: str, result: RenderResult, options: RenderOptions) -> None:
     from cg4render.io import image
 
-    if output.lower().endswith(".exr"):
+    fmt = image.format_of(output)
+    if fmt.aovs:
         h, w = result.rgb.shape[:2]
         empty = result.face is None
         image.write_exr(output, result.rgb, result.alpha,
                         np.full((h, w), np.inf) if empty else result.depth,
-                        np.full((h, w), -1) if empty else result.face,
+                        np.full((h, w), -1) if empty else result.primid,
                         np.full((h, w), -1) if empty else result.obj)
+    elif fmt.linear:
+        image.write_pixels(output, np.ascontiguousarray(result.rgb, np.float32))
     else:
         image.write_png(output, result.rgb, linear=options.linear, bit_depth=options.bit_depth)
+
+
+# ---------------------------------------------------------------------------------------
+# The Python API: cg4render.render(scene, **options) -> Image
+
+#: Values an option may take, where they are a fixed list (the CLI's click.Choice).
+OPTION_CHOICES = {
+    "hsr": tuple(hsr_registry.names()),
+    "shade": SHADE_MODELS,
+    "interp": ("perspective", "screen"),
+    "precision": ("float64", "float32"),
+    "halftone": (None, *HALFTONE_METHODS),
+    "bit_depth": (8, 16),
+}
+#: Options that are whole numbers >= 1 (None keeps the scene's value for the size).
+OPTION_COUNTS = ("width", "height", "max_pixels", "threads")
+#: Options that are True or False.
+OPTION_FLAGS = ("cull", "keep_size", "linear")
+
+
+@dataclass
+class Image:
+    """A rendered image and its buffers, as the renderer's EXR holds them.
+
+    rgb : (h, w, 3) float32
+        Linear light, not clamped (values above 1 kept).
+    alpha : (h, w) float32
+        1 where a surface is seen, 0 on the background.
+    depth : (h, w) float64 (float32 with precision="float32")
+        Eye-space depth along the view axis; +inf on the background.
+    primid : (h, w) int64
+        The face's row in its mesh as loaded; -1 on the background.
+    objectid : (h, w) int64
+        The object's index in the scene's `objects:` list; -1 on the background.
+    stats : cg4render.render.Stats
+        Seconds per stage, counts and notes (`stats.format_table()` is `--stats`).
+
+    depth, primid and objectid are None after a 2x2 / 3x3 halftone that grows the image
+    (its pixels are no longer the render's).
+    """
+
+    rgb: np.ndarray
+    alpha: np.ndarray
+    depth: np.ndarray | None
+    primid: np.ndarray | None
+    objectid: np.ndarray | None
+    stats: object
+    _result: object = dataclasses.field(repr=False)
+    _options: object = dataclasses.field(repr=False)
+
+    @property
+    def width(self) -> int:
+        return self.rgb.shape[1]
+
+    @property
+    def height(self) -> int:
+        return self.rgb.shape[0]
+
+    def save(self, path: str | os.PathLike) -> str:
+        """Write the image as the CLI would (the format follows the extension; through a
+        temporary file and a rename). Returns the path."""
+        path = os.fspath(path)
+        check_output(path, self._options)
+        write_result(path, self._result, self._options)
+        return path
+
+    def _repr_png_(self) -> bytes:
+        """The image as an 8-bit sRGB PNG, for notebooks (IPython calls this)."""
+        from cg4render.io.image import write_png
+
+        with tempfile.TemporaryDirectory() as folder:
+            path = os.path.join(folder, "image.png")
+            write_png(path, self.rgb)
+            with open(path, "rb") as fh:
+                return fh.read()
+
+
+def render_options(**options):
+    """The CLI's options by name -> a checked RenderOptions; UserError for a bad one."""
+    known = [f.name for f in dataclasses.fields(RenderOptions) if f.name != "keep_buffers"]
+    for name, value in options.items():
+        if name not in known:
+            hint = difflib.get_close_matches(name, known, n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else f" (options: {', '.join(known)})"
+            raise UserError(f"unknown render option '{name}'{extra}")
+        if name in OPTION_CHOICES and value not in OPTION_CHOICES[name]:
+            shown = ", ".join(repr(c) for c in OPTION_CHOICES[name])
+            raise UserError(f"{name}={value!r} is not one of {shown}")
+        if name in OPTION_COUNTS and value is not None and (
+                isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
+            raise UserError(f"{name}={value!r} must be a whole number >= 1")
+        if name in OPTION_FLAGS and not isinstance(value, bool):
+            raise UserError(f"{name}={value!r} must be True or False")
+    return RenderOptions(**options, keep_buffers=True)
+
+
+def load_any_scene(scene):
+    """A scene from a path, a dict shaped like the YAML, or a loaded Scene."""
+    from cg4render.scene import document_from_data, scene_from_document
+
+    if isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, (str, os.PathLike)):
+        return load_scene(scene)
+    if isinstance(scene, dict):
+        # named "<dict>" in errors; relative mesh paths start from the working folder
+        return scene_from_document(document_from_data(scene), "<dict>")
+    raise UserError(f"a scene is a path, a dict or a Scene, not {type(scene).__name__}")
+
+
+def render(scene, **options) -> Image:
+    """Render a scene; the Python face of `cg4render SCENE [options]`.
+
+    Parameters
+    ----------
+    scene : str, os.PathLike, dict or cg4render.scene.Scene
+        A scene file, a dict shaped like the YAML (relative mesh paths from the working
+        folder), or a loaded Scene.
+    **options
+        The render command's options: hsr, shade, width, height, cull, interp,
+        precision, halftone, keep_size, linear, bit_depth, max_pixels, threads.
+
+    Returns
+    -------
+    Image
+
+    Raises
+    ------
+    cg4render.UserError
+        Bad scene or option; str() is the CLI's one-line message.
+    """
+    opts = render_options(**options)
+    stats = Stats()
+    with stats.stage(stages.LOAD_SCENE):
+        loaded = load_any_scene(scene)
+    result = render_scene(loaded, opts, stats)
+    post_process(result, opts)
+    return Image(rgb=result.rgb, alpha=result.alpha, depth=result.depth,
+                 primid=result.primid, objectid=result.obj, stats=result.stats,
+                 _result=result, _options=opts)
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable: `cg4render.render(scene, **options)` is `render` above (the
+    package attribute `cg4render.render` is this module once it is imported)."""
+
+    def __call__(self, scene, **options):
+        return render(scene, **options)
+
+
+sys.modules[__name__].__class__ = _CallableModule

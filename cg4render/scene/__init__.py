@@ -41,6 +41,7 @@ from cg4render.scene.validate import (
     TOP_KEYS,
     TRANSFORM_KEYS,
     did_you_mean,
+    document_from_data,
     parse_scene_color,
     scene_from_document,
 )
@@ -49,7 +50,8 @@ __all__ = [
     "CAMERA_KEYS", "IMAGE_KEYS", "LIGHT_KEYS", "MATERIAL_KEYS", "MAX_COMPONENT",
     "MAX_EXPONENT", "MAX_PRIMITIVE_FACES", "MAX_SCENE_BYTES", "OBJECT_KEYS", "PRIMITIVES",
     "TOP_KEYS", "TRANSFORM_KEYS", "Camera", "ImageSpec", "Light", "LineDict", "LineList",
-    "Material", "Scene", "SceneObject", "Transform", "did_you_mean", "load_scene",
+    "Material", "Scene", "SceneObject", "Transform", "did_you_mean", "document_from_data",
+    "load_scene",
     "parse_scene_color", "parse_yaml", "primitive_faces", "scene_from_bytes",
     "scene_from_document",
 ]
