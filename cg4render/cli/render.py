@@ -6,15 +6,15 @@ import click
 
 from cg4render import hsr as hsr_registry
 from cg4render.cli.command import command
-
-SHADE_CHOICES = ("flat", "gouraud", "phong", "halftone")
+from cg4render.render import SHADE_MODELS as SHADE_CHOICES
 
 
 @command("render")
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(),  # the loader names
                 metavar="SCENE...")                                    # folders in one line
 @click.option("-o", "--output", default="out.png", show_default=True,
-              help="Output image; the format follows the extension (.png, .exr). With "
+              help="Output image; the format follows the extension: .png .tif .ppm .jpg .bmp "
+                   ".tga (sRGB), .exr (linear float, Z, ids), .hdr (linear float RGB). With "
                    "several scenes a template with {stem} (the scene's file name), {hsr} "
                    "and {shade}, such as 'out/{stem}.png', or a folder: DIR/.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
@@ -61,6 +61,7 @@ def render_cmd(scenes, output, jobs, scheduler, hsr, shade, width, height, no_cu
     A batch pays start-up once, renders each scene exactly as alone, reports a failed
     scene in one line and goes on; it exits 1 if any scene failed, 2 if none rendered.
     """
+    from cg4render.cli.progress import BandProgress, progress_wanted
     from cg4render.errors import UserError
     from cg4render.render import RenderOptions, render_to_file
     from cg4render.tools.batch import is_folder_target
@@ -69,6 +70,8 @@ def render_cmd(scenes, output, jobs, scheduler, hsr, shade, width, height, no_cu
         hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
         precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
         bit_depth=int(bit_depth), max_pixels=max_pixels)
+    for line in [] if quiet else options.ineffective(output):
+        click.echo(f"cg4render: warning: {line}", err=True)
     if len(scenes) > 1 or jobs > 1 or scheduler or "{" in output or is_folder_target(output):
         if separations:
             raise UserError("--separations takes one scene")
@@ -76,7 +79,13 @@ def render_cmd(scenes, output, jobs, scheduler, hsr, shade, width, height, no_cu
         click.get_current_context().exit(
             render_batch(scenes, output, options, jobs, scheduler, stats, quiet))
     scene = scenes[0]
-    result = render_to_file(scene, output, options, separations=separations)
+    progress = BandProgress() if progress_wanted(quiet=quiet) else None
+    try:
+        result = render_to_file(scene, output, options, separations=separations,
+                                progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
     if stats and not quiet:
         click.echo(result.stats.format_table(), err=False)
     elif not quiet:
