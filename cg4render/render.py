@@ -26,7 +26,8 @@ from cg4render.errors import UserError
 from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
 from cg4render.shading.light import default_lights
 from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
-    recentred, unit, vertex_normals, world_from_object
+    recentred, unit, world_from_object
+from cg4render.geometry.normals import joined_shading_normals
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.pipeline.raster import BAND_PIXELS, ScreenTriangles, image_bands, project_vertices, \
     screen_from_vertices, to_screen
@@ -159,7 +160,7 @@ def image_size(scene: Scene, options: RenderOptions):
 def build_geometry(scene: Scene, meshes, need_vertex_normals: bool, dtype) -> Geometry:
     """All objects transformed to world space and joined into one Geometry."""
     g, normals = geometry_without_normals(scene, meshes, need_vertex_normals, dtype)
-    g.face_normals, g.vertex_normals = normals()
+    g.set_normals(*normals())
     return g
 
 
@@ -191,16 +192,14 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
     faces = np.concatenate(faces)
 
     def normals():
+        """(face normals (f, 3), ShadingNormals or None when no vertex normals are needed)."""
         fn = face_normals(np.take(positions, faces, axis=0))
-        vn = None
-        if need_vertex_normals:
-            averaged = vertex_normals(positions, faces, fn)
-            starts = np.cumsum([0] + [len(m.vertices) for m in meshes])
-            for k, n in enumerate(normals_from_file):
-                if n is not None:
-                    averaged[starts[k]:starts[k + 1]] = n
-            vn = averaged
-        return fn, vn
+        if not need_vertex_normals:
+            return fn, None
+        return fn, joined_shading_normals(
+            positions, faces, fn, np.cumsum([0] + [len(m.vertices) for m in meshes]),
+            np.cumsum([0] + [len(m.faces) for m in meshes]),
+            [o.crease_angle for o in scene.objects], normals_from_file)
 
     mats = [o.material for o in scene.objects]
     return Geometry(
@@ -340,8 +339,9 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             else:
                 state = algorithm.prepare(screen, bands, stats)
         with stats.stage("normals" if normals_done is None else "normals (wait)"):
-            (g.face_normals, g.vertex_normals), seconds = \
-                normals_done.result() if normals_done else timed(normals)
+            (face_n, shading), seconds = normals_done.result() if normals_done else \
+                timed(normals)
+            g.set_normals(face_n, shading)
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
         with stats.stage(f"shade setup ({model})"):

@@ -42,12 +42,19 @@ class Mesh:
 
 def load_object_mesh(obj: SceneObject, scene_path: str) -> Mesh:
     """The object's mesh in object space: a file loaded with trimesh, or a primitive."""
-    mesh = make_primitive(obj.primitive, obj.params) if obj.primitive else \
-        load_mesh_file(obj.mesh, scene_path, obj.line)
-    if obj.flip_winding:
-        mesh = Mesh(mesh.vertices, mesh.faces[:, ::-1].copy(),
-                    None if mesh.vertex_normals is None else -mesh.vertex_normals)
-    return mesh
+    if obj.primitive:
+        from cg4render.geometry.primitives import make_primitive
+
+        mesh = make_primitive(obj.primitive, obj.params)
+    else:
+        mesh = load_mesh_file(obj.mesh, scene_path, obj.line)
+    return flipped(mesh) if obj.flip_winding else mesh
+
+
+def flipped(mesh: Mesh) -> Mesh:
+    """The mesh turned inside out: each face's winding reversed, its normals negated."""
+    return Mesh(mesh.vertices, mesh.faces[:, ::-1].copy(),
+                None if mesh.vertex_normals is None else -mesh.vertex_normals)
 
 
 def load_mesh_file(path: str, scene_path: str, line: int) -> Mesh:
@@ -205,34 +212,6 @@ def _display(path: str, scene_path: str) -> str:
         return os.path.relpath(path, os.path.dirname(os.path.abspath(scene_path)))
     except ValueError:
         return path
-
-
-# ---------------------------------------------------------------------------------------
-# Primitives
-
-def make_primitive(name: str, params: dict) -> Mesh:
-    """A built-in test mesh, centred at the origin, outward counter-clockwise faces."""
-    import trimesh.creation as tc
-
-    if name == "plane":
-        s = params["size"] / 2.0
-        vertices = np.array([[-s, 0, -s], [s, 0, -s], [s, 0, s], [-s, 0, s]], np.float64)
-        faces = np.array([[0, 2, 1], [0, 3, 2]], np.int64)  # normal +y
-        return Mesh(vertices, faces)
-    if name == "cube":
-        m = tc.box(extents=[params["size"]] * 3)
-    elif name == "icosphere":
-        m = tc.icosphere(subdivisions=params["subdivisions"], radius=params["radius"])
-    elif name == "cylinder":
-        m = tc.cylinder(radius=params["radius"], height=params["height"],
-                        sections=params["sections"])
-    elif name == "torus":
-        m = tc.torus(major_radius=params["major_radius"], minor_radius=params["minor_radius"],
-                     major_sections=params["major_sections"],
-                     minor_sections=params["minor_sections"])
-    else:  # the scene loader only lets known names through
-        raise ValueError(f"unknown primitive {name!r}")
-    return Mesh(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
 
 
 # ---------------------------------------------------------------------------------------

@@ -154,6 +154,12 @@ class Transform:
     translate: tuple = (0.0, 0.0, 0.0)
 
 
+# faces meeting at 60 degrees or more stay sharp: a cube (90), a CAD part's machined edges
+# (mostly 90) and a hexagonal prism (60) are sharp; a scanned mesh's faces meet at a few
+# degrees (the bunny: 0.1% of its edges are over 60, at spikes of its noisy base)
+DEFAULT_CREASE_ANGLE = 60.0
+
+
 @dataclass(frozen=True)
 class SceneObject:
     """A mesh file or a built-in primitive, its material and transform.
@@ -171,6 +177,7 @@ class SceneObject:
     transform: Transform
     line: int
     flip_winding: bool = False
+    crease_angle: float = DEFAULT_CREASE_ANGLE   # degrees, see geometry.normals
 
 
 @dataclass(frozen=True)
@@ -184,7 +191,7 @@ class Scene:
 
 
 PRIMITIVES = {
-    "plane": {"size": 2.0},
+    "plane": {"size": 2.0, "subdivisions": 0},
     "cube": {"size": 1.0},
     "icosphere": {"subdivisions": 2, "radius": 1.0},
     "cylinder": {"radius": 1.0, "height": 2.0, "sections": 32},
@@ -222,7 +229,9 @@ def primitive_faces(name: str, params: dict) -> int:
         return 4 * int(params["sections"])
     if name == "icosphere":
         return 20 * 4 ** int(params["subdivisions"])
-    return 12 if name == "cube" else 2
+    if name == "plane":
+        return 2 * 4 ** int(params["subdivisions"])
+    return 12
 
 
 # ---------------------------------------------------------------------------------------

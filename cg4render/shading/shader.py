@@ -25,7 +25,11 @@ class Geometry:
 
     positions : (v, 3) float; faces : (f, 3) int64 into positions
     face_object : (f,) int64 object index; object_face_start : (k + 1,) int64 offsets
-    face_normals : (f, 3) unit; vertex_normals : (v, 3) unit or None (flat needs none)
+    face_normals : (f, 3) unit; vertex_normals : (n, 3) unit or None (flat needs none)
+    normal_corners : (f, 3) int64 rows of vertex_normals per face corner, or None when
+        they are `faces` (no vertex split along a crease)
+    normal_vertex : (n,) int64 row of positions per row of vertex_normals, or None when
+        it is arange(v)
     materials : per object (color (k, 3), ka, kd, ks, shininess (k,))
     """
 
@@ -41,6 +45,19 @@ class Geometry:
     material_kd: np.ndarray
     material_ks: np.ndarray
     material_shininess: np.ndarray
+    normal_corners: np.ndarray | None = None
+    normal_vertex: np.ndarray | None = None
+
+    def set_normals(self, face_normals: np.ndarray, shading) -> None:
+        """Store face normals (f, 3) and a ShadingNormals (or None for flat shading)."""
+        self.face_normals = face_normals
+        if shading is None:
+            self.vertex_normals = self.normal_corners = self.normal_vertex = None
+            return
+        self.vertex_normals = shading.normals
+        split = shading.corners is not self.faces
+        self.normal_corners = shading.corners if split else None
+        self.normal_vertex = shading.vertex if split else None
 
     def surface(self, position, normal, obj) -> Surface:
         """A Surface for points of objects `obj` (m,)."""
@@ -62,8 +79,10 @@ class Shader:
         self.vertex_colors = None
         if model == "gouraud":
             g = geometry
-            # lit once per vertex, clamped to [0, 1] per vertex (Gouraud 1971)
-            lit = illuminate(g.surface(g.positions, g.vertex_normals, g.vertex_object),
+            # lit once per vertex (a vertex split along a crease: once per side), clamped
+            # to [0, 1] per vertex (Gouraud 1971)
+            at = slice(None) if g.normal_vertex is None else g.normal_vertex
+            lit = illuminate(g.surface(g.positions[at], g.vertex_normals, g.vertex_object[at]),
                              lights, eye, stats)
             self.vertex_colors = np.clip(lit, 0.0, 1.0)
 
@@ -94,14 +113,20 @@ class Shader:
                            self.lights, self.eye, self.stats)
         return color[index.reshape(-1)]
 
+    def _normal_corners(self, face):
+        """(m, 3) rows of vertex_normals (and Gouraud's vertex colours) of faces `face`."""
+        g = self.g
+        return (g.faces if g.normal_corners is None else g.normal_corners)[face]
+
     def _gouraud(self, face, bary):
-        corners = self.g.faces[face]                                       # (m, 3)
+        corners = self._normal_corners(face)                               # (m, 3)
         return np.einsum("mk,mkc->mc", bary, self.vertex_colors[corners])
 
     def _phong(self, face, bary):
         g = self.g
         corners = g.faces[face]                                            # (m, 3)
         position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
-        normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[corners]))
+        normal = unit(np.einsum("mk,mkc->mc", bary,
+                                g.vertex_normals[self._normal_corners(face)]))
         return illuminate(g.surface(position, normal, g.face_object[face]),
                           self.lights, self.eye, self.stats)

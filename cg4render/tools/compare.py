@@ -205,7 +205,8 @@ def subdivided(scene, meshes, level: int):
     """
     import trimesh.remesh
 
-    from cg4render.geometry.mesh import Mesh, make_primitive
+    from cg4render.geometry.mesh import Mesh, flipped
+    from cg4render.geometry.primitives import make_primitive
 
     objects, out = [], []
     for obj, mesh in zip(scene.objects, meshes):
@@ -221,7 +222,7 @@ def subdivided(scene, meshes, level: int):
             obj = dataclasses.replace(obj, params=params)
             mesh = make_primitive(obj.primitive, params)
             if obj.flip_winding:
-                mesh = Mesh(mesh.vertices, mesh.faces[:, ::-1].copy(), None)
+                mesh = flipped(mesh)
         elif level > 0:
             v, f = mesh.vertices, mesh.faces
             if obj.primitive in ("plane", "cube"):
