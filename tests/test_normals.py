@@ -1,0 +1,191 @@
+"""Vertex normals with a crease angle: known answers, the plain average, and renders.
+
+With ks = 0 and one directional light the colour of a point depends on its normal only,
+so a surface whose shading normal is its face normal renders in Phong and Gouraud to the
+same pixels as flat shading: that is what "sharp" means, checked pixel for pixel.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from cg4render.geometry.mesh import face_normals, load_mesh_file, vertex_normals
+from cg4render.geometry.normals import connected_labels, crease_normals
+from cg4render.geometry.primitives import make_primitive, plane
+from cg4render.render import RenderOptions, render_scene
+from cg4render.scene import load_scene
+
+from conftest import MESHES, render_text, write_scene
+
+
+def hinge(angle_degrees: float):
+    """Two triangles on the edge (0,0,0)-(1,0,0), their normals `angle` degrees apart.
+
+    Face 0 lies in z = 0 (normal +z); face 1 is face 0's mirror image across the edge,
+    turned up by the angle about the x axis. Vertices 0 and 1 are shared.
+    """
+    a = math.radians(angle_degrees)
+    vertices = np.array([[0, 0, 0], [1, 0, 0], [0.5, 1, 0],
+                         [0.5, -math.cos(a), math.sin(a)]], np.float64)
+    faces = np.array([[0, 1, 2], [1, 0, 3]], np.int64)
+    return vertices, faces
+
+
+@pytest.mark.parametrize("angle", [30.0, 59.0, 61.0, 90.0])
+def test_hinge_is_smooth_below_the_crease_angle_and_sharp_above(angle):
+    vertices, faces = hinge(angle)
+    fn = face_normals(vertices[faces])
+    a = math.radians(angle)
+    assert np.allclose(fn, [[0, 0, 1], [0, math.sin(a), math.cos(a)]])   # angle apart
+    s = crease_normals(vertices, faces, fn, 60.0)
+    corner_n = s.normals[s.corners]                                       # (2, 3, 3)
+    # the unshared corners keep their face's normal either way
+    assert np.allclose(corner_n[0, 2], fn[0]) and np.allclose(corner_n[1, 2], fn[1])
+    if angle <= 60.0:
+        half = np.array([0, math.sin(a / 2), math.cos(a / 2)])          # unit(n0 + n1)
+        for f, k in [(0, 0), (0, 1), (1, 0), (1, 1)]:
+            assert np.allclose(corner_n[f, k], half)
+        assert len(s.normals) == 4
+    else:
+        assert np.allclose(corner_n[0, :2], fn[0]) and np.allclose(corner_n[1, :2], fn[1])
+        assert len(s.normals) == 6                   # vertices 0 and 1 split in two
+        assert sorted(s.vertex.tolist()) == [0, 0, 1, 1, 2, 3]
+
+
+def test_at_180_degrees_it_is_the_plain_average_to_the_bit():
+    """Welded seams included: the bunny's normals equal mesh.vertex_normals exactly."""
+    m = load_mesh_file(f"{MESHES}/bunny.obj", "scene.yaml", 0)
+    fn = face_normals(m.vertices[m.faces])
+    s = crease_normals(m.vertices, m.faces, fn, 180.0)
+    assert s.corners is m.faces or np.array_equal(s.corners, m.faces)
+    assert np.array_equal(s.normals[m.faces], vertex_normals(m.vertices, m.faces, fn)[m.faces])
+
+
+def test_a_seam_in_the_vertex_list_does_not_crease():
+    """A split vertex list (each face its own corners) is welded by position first."""
+    vertices, faces = hinge(30.0)
+    loose = vertices[faces].reshape(-1, 3)
+    loose_faces = np.arange(6).reshape(2, 3)
+    fn = face_normals(loose[loose_faces])
+    welded = crease_normals(vertices, faces, fn, 60.0)
+    split = crease_normals(loose, loose_faces, fn, 60.0)
+    assert np.allclose(split.normals[split.corners], welded.normals[welded.corners])
+
+
+def test_connected_labels_agree_with_a_union_find_oracle():
+    rng = np.random.default_rng(7)
+    n = 500
+    a, b = rng.integers(0, n, 400), rng.integers(0, n, 400)
+    parent = list(range(n))
+
+    def root(i):
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for i, j in zip(a.tolist(), b.tolist()):
+        parent[root(i)] = root(j)
+    oracle = np.array([root(i) for i in range(n)])
+    label = connected_labels(n, a, b)
+    # the same partition: equal labels exactly where the oracle's roots are equal
+    assert np.array_equal(label[:, None] == label[None, :], oracle[:, None] == oracle[None, :])
+
+
+def test_a_fan_of_4096_faces_is_one_group():
+    """A cylinder's cap centre: 4096 faces in a ring around one vertex, all coplanar."""
+    m = make_primitive("cylinder", {"radius": 1.0, "height": 1.0, "sections": 4096})
+    import trimesh.creation as tc
+
+    t = tc.cylinder(radius=1.0, height=1.0, sections=4096)
+    faces = np.asarray(t.faces, np.int64)
+    fn = face_normals(np.asarray(t.vertices)[faces])
+    s = crease_normals(np.asarray(t.vertices), faces, fn, 60.0)
+    top = np.flatnonzero(fn[:, 2] > 0.5)
+    assert len(top) == 4096 and np.allclose(s.normals[s.corners[top]], [0, 0, 1])
+    assert np.allclose(m.vertex_normals[m.faces[top]], [0, 0, 1])
+
+
+DIRECTIONAL = "[{type: directional, direction: [-0.4, -0.7, -0.6], color: [1, 1, 1]}]"
+
+
+def render_matte(tmp_path, body: str, shade: str, eye=(2.2, 1.8, 3.0)):
+    return render_text(tmp_path, f"""
+        image: {{width: 96, height: 96}}
+        camera: {{eye: {list(eye)}, look_at: [0, 0, 0], fov: 40}}
+        lights: {DIRECTIONAL}
+        objects:
+          - {body}
+            material: {{color: [0.8, 0.5, 0.3], ka: 0.1, kd: 0.8, ks: 0.0}}
+            transform: {{rotate: [-90, 0, 0]}}
+        """, shade=shade)
+
+
+@pytest.mark.parametrize("shade", ["gouraud", "phong"])
+def test_a_cube_under_a_directional_light_gives_each_face_one_colour(tmp_path, shade):
+    flat = render_matte(tmp_path, "primitive: cube", "flat")
+    smooth = render_matte(tmp_path, "primitive: cube", shade)
+    covered = flat.face >= 0
+    assert covered.mean() > 0.1
+    assert np.array_equal(flat.face, smooth.face)
+    assert np.abs(smooth.rgb - flat.rgb)[covered].max() < 1e-6
+    assert len(np.unique(np.round(flat.rgb[covered], 5), axis=0)) == 3   # three faces seen
+
+
+@pytest.mark.parametrize("shade", ["gouraud", "phong"])
+def test_a_cylinders_cap_is_uniform(tmp_path, shade):
+    body = "primitive: cylinder\n            radius: 0.6\n            height: 1.0"
+    result = render_matte(tmp_path, body, shade, eye=(1.5, 2.5, 1.5))
+    g_mesh = make_primitive("cylinder", {"radius": 0.6, "height": 1.0, "sections": 32})
+    cap_faces = np.flatnonzero(np.abs(g_mesh.vertex_normals[g_mesh.faces[:, 0], 2]) > 0.5)
+    cap = np.isin(result.face, cap_faces)
+    assert cap.sum() > 200
+    values = result.rgb[cap]
+    assert np.ptp(values, axis=0).max() < 1e-6
+    side = (result.face >= 0) & ~cap
+    assert np.ptp(result.rgb[side][:, 0]) > 0.05      # the side is shaded round
+
+
+def test_the_bunny_changes_on_fewer_than_half_a_percent_of_pixels():
+    """The default crease angle against plain averaging (180 degrees), 8-bit pixels."""
+    scene = load_scene(f"{MESHES}/../bunny.yaml")
+    images = []
+    for angle in (None, 180.0):
+        s = scene if angle is None else dataclasses.replace(scene, objects=tuple(
+            dataclasses.replace(o, crease_angle=angle) for o in scene.objects))
+        rgb = render_scene(s, RenderOptions(width=640, height=480)).rgb
+        images.append(np.round(np.clip(rgb, 0, 1) * 255))
+    changed = np.any(images[0] != images[1], axis=-1).mean()
+    assert 0 < changed < 0.005
+
+
+@pytest.mark.parametrize("subdivisions", [0, 1, 3])
+def test_a_subdivided_plane_covers_the_same_square_facing_up(subdivisions):
+    m = plane(3.0, subdivisions)
+    assert len(m.faces) == 2 * 4 ** subdivisions
+    corners = m.vertices[m.faces]
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    assert np.all(cross[:, 1] > 0)                                    # every face faces +y
+    assert math.isclose(0.5 * cross[:, 1].sum(), 9.0)                 # area = size^2
+    assert np.all(np.abs(m.vertices[:, [0, 2]]) <= 1.5)
+
+
+def test_a_subdivided_floor_shows_a_point_lights_falloff_under_gouraud(tmp_path):
+    """Two triangles light only the four corners; a 32 x 32 grid puts a peak under the light."""
+    def floor(subdivisions):
+        return render_text(tmp_path, f"""
+            image: {{width: 64, height: 64}}
+            camera: {{eye: [0, 4, 0.01], look_at: [0, 0, 0], fov: 50}}
+            lights: [{{type: point, position: [0, 0.3, 0], color: [1, 1, 1]}}]
+            objects:
+              - primitive: plane
+                size: 4
+                subdivisions: {subdivisions}
+                material: {{color: [1, 1, 1], ka: 0.0, kd: 1.0, ks: 0.0}}
+            """, shade="gouraud").rgb[..., 0]
+    coarse, fine = floor(0), floor(5)
+    assert np.ptp(coarse[20:44, 20:44]) < 0.05          # a plain blend of four dim corners
+    assert fine[32, 32] > 0.8 and fine[32, 32] > 3 * fine[32, 4]
