@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import inspect
 import itertools
+import os
 import threading
 import time
 from collections import deque
@@ -25,8 +26,8 @@ from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, 
 from cg4render.errors import UserError
 from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
 from cg4render.shading.light import default_lights
-from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
-    recentred, unit, world_from_object
+from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, inside_out, \
+    load_object_mesh, recentred, unit, world_from_object
 from cg4render.geometry.normals import joined_shading_normals
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.pipeline.raster import BAND_PIXELS, ScreenTriangles, image_bands, project_vertices, \
@@ -73,6 +74,7 @@ class Stats:
         self.seconds: dict = {}
         self.counts: dict = {}
         self.notes: dict = {}
+        self.warnings: list = []     # one line each, printed on stderr unless --quiet
         self._lock = threading.Lock()
         self._start = time.perf_counter()
         self.wall = None
@@ -96,6 +98,10 @@ class Stats:
     def note(self, name: str, text: str):
         with self._lock:
             self.notes.setdefault(name, text)
+
+    def warn(self, text: str):
+        with self._lock:
+            self.warnings.append(text)
 
     def finish(self):
         self.wall = time.perf_counter() - self._start
@@ -308,6 +314,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     if meshes is None:
         with stats.stage("load meshes"):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    warn_inside_out(scene, meshes, stats)
     scene = recentred(scene, meshes)   # far from the origin: move it there, in float64
     check_extent(scene, meshes, options.precision)
     model = options.shading_model
@@ -431,6 +438,16 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -
 
 # ---------------------------------------------------------------------------------------
 # To a file
+
+def warn_inside_out(scene: Scene, meshes, stats: Stats) -> None:
+    """A warning for each closed mesh wound inside out (culling would show its inside)."""
+    for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
+        if inside_out(mesh):
+            name = obj.primitive or os.path.basename(obj.mesh)
+            fix = "false" if obj.flip_winding else "true"
+            stats.warn(f"{scene.path}:{obj.line}: object {k + 1} ({name}) is inside out "
+                       f"(negative volume): set `flip_winding: {fix}`")
+
 
 def render_to_file(scene_path: str, output: str, options: RenderOptions,
                    meshes=None) -> RenderResult:

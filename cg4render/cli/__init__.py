@@ -141,6 +141,9 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
                              separations)
     else:
         result = run_guarded(debug, render_to_file, scene, output, options)
+    if not quiet:
+        for warning in result.stats.warnings:
+            click.echo(f"cg4render: warning: {warning}", err=True)
     if stats and not quiet:
         click.echo(result.stats.format_table(), err=False)
     elif not quiet:

@@ -215,6 +215,51 @@ def _display(path: str, scene_path: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------
+# Topology
+
+def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
+    """(closed, signed_volume) of a triangle mesh.
+
+    Closed means: after welding coincident positions and dropping zero-area faces, every
+    directed edge (a, b) occurs exactly once and its reverse (b, a) exactly once (a
+    closed, consistently oriented 2-manifold). The signed volume is
+    sum a . (b x c) / 6 over faces: negative for a mesh wound inside out.
+
+    vertices : (v, 3) float; faces : (f, 3) int.
+    """
+    v = np.asarray(vertices, np.float64)
+    corners = v[faces]                                                  # (f, 3, 3)
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    volume = signed_volume(v, faces)
+    position = coincident_groups(v)
+    welded = position[faces]                                            # (f, 3)
+    keep = np.any(cross != 0, axis=1) & (welded[:, 0] != welded[:, 1]) & \
+        (welded[:, 1] != welded[:, 2]) & (welded[:, 2] != welded[:, 0])
+    welded = welded[keep]
+    if len(welded) == 0:
+        return False, volume
+    n = int(position.max()) + 1
+    a = welded.reshape(-1)
+    b = np.roll(welded, -1, axis=1).reshape(-1)                         # (3f,) edge a -> b
+    key, count = np.unique(a * n + b, return_counts=True)
+    closed = bool(np.all(count == 1) and np.all(np.isin(b * n + a, key)))
+    return closed, volume
+
+
+def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """V = sum a . (b x c) / 6 over the faces (a, b, c): the divergence theorem."""
+    corners = np.asarray(vertices, np.float64)[faces]                   # (f, 3, 3)
+    return float(np.einsum("fi,fi->", corners[:, 0],
+                           np.cross(corners[:, 1], corners[:, 2])) / 6.0)
+
+
+def inside_out(mesh: Mesh) -> bool:
+    """True for a closed mesh of negative signed volume (its faces wound inward)."""
+    return signed_volume(mesh.vertices, mesh.faces) < 0 and \
+        mesh_topology(mesh.vertices, mesh.faces)[0]
+
+
+# ---------------------------------------------------------------------------------------
 # Transforms
 
 def rotation_xyz(degrees) -> np.ndarray:

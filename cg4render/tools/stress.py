@@ -22,6 +22,7 @@ import click
 import numpy as np
 
 from cg4render.errors import UserError
+from cg4render.geometry.mesh import mesh_topology
 
 SHADINGS = ("flat", "gouraud", "phong")
 PRECISIONS = ("float64", "float32")
@@ -116,40 +117,6 @@ def ensure_generated(scene) -> list:
         if os.path.basename(folder) == "generated" and name in GENERATED_MESHES:
             written += generate_meshes(folder, names={name})
     return written
-
-
-# ---------------------------------------------------------------------------------------
-# Closed meshes
-
-def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
-    """(closed, signed_volume) of a triangle mesh.
-
-    Closed means: after welding coincident positions and dropping zero-area faces, every
-    directed edge (a, b) occurs exactly once and its reverse (b, a) exactly once (a
-    closed, consistently oriented 2-manifold). The signed volume is
-    sum a . (b x c) / 6 over faces: negative for a mesh wound inside out.
-
-    vertices : (v, 3) float; faces : (f, 3) int.
-    """
-    v = np.asarray(vertices, np.float64)
-    corners = v[faces]                                                  # (f, 3, 3)
-    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    volume = float(np.einsum("fi,fi->", corners[:, 0], np.cross(corners[:, 1],
-                                                                 corners[:, 2])) / 6.0)
-    _, position = np.unique(v, axis=0, return_inverse=True)
-    position = position.reshape(-1)
-    welded = position[faces]                                            # (f, 3)
-    keep = np.any(cross != 0, axis=1) & (welded[:, 0] != welded[:, 1]) & \
-        (welded[:, 1] != welded[:, 2]) & (welded[:, 2] != welded[:, 0])
-    welded = welded[keep]
-    if len(welded) == 0:
-        return False, volume
-    n = int(position.max()) + 1
-    a = welded.reshape(-1)
-    b = np.roll(welded, -1, axis=1).reshape(-1)                         # (3f,) edge a -> b
-    key, count = np.unique(a * n + b, return_counts=True)
-    closed = bool(np.all(count == 1) and np.all(np.isin(b * n + a, key)))
-    return closed, volume
 
 
 # ---------------------------------------------------------------------------------------
