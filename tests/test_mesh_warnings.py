@@ -11,11 +11,7 @@ from conftest import write_scene
 
 
 def run(tmp_path, objects: str, *args):
-    scene = write_scene(tmp_path, f"""
-        image: {{width: 32, height: 24}}
-        objects:
-        {objects}
-        """)
+    scene = write_scene(tmp_path, "image: {width: 32, height: 24}\nobjects:\n" + objects)
     result = CliRunner().invoke(main, [scene, "-o", str(tmp_path / "o.png"),
                                                        *args])
     assert result.exit_code == 0, result.stderr
@@ -26,7 +22,7 @@ def run(tmp_path, objects: str, *args):
     ("  - {primitive: cube, flip_winding: true}", True),
     ("  - {primitive: cube}", False),
     ("  - {primitive: plane, flip_winding: true}", False),      # open: no inside to show
-    ("  - {primitive: icosphere}\n  - {primitive: torus, flip_winding: true}", True),
+    ("  - {primitive: icosphere}\n  - {primitive: torus, flip_winding: true}\n", True),
 ])
 def test_an_inside_out_closed_mesh_is_named_in_one_warning(tmp_path, objects, warned):
     lines = run(tmp_path, objects)
