@@ -10,7 +10,6 @@ from __future__ import annotations
 import logging
 import math
 import os
-import re
 import warnings
 from dataclasses import dataclass
 
@@ -76,15 +75,18 @@ def load_mesh_file(path: str, scene_path: str, line: int) -> Mesh:
         fail("file is empty")
     if size > MAX_MESH_BYTES:
         fail(f"file too large ({size} bytes)")
-    problem = check_ply_header(path) if ext == ".ply" else check_obj_text(path)
+    if ext == ".obj":  # parsed and checked by numpy, in place
+        from cg4render.geometry.objfast import ObjError, read_obj_file
+
+        try:
+            return Mesh(*read_obj_file(path))
+        except ObjError as exc:
+            fail(str(exc))
+        except MemoryError:
+            fail("too large to load (out of memory)")
+    problem = check_ply_header(path)
     if problem:
         fail(problem)
-    if ext == ".obj":  # plain v/f files: parsed by numpy, without importing trimesh
-        from cg4render.geometry.objfast import read_simple_obj
-
-        simple = read_simple_obj(path)
-        if simple is not None:
-            return Mesh(*simple)
     loaded = _trimesh_load(path, ext, fail)
     return _mesh_from_trimesh(loaded, fail)
 
@@ -164,46 +166,6 @@ def check_ply_header(path: str) -> str | None:
             if count < 0 or count > size:  # every element takes at least one byte
                 return (f"PLY header claims {count} {parts[1].decode(errors='replace')} "
                         f"elements, more than a {size}-byte file can hold")
-    return None
-
-
-# OBJ lines trimesh would silently drop or misread: a face of fewer than 3 corners (a
-# file cut mid-line), a vertex of fewer than 3 coordinates, a corner index 0 (OBJ counts
-# from 1; trimesh reads 0 as the last vertex)
-_OBJ_PROBLEMS = (
-    (re.compile(rb"^[ \t]*f(?:[ \t]+[^ \t\r\n]+){0,2}[ \t]*\r?$", re.M),
-     "a face needs at least 3 corners (truncated file?)"),
-    (re.compile(rb"^[ \t]*v(?:[ \t]+[^ \t\r\n]+){0,2}[ \t]*\r?$", re.M),
-     "a vertex needs 3 coordinates (truncated file?)"),
-    (re.compile(rb"^[ \t]*f[ \t].*?(?<=[ \t])[-+]?0+(?=[/ \t\r\n]|$)", re.M),
-     "face corner index 0 (OBJ indices count from 1)"),
-)
-
-
-def _line_at(data: bytes, offset: int) -> int:
-    """1-based line number of byte `offset`."""
-    return data.count(b"\n", 0, offset) + 1
-
-
-def check_obj_text(path: str) -> str | None:
-    """Refuse an OBJ that is not text, or that has lines trimesh would drop silently.
-
-    One regular-expression scan per rule over the whole file (no loop per line).
-    """
-    with open(path, "rb") as fh:
-        data = fh.read()
-    nul = data.find(b"\x00")
-    try:
-        data.decode("utf-8")
-        bad = nul
-    except UnicodeDecodeError as exc:
-        bad = exc.start if nul < 0 else min(nul, exc.start)
-    if bad >= 0:
-        return f"line {_line_at(data, bad)}: not a text OBJ file (binary data)"
-    for pattern, message in _OBJ_PROBLEMS:
-        found = pattern.search(data)
-        if found:
-            return f"line {_line_at(data, found.start())}: {message}"
     return None
 
 

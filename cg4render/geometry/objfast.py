@@ -1,10 +1,15 @@
-"""A fast path for plain OBJ files (only `v x y z` and `f i j k` lines): numpy parsing.
+"""OBJ files read by numpy, in place: one pass over the bytes, validated as it is parsed.
 
-trimesh's OBJ reader handles everything (texture coordinates, normals, polygons,
-groups, materials) and takes most of a second on the bunny; a file that holds nothing
-but vertices and triangles is read here in a few tens of milliseconds, to the same
-arrays. Anything else, or anything odd (a bad number, an index out of range, a
-non-finite coordinate), returns None and goes to trimesh, whose errors stay the same.
+The file is read once into one bytes object; every step works on that buffer through
+numpy views and masks (line ends, keywords, token starts), never on a list of Python
+lines. What is read: `v x y z [w | r g b]`, `vn`, `f` with `i`, `i/t`, `i/t/n` or `i//n`
+corners (1-based, or negative = relative to the vertices read so far), polygons of any
+size (triangulated by geometry.polygon). Everything else (`vt`, `o`, `g`, `s`, `usemtl`,
+`mtllib`, `l`, `p`, comments) is skipped. Tabs, CR line ends and a UTF-8 byte-order mark
+are whitespace. Every problem is an ObjError naming the 1-based line.
+
+Cost: the file's bytes, plus about 1 byte of mask and 8 bytes of index per byte of the
+vertex and face lines at the peak (the numbers are parsed from compacted copies).
 """
 
 from __future__ import annotations
@@ -13,57 +18,252 @@ import warnings
 
 import numpy as np
 
-# the whole line must be one of these (after the keyword, only numbers)
-_VERTEX, _FACE = b"v ", b"f "
+from cg4render.geometry.polygon import PolygonError, triangulate_polygons
+
+SPACE, NEWLINE, SLASH = ord(" "), ord("\n"), ord("/")
+_OTHER_SPACE = b"\t\r\f\v"
 
 
-def read_simple_obj(path: str):
-    """(vertices (v, 3) float64, faces (f, 3) int64) of a plain OBJ file, or None."""
-    with open(path, "rb") as fh:
-        data = fh.read()
-    if b"\\" in data or b"\t" in data or b"\r" in data:
-        return None  # line continuations, tabs, CR line ends: leave them to trimesh
-    lines = data.split(b"\n")
-    vertex_lines = [line[2:] for line in lines if line[:2] == _VERTEX]
-    face_lines = [line[2:] for line in lines if line[:2] == _FACE]
-    rest = len(lines) - len(vertex_lines) - len(face_lines)
-    if rest != sum(1 for line in lines if not line.strip() or line[:1] == b"#"):
-        return None  # other keywords (vn, vt, o, g, usemtl, ...): trimesh's job
-    if not vertex_lines or not face_lines:
-        return None
-    # exactly three tokens on every line (no w, no vertex colours, no polygons)
-    for group in (vertex_lines, face_lines):
-        if set(map(len, map(bytes.split, group))) != {3}:
-            return None
-    vertices = _numbers(vertex_lines, np.float64)
-    faces = _numbers(face_lines, np.int64)
-    if vertices is None or faces is None:
-        return None
-    if vertices.size != 3 * len(vertex_lines) or faces.size != 3 * len(face_lines):
-        return None  # a token numpy could not read
-    vertices = vertices.reshape(-1, 3)
-    faces = faces.reshape(-1, 3) - 1
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        return None  # relative (negative) or out-of-range indices
+class ObjError(ValueError):
+    """A malformed OBJ; the message starts with the 1-based line when there is one."""
+
+
+HEAD_BYTES = 64 * 1024
+
+
+def read_obj_file(path: str):
+    """read_obj of a file, read once into the buffer that is then parsed in place.
+
+    Its first 64 KiB are checked first, so a binary file is refused without reading it.
+    """
+    head = np.fromfile(path, dtype=np.uint8, count=HEAD_BYTES)
+    check_text(head, cut=len(head) == HEAD_BYTES)
+    return read_obj(np.fromfile(path, dtype=np.uint8))
+
+
+def read_obj(text: np.ndarray):
+    """(vertices (v, 3) float64, faces (f, 3) int64, vertex_normals (v, 3) or None).
+
+    text : (n,) uint8, the whole file, overwritten (whitespace and keywords blanked).
+    Vertices no face uses are dropped (file order kept), like trimesh; with `vn` normals
+    on every corner, a vertex is split where its corners carry different normals.
+    """
+    if text[:3].tobytes() == b"\xef\xbb\xbf":
+        text = text[3:]
+    check_text(text)
+    for c in _OTHER_SPACE:                                             # tabs, CR: spaces
+        text[text == c] = SPACE
+    line_end = np.flatnonzero(text == NEWLINE)
+    starts = np.concatenate([[0], line_end + 1])                       # (l,) line starts
+    ends = np.concatenate([line_end, [len(text)]])
+    kind, first = line_kinds(text, starts, ends)
+    if not np.any(kind == ord("f")):
+        raise ObjError("loads as points only (no faces)" if np.any(kind == ord("v")) else
+                       "holds no triangles")
+    normal_index = corner_normals(text, starts, kind, first) if np.any(kind == ord("n")) \
+        else None
+    blank_all_but_numbers(text, starts, ends, kind, first)
+    counts, values = numbers_per_line(text, starts)
+    vertices = line_numbers(kind == ord("v"), counts, values, 3, "a vertex needs 3 "
+                            "coordinates (truncated file?)")
+    normals = line_numbers(kind == ord("n"), counts, values, 3, "a normal needs 3 "
+                           "coordinates") if np.any(kind == ord("n")) else None
+    face_line = np.flatnonzero(kind == ord("f"))
+    size = counts[face_line]
+    if np.any(size < 3):
+        raise ObjError(f"line {face_line[np.argmax(size < 3)] + 1}: a face needs at least "
+                       "3 corners (truncated file?)")
+    corners = face_indices(face_line, size, counts, values)             # (c,)
+    if normal_index is not None and len(normal_index) != len(corners):
+        normal_index = None                      # not every corner names a normal
+    if np.any(corners <= 0):
+        polygon = np.repeat(np.arange(len(size)), size)                  # (c,)
+        if np.any(corners == 0):
+            bad = face_line[polygon[np.argmax(corners == 0)]] + 1
+            raise ObjError(f"line {bad}: face corner index 0 (OBJ indices count from 1)")
+        # relative indices count back from the vertices read before the face's line
+        before = np.cumsum(kind == ord("v"))[face_line][polygon]         # (c,)
+        corners = np.where(corners < 0, corners + before, corners - 1)
+    else:
+        corners -= 1
+    if corners.min() < 0 or corners.max() >= len(vertices):
+        raise ObjError(f"face indices out of range (1..{len(vertices)})")
     if not np.isfinite(vertices).all():
-        return None
-    # like trimesh, keep only the vertices some face uses (in file order)
+        bad = int(np.count_nonzero(~np.isfinite(vertices).all(axis=1)))
+        raise ObjError(f"{bad} vertices have NaN or Inf coordinates")
+    try:
+        triangles = triangulate_polygons(vertices, corners, size)        # (f, 3) corner ids
+    except PolygonError as exc:
+        raise ObjError(f"line {face_line[exc.polygon] + 1}: {exc}") from None
+    if normal_index is not None and np.all(normal_index != 0):
+        n_corner = np.where(normal_index < 0, normal_index + len(normals), normal_index - 1)
+        if n_corner.min() >= 0 and n_corner.max() < len(normals):
+            return split_by_normal(vertices, corners[triangles], n_corner[triangles], normals)
+    return (*used_vertices(vertices, corners[triangles]), None)
+
+
+def check_text(text: np.ndarray, cut: bool = False) -> None:
+    """ObjError at the first NUL byte or invalid UTF-8 sequence (a binary file).
+
+    cut : the text is the head of a longer file (may end inside a UTF-8 sequence).
+    """
+    nul = np.flatnonzero(text == 0)
+    bad = int(nul[0]) if len(nul) else -1
+    if len(text) and text.max() >= 0x80:                  # not ASCII: check the UTF-8
+        try:
+            text.tobytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            if not (cut and exc.reason == "unexpected end of data"):
+                bad = exc.start if bad < 0 else min(bad, exc.start)
+    if bad >= 0:
+        line = int(np.count_nonzero(text[:bad] == NEWLINE)) + 1
+        raise ObjError(f"line {line}: not a text OBJ file (binary data)")
+
+
+def line_kinds(text: np.ndarray, starts: np.ndarray, ends: np.ndarray):
+    """((l,) uint8 per line: ord('v') vertex, ord('n') normal, ord('f') face, 0 other;
+    (l,) index of each line's first non-space byte). A keyword is the first token."""
+    first = first_nonspace(text, starts, ends)                          # (l,)
+    padded = np.concatenate([text, np.full(3, SPACE, np.uint8)])
+    c0, c1, c2 = padded[first], padded[first + 1], padded[first + 2]
+    c1_ends = (c1 == SPACE) | (first + 1 >= ends)                       # a 1-letter keyword
+    c2_ends = (c2 == SPACE) | (first + 2 >= ends)
+    kind = np.zeros(len(starts), np.uint8)
+    kind[(c0 == ord("v")) & c1_ends] = ord("v")
+    kind[(c0 == ord("f")) & c1_ends] = ord("f")
+    kind[(c0 == ord("v")) & (c1 == ord("n")) & c2_ends] = ord("n")
+    return kind, first
+
+
+def first_nonspace(text, starts, ends) -> np.ndarray:
+    """(l,) index of each line's first non-space byte (its end if it has none)."""
+    first = starts.copy()
+    last = len(text) - 1
+    lead = np.flatnonzero((first < ends) & (text[np.minimum(first, last)] == SPACE))
+    while len(lead):                  # one pass per leading space, over those lines only
+        first[lead] += 1
+        lead = lead[(first[lead] < ends[lead]) & (text[np.minimum(first[lead], last)] == SPACE)]
+    return first
+
+
+def blank_all_but_numbers(text, starts, ends, kind, first) -> None:
+    """In place: spaces over keywords, over every line not v/vn/f, and over the /t/n
+    fields of face corners, so that only the numbers to read are left."""
+    other = kind == 0
+    if other.any():                                     # comments, vt, o, g, s, usemtl...
+        length = np.diff(np.concatenate([starts, [len(text)]]))
+        text[np.repeat(other, length)] = SPACE
+    text[first[kind != 0]] = SPACE                                      # v, f, the v of vn
+    text[first[kind == ord("n")] + 1] = SPACE                           # the n of vn
+    slash = np.flatnonzero(text == SLASH)
+    if len(slash):            # blank from each corner's first slash to the corner's end
+        blank_fields(text, slash, slash)
+
+
+def blank_fields(text, slash, start) -> None:
+    """In place: spaces from each `start` (a position at or after one of the sorted
+    `slash` positions) to the end of its token."""
+    blank = np.flatnonzero((text == SPACE) | (text == NEWLINE))
+    stop = np.append(blank, len(text))[np.searchsorted(blank, start)]   # token ends
+    first = np.concatenate([[True], stop[1:] != stop[:-1]])            # one run per token
+    step = np.zeros(len(text) + 1, np.int8)                            # +1 in, -1 out
+    step[start[first]] = 1
+    step[stop[first]] -= 1
+    text[np.cumsum(step[:-1], dtype=np.int8).view(bool)] = SPACE
+
+
+def numbers_per_line(text, starts):
+    """((l,) token count per line, all numbers in file order, float64)."""
+    blank = (text == SPACE) | (text == NEWLINE)
+    token_start = ~blank
+    token_start[1:] &= blank[:-1]
+    inside = starts < len(text)
+    counts = np.zeros(len(starts), np.int64)
+    if inside.any():
+        counts[inside] = np.add.reduceat(token_start, starts[inside], dtype=np.int64)
+    values = parse(text, np.float64)
+    if len(values) != int(counts.sum()):    # numpy stops at the first token it cannot read
+        bad = np.searchsorted(np.cumsum(counts), len(values), side="right") + 1
+        raise ObjError(f"line {bad}: not a number")
+    return counts, values
+
+
+def line_numbers(lines, counts, values, need, message):
+    """(l, need) the first `need` numbers of each chosen line."""
+    line_no = np.flatnonzero(lines)
+    have = counts[line_no]
+    if np.any(have < need):
+        raise ObjError(f"line {line_no[np.argmax(have < need)] + 1}: {message}")
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])[line_no]       # (l,)
+    return values[first[:, None] + np.arange(need)]
+
+
+def face_indices(face_line, size, counts, values):
+    """(c,) int64 corner indices of the faces, as written (checked to be integers)."""
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])[face_line]
+    at = np.repeat(first - np.concatenate([[0], np.cumsum(size)[:-1]]), size) + \
+        np.arange(int(size.sum()))
+    raw = values[at]
+    whole = (raw == np.floor(raw)) & (np.abs(raw) < 2.0 ** 53)
+    if not whole.all():
+        bad = face_line[np.repeat(np.arange(len(size)), size)[np.argmax(~whole)]] + 1
+        raise ObjError(f"line {bad}: a face corner is not an integer index")
+    return raw.astype(np.int64)
+
+
+def corner_normals(text, starts, kind, first) -> np.ndarray:
+    """(k,) int64 normal index n of each face corner i/t/n or i//n, in file order, read
+    from the face lines before they are blanked; k < corners if some corner has none."""
+    slash = np.flatnonzero(text == SLASH)
+    line = np.searchsorted(starts, slash, side="right") - 1
+    slash = slash[kind[line] == ord("f")]                              # in face lines only
+    blank = np.flatnonzero((text == SPACE) | (text == NEWLINE))
+    token = np.searchsorted(blank, slash)                              # token id per slash
+    second = np.concatenate([[False], token[1:] == token[:-1]])        # 2nd slash of token
+    keep = np.full(len(text), SPACE, np.uint8)
+    runs = slash[second] + 1
+    stop = np.append(blank, len(text))[token[second]]
+    step = np.zeros(len(text) + 1, np.int8)
+    step[runs] = 1
+    step[stop] -= 1
+    inside = np.cumsum(step[:-1], dtype=np.int8).view(bool)
+    keep[inside] = text[inside]
+    keep.flags.writeable = False
+    values = np.fromstring(keep, dtype=np.int64, sep=" ") if inside.any() else \
+        np.zeros(0, np.int64)
+    if len(values) != len(runs):
+        raise ObjError("a face corner's normal index is not an integer")
+    return values
+
+
+def parse(text: np.ndarray, dtype) -> np.ndarray:
+    """All space-separated numbers of `text` (uint8), up to the first unreadable token."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            text.flags.writeable = False             # fromstring reads it without a copy
+            return np.fromstring(text, dtype=dtype, sep=" ")
+        except (ValueError, TypeError):
+            return np.zeros(0, dtype)
+
+
+def used_vertices(vertices, faces):
+    """Only the vertices some face uses, in file order, and the faces renumbered."""
     used = np.zeros(len(vertices), dtype=bool)
     used[faces] = True
-    if not used.all():
-        vertices = vertices[used]
-        faces = (np.cumsum(used) - 1)[faces]
-    return vertices, faces
+    if used.all():
+        return vertices, faces
+    return vertices[used], (np.cumsum(used) - 1)[faces]
 
 
-def _numbers(lines, dtype):
-    """All whitespace-separated numbers of `lines`, parsed by numpy; None on any junk.
+def split_by_normal(vertices, faces, face_normal, normals):
+    """(vertices, faces, normals) with one vertex per (vertex, normal) pair the faces use,
+    in file order of the vertices: a vertex whose corners carry different normals (a
+    crease the file draws) is split.
 
-    numpy stops at the first token it cannot read (the caller checks the count).
+    faces, face_normal : (f, 3) vertex and normal index of each triangle corner.
     """
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        try:
-            return np.fromstring(b" ".join(lines), dtype=dtype, sep=" ")
-        except (ValueError, TypeError, DeprecationWarning):
-            return None
+    n = len(normals)
+    unique_pair, row = np.unique(faces * n + face_normal, return_inverse=True)
+    return (vertices[unique_pair // n], row.reshape(-1, 3).astype(np.int64),
+            normals[unique_pair % n])
