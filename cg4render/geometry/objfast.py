@@ -182,9 +182,9 @@ def numbers_per_line(text, starts):
     if inside.any():
         counts[inside] = np.add.reduceat(token_start, starts[inside], dtype=np.int64)
     values = parse(text, np.float64)
-    if len(values) != int(counts.sum()):    # numpy stops at the first token it cannot read
-        bad = np.searchsorted(np.cumsum(counts), len(values), side="right") + 1
-        raise ObjError(f"line {bad}: not a number")
+    if values is None or len(values) != int(counts.sum()):
+        ends = np.append(starts[1:], len(text))
+        raise ObjError(f"line {first_bad_line(text, ends) + 1}: not a number")
     return counts, values
 
 
@@ -228,23 +228,34 @@ def corner_normals(text, starts, kind, first) -> np.ndarray:
     step[stop] -= 1
     inside = np.cumsum(step[:-1], dtype=np.int8).view(bool)
     keep[inside] = text[inside]
-    keep.flags.writeable = False
-    values = np.fromstring(keep, dtype=np.int64, sep=" ") if inside.any() else \
-        np.zeros(0, np.int64)
-    if len(values) != len(runs):
+    values = parse(keep, np.int64) if inside.any() else np.zeros(0, np.int64)
+    if values is None or len(values) != len(runs):
         raise ObjError("a face corner's normal index is not an integer")
     return values
 
 
-def parse(text: np.ndarray, dtype) -> np.ndarray:
-    """All space-separated numbers of `text` (uint8), up to the first unreadable token."""
+def parse(text: np.ndarray, dtype):
+    """All space-separated numbers of `text` (uint8), or None if a token is not one."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
             text.flags.writeable = False             # fromstring reads it without a copy
             return np.fromstring(text, dtype=dtype, sep=" ")
         except (ValueError, TypeError):
-            return np.zeros(0, dtype)
+            return None
+
+
+def first_bad_line(text: np.ndarray, ends: np.ndarray) -> int:
+    """0-based index of the first line whose numbers do not parse (bisection over the
+    line ends: a few parses of prefixes, on the error path only)."""
+    lo, hi = 0, len(ends) - 1                      # the prefix through line hi fails
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if parse(text[:ends[mid]], np.float64) is None:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
 
 
 def used_vertices(vertices, faces):
