@@ -87,58 +87,14 @@ def load_mesh_file(path: str, scene_path: str, line: int) -> Mesh:
     problem = check_ply_header(path)
     if problem:
         fail(problem)
-    loaded = _trimesh_load(path, ext, fail)
-    return _mesh_from_trimesh(loaded, fail)
+    from cg4render.geometry.ply import PlyError, read_ply_file
 
-
-def _trimesh_load(path: str, ext: str, fail):
-    import trimesh
-
-    logging.getLogger("trimesh").setLevel(logging.ERROR)
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            with open(path, "rb") as fh:
-                return trimesh.load(fh, file_type=ext[1:], process=False)
+        return Mesh(*read_ply_file(path))
+    except PlyError as exc:
+        fail(f"cannot be read as PLY: {exc}")
     except MemoryError:
         fail("too large to load (out of memory)")
-    except IndexError:  # a face corner beyond the vertex list
-        fail("face indices out of range")
-    except Exception as exc:  # trimesh raises many kinds on malformed files
-        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        fail(f"cannot be read as {ext[1:].upper()}: {text[:120]}")
-
-
-def _mesh_from_trimesh(loaded, fail) -> Mesh:
-    import trimesh
-
-    if isinstance(loaded, trimesh.Scene):
-        geometries = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
-        if not geometries:
-            fail("holds no triangles")
-        loaded = trimesh.util.concatenate(geometries) if len(geometries) > 1 else geometries[0]
-    if isinstance(loaded, trimesh.PointCloud):
-        fail("loads as points only (no faces)")
-    if not isinstance(loaded, trimesh.Trimesh):
-        fail(f"loads as {type(loaded).__name__}, not a triangle mesh")
-    vertices = np.asarray(loaded.vertices, dtype=np.float64)
-    faces = np.asarray(loaded.faces)
-    if len(faces) == 0 or len(vertices) == 0:
-        fail("holds no triangles (trimesh returned an empty mesh)")
-    if faces.ndim != 2 or faces.shape[1] != 3:
-        fail(f"faces have shape {faces.shape}, expected (f, 3)")
-    faces = faces.astype(np.int64)
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        fail(f"face indices out of range (0..{len(vertices) - 1})")
-    if not np.all(np.isfinite(vertices)):
-        bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
-        fail(f"{bad} vertices have NaN or Inf coordinates")
-    normals = None
-    if "vertex_normals" in loaded._cache:
-        n = np.asarray(loaded._cache["vertex_normals"], dtype=np.float64)
-        if n.shape == vertices.shape and np.all(np.isfinite(n)):
-            normals = n
-    return Mesh(vertices, faces, normals)
 
 
 def check_ply_header(path: str) -> str | None:
