@@ -10,6 +10,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 # in docs/performance.md; the halftone FLIP table (4 minutes) is `bench_halftone.py` alone
 BENCHMARKS = [
     ("bench_core.py", []),
+    ("bench_load.py", []),
     ("bench_hsr.py", []),
     ("bench_halftone.py", ["--no-flip"]),
     ("color_bench.py", []),

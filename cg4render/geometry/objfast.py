@@ -38,7 +38,10 @@ def read_obj_file(path: str):
     """
     head = np.fromfile(path, dtype=np.uint8, count=HEAD_BYTES)
     check_text(head, cut=len(head) == HEAD_BYTES)
-    return read_obj(np.fromfile(path, dtype=np.uint8))
+    text = np.fromfile(path, dtype=np.uint8)
+    tables = obj_tables(text)
+    del text                                         # the numbers are parsed: free it
+    return mesh_from_tables(*tables)
 
 
 def read_obj(text: np.ndarray):
@@ -48,6 +51,12 @@ def read_obj(text: np.ndarray):
     Vertices no face uses are dropped (file order kept), like trimesh; with `vn` normals
     on every corner, a vertex is split where its corners carry different normals.
     """
+    return mesh_from_tables(*obj_tables(text))
+
+
+def obj_tables(text: np.ndarray):
+    """(kind (l,), counts (l,), values (all numbers, float64), normal indices or None):
+    every line's keyword and number count, read from `text` (overwritten)."""
     if text[:3].tobytes() == b"\xef\xbb\xbf":
         text = text[3:]
     check_text(text)
@@ -64,6 +73,11 @@ def read_obj(text: np.ndarray):
         else None
     blank_all_but_numbers(text, starts, ends, kind, first)
     counts, values = numbers_per_line(text, starts)
+    return kind, counts, values, normal_index
+
+
+def mesh_from_tables(kind, counts, values, normal_index):
+    """read_obj's result from obj_tables' tables."""
     vertices = line_numbers(kind == ord("v"), counts, values, 3, "a vertex needs 3 "
                             "coordinates (truncated file?)")
     normals = line_numbers(kind == ord("n"), counts, values, 3, "a normal needs 3 "
@@ -74,6 +88,7 @@ def read_obj(text: np.ndarray):
         raise ObjError(f"line {face_line[np.argmax(size < 3)] + 1}: a face needs at least "
                        "3 corners (truncated file?)")
     corners = face_indices(face_line, size, counts, values)             # (c,)
+    del values
     if normal_index is not None and len(normal_index) != len(corners):
         normal_index = None                      # not every corner names a normal
     if np.any(corners <= 0):
@@ -95,11 +110,13 @@ def read_obj(text: np.ndarray):
         triangles = triangulate_polygons(vertices, corners, size)        # (f, 3) corner ids
     except PolygonError as exc:
         raise ObjError(f"line {face_line[exc.polygon] + 1}: {exc}") from None
+    triangulated = corners.reshape(-1, 3) if len(triangles) * 3 == len(corners) else \
+        corners[triangles]                                                # all triangles: a view
     if normal_index is not None and np.all(normal_index != 0):
         n_corner = np.where(normal_index < 0, normal_index + len(normals), normal_index - 1)
         if n_corner.min() >= 0 and n_corner.max() < len(normals):
-            return split_by_normal(vertices, corners[triangles], n_corner[triangles], normals)
-    return (*used_vertices(vertices, corners[triangles]), None)
+            return split_by_normal(vertices, triangulated, n_corner[triangles], normals)
+    return (*used_vertices(vertices, triangulated), None)
 
 
 def check_text(text: np.ndarray, cut: bool = False) -> None:
@@ -177,11 +194,11 @@ def numbers_per_line(text, starts):
     blank = (text == SPACE) | (text == NEWLINE)
     token_start = ~blank
     token_start[1:] &= blank[:-1]
-    inside = starts < len(text)
-    counts = np.zeros(len(starts), np.int64)
-    if inside.any():
-        counts[inside] = np.add.reduceat(token_start, starts[inside], dtype=np.int64)
-    values = parse(text, np.float64)
+    # tokens per line: token starts (one int per token) counted between line starts
+    counts = np.diff(np.searchsorted(np.flatnonzero(token_start),
+                                     np.append(starts, len(text))))
+    del blank, token_start
+    values = parse_chunked(text, starts)
     if values is None or len(values) != int(counts.sum()):
         ends = np.append(starts[1:], len(text))
         raise ObjError(f"line {first_bad_line(text, ends) + 1}: not a number")
@@ -243,6 +260,24 @@ def parse(text: np.ndarray, dtype):
             return np.fromstring(text, dtype=dtype, sep=" ")
         except (ValueError, TypeError):
             return None
+
+
+# numpy's text parser holds about 10 bytes per byte of its input while it works: parsing
+# 1 MiB at a time bounds that to a constant
+PARSE_CHUNK = 1 << 20
+
+
+def parse_chunked(text: np.ndarray, starts: np.ndarray):
+    """parse(text, float64) in pieces of about PARSE_CHUNK bytes cut at line starts."""
+    cuts = np.unique(np.concatenate([[0], starts[np.searchsorted(
+        starts, np.arange(PARSE_CHUNK, len(text), PARSE_CHUNK))], [len(text)]]))
+    pieces = []
+    for a, b in zip(cuts[:-1], cuts[1:]):     # one pass per MiB of the file
+        piece = parse(text[a:b], np.float64)
+        if piece is None:
+            return None
+        pieces.append(piece)
+    return np.concatenate(pieces) if pieces else np.zeros(0)
 
 
 def first_bad_line(text: np.ndarray, ends: np.ndarray) -> int:

@@ -100,9 +100,8 @@ def read_ascii(data, body, elements):
     blank = (text == ord(" ")) | (text == ord("\n"))
     token_start = ~blank
     token_start[1:] &= blank[:-1]
-    inside = starts < len(text)
-    counts = np.zeros(len(starts), np.int64)
-    counts[inside] = np.add.reduceat(token_start, starts[inside], dtype=np.int64)
+    counts = np.diff(np.searchsorted(np.flatnonzero(token_start),
+                                     np.append(starts, len(text))))   # tokens per line
     lines = np.flatnonzero(counts > 0)                  # blank lines carry nothing
     text.flags.writeable = False
     with warnings.catch_warnings():
