@@ -24,7 +24,7 @@ from common import BUNNY, format_table, median_time, torus_mesh
 PEAK = """
 import sys, tracemalloc
 from cg4render.geometry.mesh import load_mesh_file
-import cg4render.geometry.objfast, cg4render.geometry.ply, cg4render.geometry.polygon
+import cg4render.geometry.objfast, trimesh   # imported before, so not counted
 tracemalloc.start()
 load_mesh_file(sys.argv[1], "bench.yaml", 1)
 print(tracemalloc.get_traced_memory()[1])
@@ -60,6 +60,7 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
+    from cg4render.errors import UserError
     from cg4render.geometry.mesh import load_mesh_file
 
     torus = torus_mesh(100_000)
@@ -82,6 +83,12 @@ def main():
             files.append((name, path))
         rows = []
         for name, path in files:
+            try:
+                load_mesh_file(path, "bench.yaml", 1)
+            except UserError as exc:
+                rows.append([name, f"{os.path.getsize(path) / 1e6:.2f}", "refused", "", "",
+                             str(exc).rsplit(": ", 1)[-1][:30]])
+                continue
             wall, mesh = median_time(lambda: load_mesh_file(path, "bench.yaml", 1),
                                      repeat=args.repeat)
             cpu, _ = median_time(lambda: load_mesh_file(path, "bench.yaml", 1),

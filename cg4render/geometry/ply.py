@@ -167,6 +167,16 @@ def read_binary(data, body, elements, order):
                                                      for p in el.properties):
             offset += el.count * sum(np.dtype(p.type).itemsize for p in el.properties)
             continue
+        fixed = fixed_records(data, offset, el, order)
+        if fixed is not None:
+            records, offset = fixed
+            for prop in el.properties:
+                columns[el.name, prop.name] = records[prop.name] if prop.count_type is None \
+                    else (records[prop.name + "\0n"].astype(np.int64),
+                          records[prop.name].reshape(-1))
+            if el.name == "face":
+                break
+            continue
         starts, offset = record_starts(data, offset, el, order)
         pos = starts
         for prop in el.properties:
@@ -193,6 +203,36 @@ def gather(data, pos, code):
         raise PlyError("truncated: the data ends before the header's elements do")
     index = pos[:, None] + np.arange(size)
     return data[index].copy().view(code).reshape(-1)
+
+
+def fixed_records(data, offset, el, order):
+    """(structured view of the records, offset after them) when every list of `el` has
+    the length it has in the first record; else None. No copy: a numpy view."""
+    if el.count == 0 or offset >= len(data):
+        return None
+    fields, at = [], offset
+    for prop in el.properties:
+        if prop.count_type is None:
+            fields.append((prop.name, order + prop.type))
+            at += np.dtype(prop.type).itemsize
+        else:
+            csize = np.dtype(prop.count_type).itemsize
+            if at + csize > len(data):
+                return None
+            n = int(data[at:at + csize].view(order + prop.count_type)[0])
+            fields += [(prop.name + "\0n", order + prop.count_type),
+                       (prop.name, order + prop.type, (n,))]
+            at += csize + n * np.dtype(prop.type).itemsize
+    dtype = np.dtype(fields)
+    end = offset + el.count * dtype.itemsize
+    if end > len(data):
+        return None
+    records = data[offset:end].view(dtype)
+    for prop in el.properties:
+        if prop.count_type is not None and \
+                np.any(records[prop.name + "\0n"] != records[prop.name].shape[1]):
+            return None
+    return records, end
 
 
 def record_length(data, pos, el, order):
