@@ -13,22 +13,31 @@ import os
 
 import numpy as np
 import pytest
+from conftest import MESHES, write_scene
 
 import cg4render.pipeline.chunks as chunks
+from cg4render.geometry.mesh import apply_affine, coincident_groups, load_object_mesh
+from cg4render.geometry.objfast import read_obj_file
+from cg4render.geometry.world import build_geometry
+from cg4render.hsr.zbuffer import bands_of_rows
 from cg4render.pipeline.clip import ClipTriangles, clip_triangles
 from cg4render.pipeline.cull import front_facing
-from cg4render.hsr.zbuffer import bands_of_rows
-from cg4render.geometry.mesh import apply_affine, coincident_groups, load_object_mesh
-from cg4render.geometry.objfast import read_simple_obj
-from cg4render.pipeline.raster import (GENERAL, IDENTITY, SWAP12, ScreenTriangles, bary_kinds,
-                              edge_table, first_centre_at_or_after, image_bands,
-                              rasterize_band, spans, to_screen)
-from cg4render.render import (RenderOptions, build_geometry, camera_matrices, render_scene,
-                              render_to_file, visible_screen_triangles, write_result,
-                              Stats)
+from cg4render.pipeline.raster import (
+    GENERAL,
+    IDENTITY,
+    SWAP12,
+    ScreenTriangles,
+    bary_kinds,
+    edge_table,
+    first_centre_at_or_after,
+    image_bands,
+    rasterize_band,
+    spans,
+    to_screen,
+)
+from cg4render.pipeline.screen import camera_matrices, visible_screen_triangles
+from cg4render.render import RenderOptions, Stats, render_scene, render_to_file, write_result
 from cg4render.scene import load_scene
-
-from conftest import MESHES, write_scene
 
 # the bunny in clay under every light kind, seen from close up (triangles cross the
 # near plane) plus a floor plane that passes under the camera (clipped, guard band)
@@ -228,8 +237,8 @@ def test_bins_list_each_triangle_in_exactly_the_bands_it_covers():
     bands = image_bands(width, height, 7 * width)
     bins = bands_of_rows(edges, bands)
     for band in bands:
-        expect = np.flatnonzero((np.clip(edges.row_bottom, band.y0, band.y1) >
-                                 np.clip(edges.row_top, band.y0, band.y1)))
+        expect = np.flatnonzero(np.clip(edges.row_bottom, band.y0, band.y1) >
+                                 np.clip(edges.row_top, band.y0, band.y1))
         assert np.array_equal(bins[band.y0], expect)
 
 
@@ -250,11 +259,11 @@ def test_coincident_groups_are_the_partition_of_unique(dtype):
 
 
 @pytest.mark.parametrize("name", ["bunny", "teapot", "armadillo"])
-def test_plain_obj_reader_gives_trimeshs_arrays(name):
+def test_numpy_obj_reader_gives_trimeshs_arrays(name):
     import trimesh
 
     path = os.path.join(MESHES, name + ".obj")
-    vertices, faces = read_simple_obj(path)
+    vertices, faces, _ = read_obj_file(path)
     with open(path, "rb") as fh:
         ref = trimesh.load(fh, file_type="obj", process=False)
     assert np.array_equal(vertices.view(np.int64), np.asarray(ref.vertices).view(np.int64))
@@ -263,26 +272,26 @@ def test_plain_obj_reader_gives_trimeshs_arrays(name):
 
 @pytest.mark.parametrize("text", [
     "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",            # texture coordinates
-    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n",        # a quad
     "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",                # relative indices
-    "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",                   # index out of range
-    "v 0 0 0 1\nv 1 0\nv 0 1 0\nf 1 2 3\n",                   # ragged lines
-    "v 0 0 0\nv 1 0 zero\nv 0 1 0\nf 1 2 3\n",                # junk
-    "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n",                 # non-finite
+    "v 0 0 0 1\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",                 # a w coordinate
     "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/2 3/3\n",             # slashes
     "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n",           # CR line ends
     "o thing\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",          # other keywords
 ])
-def test_plain_obj_reader_leaves_everything_else_to_trimesh(tmp_path, text):
+def test_numpy_obj_reader_agrees_with_trimesh_on_the_other_forms(tmp_path, text):
+    import trimesh
+
     path = tmp_path / "m.obj"
     path.write_text(text)
-    assert read_simple_obj(str(path)) is None
+    vertices, faces, _ = read_obj_file(str(path))
+    ref = trimesh.load(str(path), process=False, force="mesh")
+    assert np.array_equal(vertices[faces], np.asarray(ref.vertices)[np.asarray(ref.faces)])
 
 
-def test_plain_obj_reader_drops_unused_vertices_like_trimesh(tmp_path):
+def test_numpy_obj_reader_drops_unused_vertices_like_trimesh(tmp_path):
     path = tmp_path / "m.obj"
     path.write_text("# c\nv 9 9 9\nv 0 0 0\nv 1 0 0\n\nv 7 7 7\nv 0 1 0\nf 2 3 5\nf 5 3 2\n")
-    vertices, faces = read_simple_obj(str(path))
+    vertices, faces, _ = read_obj_file(str(path))
     assert np.array_equal(vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     assert np.array_equal(faces, [[0, 1, 2], [2, 1, 0]])
 

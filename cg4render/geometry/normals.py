@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.geometry.mesh import coincident_groups, unit
-from cg4render.scene import DEFAULT_CREASE_ANGLE
+from cg4render.scene.model import DEFAULT_CREASE_ANGLE
 
 
 @dataclass
