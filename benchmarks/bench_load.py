@@ -18,7 +18,6 @@ import tempfile
 import time
 
 import numpy as np
-
 from common import BUNNY, format_table, median_time, torus_mesh
 
 PEAK = """
@@ -89,9 +88,9 @@ def main():
                 rows.append([name, f"{os.path.getsize(path) / 1e6:.2f}", "refused", "", "",
                              str(exc).rsplit(": ", 1)[-1][:30]])
                 continue
-            wall, mesh = median_time(lambda: load_mesh_file(path, "bench.yaml", 1),
+            wall, mesh = median_time(lambda p=path: load_mesh_file(p, "bench.yaml", 1),
                                      repeat=args.repeat)
-            cpu, _ = median_time(lambda: load_mesh_file(path, "bench.yaml", 1),
+            cpu, _ = median_time(lambda p=path: load_mesh_file(p, "bench.yaml", 1),
                                  repeat=args.repeat, clock=time.process_time)
             size = os.path.getsize(path)
             peak = int(subprocess.run([sys.executable, "-c", PEAK, path],

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import pytest
 from click.testing import CliRunner
+from conftest import write_scene
 
 from cg4render.cli import main
-
-from conftest import write_scene
 
 
 def run(tmp_path, objects: str, *args):

@@ -12,14 +12,13 @@ import math
 
 import numpy as np
 import pytest
+from conftest import MESHES, render_text
 
 from cg4render.geometry.mesh import face_normals, load_mesh_file, vertex_normals
 from cg4render.geometry.normals import connected_labels, crease_normals
 from cg4render.geometry.primitives import make_primitive, plane
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
-
-from conftest import MESHES, render_text, write_scene
 
 
 def hinge(angle_degrees: float):

@@ -7,11 +7,10 @@ import struct
 
 import numpy as np
 import pytest
+from conftest import MESHES
 
 from cg4render.errors import UserError
 from cg4render.geometry.mesh import load_mesh_file
-
-from conftest import MESHES
 
 SQUARE_AND_TRIANGLE = ([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0]],
                        [[0, 1, 2, 3], [1, 4, 2]])

@@ -7,13 +7,13 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from conftest import MESHES
+from hypothesis import given
+from hypothesis import strategies as st
 
 from cg4render.errors import UserError
 from cg4render.geometry.mesh import load_mesh_file
 from cg4render.geometry.polygon import triangulate_polygons
-
-from conftest import MESHES
 
 # a C: the notch between x = 1..3, y = 1..2 is outside (a fan from most corners fills it)
 C_SHAPE = np.array([[0, 0], [3, 0], [3, 1], [1, 1], [1, 2], [3, 2], [3, 3], [0, 3]], float)
@@ -31,10 +31,11 @@ def signed_areas(points3: np.ndarray, triangles: np.ndarray, normal) -> np.ndarr
     return 0.5 * np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]) @ np.asarray(normal, float)
 
 
-def check_tiles(xy: np.ndarray, rotate_3d=np.eye(3)):
+def check_tiles(xy: np.ndarray, rotate_3d=None):
     """Every rotation of the corner list: k - 2 triangles, all counter-clockwise, areas
     summing to the polygon's (so none overlaps another nor leaves the polygon)."""
     k = len(xy)
+    rotate_3d = np.eye(3) if rotate_3d is None else rotate_3d
     points = np.column_stack([xy, np.zeros(k)]) @ rotate_3d.T
     normal = rotate_3d @ [0, 0, 1]
     for r in range(k):
@@ -120,7 +121,8 @@ def test_obj_variants_read_to_the_same_mesh(tmp_path, variant):
 def test_obj_normals_are_kept_and_split_a_vertex_with_two():
     """Two triangles sharing an edge, each corner with its own face's normal: the shared
     vertices are split, and the file's normals come back as written."""
-    import tempfile, os
+    import os
+    import tempfile
 
     text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\nvn 0 1 0\n" \
            b"f 1//1 2//1 3//1\nf 2//2 4//2 3//2\n"

@@ -7,10 +7,8 @@ file's vertex list (UV seams, patch seams) do not show as creases.
 
 from __future__ import annotations
 
-import logging
 import math
 import os
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
