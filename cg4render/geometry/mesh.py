@@ -212,6 +212,10 @@ def apply_affine(m: np.ndarray, points: np.ndarray) -> np.ndarray:
 # the largest coordinate (from the scene's centre) each precision renders without
 # overflow: |e1 x e2|^2 in the face normals is a product of four (L^4 < max float)
 MAX_EXTENT = {"float32": 1e9, "float64": 1e75}
+# the smallest scene (largest side of its bounding box) that renders right: an icosphere
+# measured at 1e-10 is right in both precisions, at 1e-11 ambient-only in float32 (the
+# face normals' products underflow), at 1e-14 empty in both (the framing loses it)
+MIN_SIZE = 1e-10
 
 
 def world_bounds(scene, meshes):
@@ -230,12 +234,19 @@ def world_bounds(scene, meshes):
 
 
 def check_extent(scene, meshes, precision: str) -> None:
-    """UserError if the (recentred) scene reaches farther than `precision` can render.
+    """UserError if the (recentred) scene reaches farther than `precision` can render,
+    or is smaller than MIN_SIZE across.
 
     Beyond MAX_EXTENT the products in normals and culling overflow to inf and NaN.
     """
     from cg4render.errors import UserError
 
+    lo, hi = world_bounds(scene, meshes)
+    size = float(np.max(hi - lo)) if np.all(np.isfinite(lo)) else 0.0
+    if size < MIN_SIZE and np.all(np.isfinite(hi - lo)):
+        raise UserError(f"the scene is {size:.3g} units across, smaller than the "
+                        f"{MIN_SIZE:.0e} it renders right: scale it up", scene.path,
+                        scene.objects[0].line if len(scene.objects) == 1 else None)
     reach = [float(np.max(np.abs(world_bounds(replace_objects(scene, [o]), [m]))))
              if len(m.vertices) else 0.0 for o, m in zip(scene.objects, meshes)]
     line = scene.objects[int(np.nanargmax(reach))].line if reach else None

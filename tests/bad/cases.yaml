@@ -387,3 +387,7 @@
   args:
   - --precision
   - float32
+- file: mesh_too_small.yaml
+  expect: 'smaller than the 1e-10 it renders right'
+  line: 3
+  why: a scene 2e-30 units across renders empty in either precision
