@@ -188,3 +188,26 @@ def test_a_subdivided_floor_shows_a_point_lights_falloff_under_gouraud(tmp_path)
     coarse, fine = floor(0), floor(5)
     assert np.ptp(coarse[20:44, 20:44]) < 0.05          # a plain blend of four dim corners
     assert fine[32, 32] > 0.8 and fine[32, 32] > 3 * fine[32, 4]
+
+
+@pytest.mark.parametrize("where, angle, sharp", [
+    ("object", 30, True), ("object", 60, False), ("scene", 30, True), (None, None, False)])
+def test_the_crease_angle_key_of_an_object_or_the_scene(tmp_path, where, angle, sharp):
+    """An icosahedron's faces meet at 41.8 degrees: sharp under 30, smooth under 60."""
+    top = f"crease_angle: {angle}\n" if where == "scene" else ""
+    key = f"\n            crease_angle: {angle}" if where == "object" else ""
+    body = "primitive: icosphere\n            subdivisions: 0" + key
+    def render(shade):
+        return render_text(tmp_path, top + f"""
+        image: {{width: 64, height: 64}}
+        camera: {{eye: [0, 0, 3], look_at: [0, 0, 0], fov: 50}}
+        lights: {DIRECTIONAL}
+        objects:
+          - {body}
+            material: {{color: [0.8, 0.5, 0.3], ka: 0.1, kd: 0.8, ks: 0.0}}
+        """.replace("\n        ", "\n"), shade=shade)
+
+    flat, phong = render("flat"), render("phong")
+    covered = flat.face >= 0
+    difference = np.abs(phong.rgb - flat.rgb)[covered].max()
+    assert (difference < 1e-6) == sharp

@@ -391,3 +391,7 @@
   expect: 'smaller than the 1e-10 it renders right'
   line: 3
   why: a scene 2e-30 units across renders empty in either precision
+- file: crease_angle_over_180.yaml
+  expect: crease_angle
+  line: 3
+  why: a crease angle is an angle between normals, 0 to 180 degrees

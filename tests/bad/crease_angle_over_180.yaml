@@ -1,0 +1,3 @@
+objects:
+  - primitive: icosphere
+    crease_angle: 200
