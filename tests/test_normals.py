@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from conftest import MESHES, render_text
 
-from cg4render.geometry.mesh import face_normals, load_mesh_file, vertex_normals
+from cg4render.geometry.mesh import coincident_groups, face_normals, load_mesh_file, unit
 from cg4render.geometry.normals import connected_labels, crease_normals
 from cg4render.geometry.primitives import make_primitive, plane
 from cg4render.render import RenderOptions, render_scene
@@ -55,13 +55,23 @@ def test_hinge_is_smooth_below_the_crease_angle_and_sharp_above(angle):
         assert sorted(s.vertex.tolist()) == [0, 0, 1, 1, 2, 3]
 
 
+def plain_average(vertices, faces, face_n):
+    """The oracle: N_v = sum N_i / |sum N_i| over every face at each welded position."""
+    position = coincident_groups(vertices)
+    n = int(position.max()) + 1
+    corner = position[faces].reshape(-1)                                  # (3f,)
+    summed = np.stack([np.bincount(corner, weights=np.repeat(face_n[:, a], 3), minlength=n)
+                       for a in range(3)], axis=1)
+    return unit(summed)[position]
+
+
 def test_at_180_degrees_it_is_the_plain_average_to_the_bit():
     """Welded seams included: the bunny's normals equal mesh.vertex_normals exactly."""
     m = load_mesh_file(f"{MESHES}/bunny.obj", "scene.yaml", 0)
     fn = face_normals(m.vertices[m.faces])
     s = crease_normals(m.vertices, m.faces, fn, 180.0)
     assert s.corners is m.faces or np.array_equal(s.corners, m.faces)
-    assert np.array_equal(s.normals[m.faces], vertex_normals(m.vertices, m.faces, fn)[m.faces])
+    assert np.array_equal(s.normals[m.faces], plain_average(m.vertices, m.faces, fn)[m.faces])
 
 
 def test_a_seam_in_the_vertex_list_does_not_crease():

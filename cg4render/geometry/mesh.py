@@ -1,8 +1,7 @@
-"""Meshes: trimesh loading, built-in primitives, object-to-world transforms and normals.
+"""Meshes: loading (OBJ and PLY read by numpy), topology, world transforms, normals.
 
-Faces are kept exactly as the file lists them (`process=False`), so a face's row is its
-primitive id; vertex normals are averaged over coincident positions, so seams in the
-file's vertex list (UV seams, patch seams) do not show as creases.
+Faces are kept in the file's order (a polygon's triangles in its place), so a face's
+row is its primitive id. Vertex normals with a crease angle are in geometry.normals.
 """
 
 from __future__ import annotations
@@ -38,7 +37,7 @@ class Mesh:
 # Loading
 
 def load_object_mesh(obj: SceneObject, scene_path: str) -> Mesh:
-    """The object's mesh in object space: a file loaded with trimesh, or a primitive."""
+    """The object's mesh in object space: a mesh file, or a built-in primitive."""
     if obj.primitive:
         from cg4render.geometry.primitives import make_primitive
 
@@ -350,26 +349,6 @@ def drop_degenerate(cross: np.ndarray, corners: np.ndarray) -> np.ndarray:
     size = np.sqrt(np.einsum("fi,fi->f", e1, e1)) * np.sqrt(np.einsum("fi,fi->f", e2, e2))
     tol = DEGENERATE_SIN_ULPS * np.finfo(corners.dtype).eps
     return np.where((length > tol * size)[:, None], cross, 0.0)
-
-
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray) -> np.ndarray:
-    """Averaged unit vertex normals N_v = sum N_i / |sum N_i| over faces at each position.
-
-    Vertices at the same position share one normal (so seams in the vertex list do not
-    crease the shading). A vertex whose face normals cancel gets the zero vector, which
-    the shader treats as "no light but ambient".
-
-    vertices : (v, 3) float; faces : (f, 3) int; face_n : (f, 3) unit face normals.
-    Returns (v, 3) float.
-    """
-    position_id = coincident_groups(vertices)
-    n_positions = int(position_id.max()) + 1 if len(position_id) else 0
-    corner_position = position_id[faces].reshape(-1)                      # (3f,)
-    summed = np.zeros((n_positions, 3), dtype=face_n.dtype)
-    for axis in range(3):
-        summed[:, axis] = np.bincount(corner_position, weights=np.repeat(face_n[:, axis], 3),
-                                      minlength=n_positions)
-    return unit(summed)[position_id]
 
 
 def coincident_groups(vertices: np.ndarray) -> np.ndarray:
