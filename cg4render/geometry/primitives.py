@@ -8,14 +8,36 @@ the torus approximate smooth surfaces and leave their normals to the crease angl
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 
 from cg4render.geometry.mesh import Mesh
 
 
+def trimesh_creation():
+    """trimesh.creation, imported with SIGINT held back until the import is done.
+
+    trimesh guards its optional imports with `except BaseException`, which would swallow
+    a Ctrl-C (or a SIGINT from a test) that arrives during the import: held back, it is
+    delivered as KeyboardInterrupt right after.
+    """
+    block = getattr(signal, "pthread_sigmask", None)
+    if block is None:
+        import trimesh.creation as tc
+
+        return tc
+    old = block(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        import trimesh.creation as tc
+    finally:
+        block(signal.SIG_SETMASK, old)
+    return tc
+
+
 def make_primitive(name: str, params: dict) -> Mesh:
     """The primitive `name` (one of scene.PRIMITIVES) built from its parameters."""
-    import trimesh.creation as tc
+    tc = trimesh_creation()
 
     if name == "plane":
         return plane(params["size"], int(params.get("subdivisions", 0)))
@@ -65,9 +87,7 @@ def flat_shaded(m) -> Mesh:
 def cylinder(radius: float, height: float, sections: int) -> Mesh:
     """trimesh's cylinder along z, with radial normals (x, y, 0) / r on its side and
     (0, 0, +-1) on its caps, so the rims are sharp and the side is smooth."""
-    import trimesh.creation as tc
-
-    m = flat_shaded(tc.cylinder(radius=radius, height=height, sections=sections))
+    m = flat_shaded(trimesh_creation().cylinder(radius=radius, height=height, sections=sections))
     side = np.abs(m.vertex_normals[:, 2]) < 0.5                          # (3f,) corners
     rim = m.vertices[side, :2]                                           # (s, 2), |rim| = r
     normals = m.vertex_normals.copy()
