@@ -1,6 +1,6 @@
-"""OBJ files read by numpy, in place: one pass over the bytes, validated as it is parsed.
+"""OBJ files read by numpy, in place, validated by the parse itself.
 
-The file is read once into one bytes object; every step works on that buffer through
+The file is read once into one numpy byte buffer; every step works on it through
 numpy views and masks (line ends, keywords, token starts), never on a list of Python
 lines. What is read: `v x y z [w | r g b]`, `vn`, `f` with `i`, `i/t`, `i/t/n` or `i//n`
 corners (1-based, or negative = relative to the vertices read so far), polygons of any
@@ -8,8 +8,9 @@ size (triangulated by geometry.polygon). Everything else (`vt`, `o`, `g`, `s`, `
 `mtllib`, `l`, `p`, comments) is skipped. Tabs, CR line ends and a UTF-8 byte-order mark
 are whitespace. Every problem is an ObjError naming the 1-based line.
 
-Cost: the file's bytes, plus about 1 byte of mask and 8 bytes of index per byte of the
-vertex and face lines at the peak (the numbers are parsed from compacted copies).
+Cost: the file is read once into one numpy buffer, blanked and parsed in place; at
+the peak a load holds about 6 bytes per byte of the file, most of it the int64 faces
+and float64 vertices (docs/stability.md).
 """
 
 from __future__ import annotations
