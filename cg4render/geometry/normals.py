@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.geometry.mesh import coincident_groups, unit
+from cg4render.geometry.mesh import coincident_groups
+from cg4render.geometry.vector import unit
 from cg4render.scene.model import DEFAULT_CREASE_ANGLE
 
 
