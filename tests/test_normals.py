@@ -15,9 +15,9 @@ import pytest
 from conftest import MESHES, render_text
 
 from cg4render.geometry.mesh import coincident_groups, face_normals, load_mesh_file
-from cg4render.geometry.vector import unit
 from cg4render.geometry.normals import connected_labels, crease_normals
 from cg4render.geometry.primitives import make_primitive, plane
+from cg4render.geometry.vector import unit
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
 
