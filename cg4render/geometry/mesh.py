@@ -8,30 +8,16 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
 from cg4render.errors import UserError
+from cg4render.geometry.meshdata import Mesh
 from cg4render.geometry.vector import unit
 from cg4render.scene import SceneObject, Transform
 
 MESH_FORMATS = (".obj", ".ply")
 MAX_MESH_BYTES = 2 * 1024 ** 3
-
-
-@dataclass
-class Mesh:
-    """A triangle mesh in object space.
-
-    vertices : (v, 3) float64
-    faces : (f, 3) int64, counter-clockwise seen from outside
-    vertex_normals : (v, 3) float64 unit normals from the file, or None
-    """
-
-    vertices: np.ndarray
-    faces: np.ndarray
-    vertex_normals: np.ndarray | None = None
 
 
 # ---------------------------------------------------------------------------------------

@@ -15,6 +15,7 @@ and float64 vertices (docs/stability.md).
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
@@ -33,31 +34,36 @@ HEAD_BYTES = 64 * 1024
 
 
 def read_obj_file(path: str):
-    """read_obj of a file, read once into the buffer that is then parsed in place.
+    """(vertices (v, 3) float64, faces (f, 3) int64, vertex_normals (v, 3) or None).
 
-    Its first 64 KiB are checked first, so a binary file is refused without reading it.
+    The file is read once into the buffer that is then parsed in place; its first 64 KiB
+    are checked first, so a binary file is refused without reading it. Vertices no face
+    uses are dropped (file order kept), like trimesh; with `vn` normals on every corner,
+    a vertex is split where its corners carry different normals.
     """
     head = np.fromfile(path, dtype=np.uint8, count=HEAD_BYTES)
     check_text(head, cut=len(head) == HEAD_BYTES)
-    text = np.fromfile(path, dtype=np.uint8)
+    text = read_terminated(path)
     tables = obj_tables(text)
     del text                                         # the numbers are parsed: free it
     return mesh_from_tables(*tables)
 
 
-def read_obj(text: np.ndarray):
-    """(vertices (v, 3) float64, faces (f, 3) int64, vertex_normals (v, 3) or None).
-
-    text : (n,) uint8, the whole file, overwritten (whitespace and keywords blanked).
-    Vertices no face uses are dropped (file order kept), like trimesh; with `vn` normals
-    on every corner, a vertex is split where its corners carry different normals.
-    """
-    return mesh_from_tables(*obj_tables(text))
+def read_terminated(path: str) -> np.ndarray:
+    """(n + 1,) uint8: the file's n bytes and a newline, so that numpy's number parser,
+    which reads C strings, always meets a separator before the buffer's end."""
+    with open(path, "rb") as fh:
+        size = os.fstat(fh.fileno()).st_size
+        text = np.empty(size + 1, np.uint8)
+        got = fh.readinto(memoryview(text)[:size])
+    text[got] = NEWLINE
+    return text[:got + 1]
 
 
 def obj_tables(text: np.ndarray):
     """(kind (l,), counts (l,), values (all numbers, float64), normal indices or None):
-    every line's keyword and number count, read from `text` (overwritten)."""
+    every line's keyword and number count, read from `text`, the file ending in a
+    newline (read_terminated), which is overwritten (whitespace and keywords blanked)."""
     if text[:3].tobytes() == b"\xef\xbb\xbf":
         text = text[3:]
     check_text(text)
@@ -78,7 +84,7 @@ def obj_tables(text: np.ndarray):
 
 
 def mesh_from_tables(kind, counts, values, normal_index):
-    """read_obj's result from obj_tables' tables."""
+    """read_obj_file's result from obj_tables' tables."""
     vertices = line_numbers(kind == ord("v"), counts, values, 3, "a vertex needs 3 "
                             "coordinates (truncated file?)")
     normals = line_numbers(kind == ord("n"), counts, values, 3, "a normal needs 3 "
@@ -287,7 +293,7 @@ def first_bad_line(text: np.ndarray, ends: np.ndarray) -> int:
     lo, hi = 0, len(ends) - 1                      # the prefix through line hi fails
     while lo < hi:
         mid = (lo + hi) // 2
-        if parse(text[:ends[mid]], np.float64) is None:
+        if parse(text[:ends[mid] + 1], np.float64) is None:      # with its newline
             hi = mid
         else:
             lo = mid + 1

@@ -92,7 +92,7 @@ def parse_header(data: np.ndarray):
 
 def read_ascii(data, body, elements):
     """{(element, property): values} for the vertex coordinates and face lists."""
-    text = data[body:].copy()
+    text = np.append(data[body:], np.uint8(ord("\n")))   # a separator at the end
     for c in b"\t\r":
         text[text == c] = ord(" ")
     line_end = np.flatnonzero(text == ord("\n"))

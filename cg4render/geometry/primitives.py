@@ -12,7 +12,7 @@ import signal
 
 import numpy as np
 
-from cg4render.geometry.mesh import Mesh
+from cg4render.geometry.meshdata import Mesh
 
 
 def trimesh_creation():
