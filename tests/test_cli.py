@@ -1,6 +1,7 @@
 """The command line as a user meets it: outputs, EXR channels, errors, same bytes twice."""
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -149,7 +150,7 @@ def test_bad_option_and_unwritable_output(tmp_path):
     r = run(scene, "-o", tmp_path / "missing" / "out.png")
     assert r.returncode == 2 and "output folder does not exist" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
-    r = run(scene, "-o", tmp_path / "out.tga")
+    r = run(scene, "-o", tmp_path / "out.gif")
     assert r.returncode == 2 and "unsupported output format" in r.stderr
     ro = tmp_path / "ro"
     ro.mkdir()
@@ -184,3 +185,172 @@ def test_bad_halftone_and_oversized_output_fail_before_rendering(tmp_path):
     r = run(scene, "--halftone", "3x3", "--max-pixels", 2000, "-o", tmp_path / "o.png")
     assert r.returncode == 2 and "144x108" in r.stderr
     assert sorted(os.listdir(tmp_path)) == ["scene.yaml"]
+
+
+def test_stats_count_specular_points_over_every_batch(tmp_path):
+    """A small band size splits the shading into many batches; the count is the sum:
+    every visible pixel of a ks > 0 cube under one light is a specular point."""
+    from cg4render.render import RenderOptions, Stats, render_scene
+    from cg4render.scene import load_scene
+
+    scene = write_scene(tmp_path, """
+        image: {width: 64, height: 48}
+        lights: [{type: directional, direction: [-1, -1, -1]}]
+        objects:
+          - {primitive: cube, material: {ks: 0.5}}
+        """)
+    stats = Stats()
+    result = render_scene(load_scene(scene), RenderOptions(band_pixels=256), stats)
+    visible = int(np.count_nonzero(result.face >= 0))
+    assert visible > 256
+    assert stats.counts["specular points"] == stats.counts["lit points"] == visible
+
+
+@pytest.mark.parametrize("band_pixels", [None, 300])
+def test_exr_primid_is_the_faces_row_in_its_own_mesh(tmp_path, band_pixels):
+    """Two cubes of 12 faces: the second cube's primid runs 0..11 (its own rows), and is
+    the scene-wide face index minus 12, whole-image and streamed alike."""
+    from cg4render.render import RenderOptions, render_scene, render_to_file
+    from cg4render.scene import load_scene
+
+    scene = write_scene(tmp_path, """
+        image: {width: 64, height: 32}
+        camera: {eye: [0, 1.5, 6], look_at: [0, 0, 0]}
+        objects:
+          - {primitive: cube, transform: {translate: [-1.2, 0, 0]}}
+          - {primitive: cube, transform: {translate: [1.2, 0, 0], rotate: [0, 30, 0]}}
+        """)
+    options = RenderOptions() if band_pixels is None else RenderOptions(band_pixels=band_pixels)
+    out = str(tmp_path / "ids.exr")
+    render_to_file(scene, out, options)
+    from cg4render.tools.imgdiff import read_image as read_with_names
+
+    exr, spec = read_with_names(out)
+    names = list(spec.channelnames)
+    primid, objectid = exr[..., names.index("primid")], exr[..., names.index("objectid")]
+    face = render_scene(load_scene(scene), RenderOptions()).face
+    second = objectid == 1
+    assert second.any() and (objectid == 0).any()
+    np.testing.assert_array_equal(primid[second], face[second] - 12)
+    np.testing.assert_array_equal(primid[objectid == 0], face[objectid == 0])
+    assert primid.max() < 12 and np.all(primid[objectid < 0] == -1)
+
+
+def test_options_that_do_nothing_are_warned_in_one_line_each(tmp_path):
+    scene = write_scene(tmp_path, SMALL)
+    r = run(scene, "-o", tmp_path / "o.exr", "--linear", "--bit-depth", "16", "--keep-size")
+    assert r.returncode == 0, r.stderr
+    warnings = r.stderr.strip().splitlines()
+    assert [w.split("warning: ")[1].split()[0] for w in warnings] == \
+        ["--keep-size", "--linear", "--bit-depth"]
+    # the same flags where they act: no word
+    r = run(scene, "-o", tmp_path / "o.png", "--linear", "--bit-depth", "16",
+            "--halftone", "3x3", "--keep-size")
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    r = run(scene, "-o", tmp_path / "q.exr", "--linear", "-q")
+    assert r.returncode == 0 and r.stderr == "" and r.stdout == ""
+
+
+def test_group_help_says_where_the_render_options_are():
+    r = run("--help")
+    assert r.returncode == 0 and "`cg4render render --help` lists every render option" in r.stdout
+    r = run("render", "--help")
+    assert "--shade" in r.stdout and "--hsr" in r.stdout
+
+
+@pytest.fixture(scope="module")
+def format_renders(tmp_path_factory):
+    """The same small render written as every output format, twice (in-process)."""
+    from cg4render.io.image import OUTPUT_FORMATS
+    from cg4render.render import RenderOptions, render_to_file
+
+    folder = tmp_path_factory.mktemp("formats")
+    scene = write_scene(folder, SMALL)
+    for run_no in (1, 2):
+        for ext in OUTPUT_FORMATS:
+            render_to_file(scene, str(folder / f"out{run_no}{ext}"), RenderOptions())
+    return folder
+
+
+@pytest.mark.parametrize("ext", [".tif", ".tiff", ".ppm", ".bmp", ".tga", ".jpg", ".jpeg"])
+def test_display_formats_hold_the_png_codes(format_renders, ext):
+    png = read_image(str(format_renders / "out1.png"))
+    other = read_image(str(format_renders / f"out1{ext}"))
+    assert other.shape[:2] == png.shape[:2]
+    if ext in (".jpg", ".jpeg"):   # lossy: the codes within a few steps on average
+        assert np.abs(other[..., :3] - png[..., :3]).mean() < 3 / 255
+    else:
+        np.testing.assert_array_equal(other[..., :3], png[..., :3])
+    assert (format_renders / f"out1{ext}").read_bytes() == \
+        (format_renders / f"out2{ext}").read_bytes()
+
+
+def test_hdr_holds_the_exr_colour_to_rgbe_precision(format_renders):
+    exr = read_image(str(format_renders / "out1.exr"))[..., :3]
+    hdr = read_image(str(format_renders / "out1.hdr"))
+    assert hdr.shape == exr.shape
+    # RGBE: an 8-bit mantissa per channel under a shared exponent (1/256 of the largest)
+    np.testing.assert_allclose(hdr, exr, rtol=0, atol=exr.max() / 128)
+    assert (format_renders / "out1.hdr").read_bytes() == (format_renders / "out2.hdr").read_bytes()
+
+
+def test_other_formats_follow_the_same_error_rules(tmp_path):
+    scene = write_scene(tmp_path, SMALL)
+    r = run(scene, "-o", tmp_path / "o.jpg", "--bit-depth", "16")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "hold 8 bits" in r.stderr
+    r = run(scene, "-o", tmp_path / "missing" / "o.tif")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "folder does not exist" in r.stderr
+    r = run(scene, "-o", tmp_path / "o.gif")
+    assert r.returncode == 2 and ".hdr" in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.yaml"]
+
+
+class FakeTerminal:
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_progress_line_counts_bands_on_a_terminal_and_is_erased(tmp_path, monkeypatch):
+    from cg4render.cli.progress import BandProgress, progress_wanted
+    from cg4render.render import RenderOptions, render_to_file
+
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.setenv("TERM", "xterm")
+    terminal = FakeTerminal()
+    assert progress_wanted(terminal) and not progress_wanted(terminal, quiet=True)
+    progress = BandProgress(terminal, delay=0.0)
+    scene = write_scene(tmp_path, SMALL)
+    render_to_file(scene, str(tmp_path / "o.png"), RenderOptions(band_pixels=48 * 4),
+                   progress=progress)
+    progress.close()
+    shown = re.findall(r"band (\d+)/(\d+)", terminal.text)
+    assert shown[-1] == ("9", "9")                  # 36 rows in bands of 4 rows
+    assert [int(d) for d, _ in shown] == list(range(1, 10))
+    # erased: the last write blanks the line and returns to its start
+    assert terminal.text.endswith("\r") and terminal.text[:-1].split("\r")[-1].strip() == ""
+
+
+def test_no_progress_line_in_logs_in_ci_or_before_the_first_second(monkeypatch):
+    import io
+
+    from cg4render.cli.progress import BandProgress, progress_wanted
+
+    assert not progress_wanted(io.StringIO())          # a log file or a pipe
+    monkeypatch.setenv("CI", "true")
+    assert not progress_wanted(FakeTerminal())         # a CI service, even with a terminal
+    monkeypatch.delenv("CI")
+    monkeypatch.setenv("TERM", "dumb")
+    assert not progress_wanted(FakeTerminal())
+    terminal = FakeTerminal()
+    quick = BandProgress(terminal)                     # a render under a second
+    quick(1, 2), quick(2, 2), quick.close()
+    assert terminal.text == ""

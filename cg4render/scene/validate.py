@@ -33,7 +33,7 @@ LIGHT_KEYS = {
     "directional": {"type", "color", "direction"},
     "point": {"type", "color", "position", "attenuation", "flaps"},
     "spot": {"type", "color", "position", "direction", "attenuation", "cutoff", "exponent",
-             "flaps"},
+             "flaps", "up"},
 }
 TOP_KEYS = {"image", "camera", "lights", "materials", "objects", "crease_angle"}
 IMAGE_KEYS = yaml_keys(ImageSpec)
@@ -174,6 +174,20 @@ def parse_scene_color(value):
     return tuple(float(v) for v in np.maximum(rgb, 0.0))
 
 
+def document_from_data(value):
+    """Plain dicts and lists (a scene built in Python) -> the LineDict / LineList tree the
+    reader takes, every line None (unknown): errors then name the source without a line."""
+    if isinstance(value, dict):
+        out = LineDict((k, document_from_data(v)) for k, v in value.items())
+        out.line, out.key_lines = None, {}
+        return out
+    if isinstance(value, (list, tuple)):
+        out = LineList(document_from_data(v) for v in value)
+        out.line, out.item_lines = None, [None] * len(out)
+        return out
+    return value
+
+
 def scene_from_document(doc, path: str) -> Scene:
     """Validate a parsed YAML document (LineDict tree) into a Scene."""
     r = _Reader(path)
@@ -230,12 +244,17 @@ def _read_camera(r: _Reader, doc) -> Camera | None:
         r.fail("camera.look_at is too far from camera.eye (the distance overflows)", line)
     if not np.any(view):
         r.fail("camera.look_at must differ from camera.eye", line)
-    # both scaled to a largest component of 1 first, so the products cannot overflow
-    view, up = view / np.max(np.abs(view)), np.divide(cam.up, np.max(np.abs(cam.up)))
-    if np.linalg.norm(np.cross(view, up)) <= 1e-12 * np.linalg.norm(view) * \
-            np.linalg.norm(up):
+    if _parallel(view, cam.up):
         r.fail("camera.up must not be parallel to the view direction", line)
     return cam
+
+
+def _parallel(a, b) -> bool:
+    """Whether two nonzero vectors are parallel: |a x b| <= 1e-12 |a| |b|."""
+    # both scaled to a largest component of 1 first, so the products cannot overflow
+    a = np.divide(a, np.max(np.abs(a)))
+    b = np.divide(b, np.max(np.abs(b)))
+    return bool(np.linalg.norm(np.cross(a, b)) <= 1e-12 * np.linalg.norm(a) * np.linalg.norm(b))
 
 
 def _read_lights(r: _Reader, doc) -> list:
@@ -270,8 +289,20 @@ def _read_lights(r: _Reader, doc) -> list:
             cutoff=r.number(m, "cutoff", 30.0 if kind == "spot" else 180.0, what,
                             lo=0, hi=180),
             exponent=r.number(m, "exponent", 0.0, what, lo=0, hi=MAX_EXPONENT),
-            flaps=_read_flaps(r, m, what)))
+            flaps=_read_flaps(r, m, what),
+            up=r.vector(m, "up", d.up, what, nonzero=True)))
+        if kind == "spot" and ("up" in m or lights[-1].flaps):
+            _check_spot_up(r, m, lights[-1], what, item_line)
     return lights
+
+
+def _check_spot_up(r: _Reader, m, light, what: str, item_line) -> None:
+    """A spot's frame needs an `up` that is not parallel to its direction (its flaps use it)."""
+    if _parallel(light.direction, light.up):
+        given = "its up" if "up" in m else "the default up [0, 1, 0]"
+        r.fail(f"{what}.direction is parallel to {given}: give an up key not parallel to it "
+               "(the flaps' y axis), e.g. up: [0, 0, -1]",
+               r.line_of(m, "up") if "up" in m else (m.line or item_line))
 
 
 def _read_attenuation(r: _Reader, m, what) -> tuple:
