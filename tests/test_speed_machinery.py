@@ -17,7 +17,7 @@ from conftest import MESHES, write_scene
 
 import cg4render.pipeline.chunks as chunks
 from cg4render.geometry.mesh import apply_affine, coincident_groups, load_object_mesh
-from cg4render.geometry.objfast import read_simple_obj
+from cg4render.geometry.objfast import read_obj_file
 from cg4render.geometry.world import build_geometry
 from cg4render.hsr.zbuffer import bands_of_rows
 from cg4render.pipeline.clip import ClipTriangles, clip_triangles
@@ -259,11 +259,11 @@ def test_coincident_groups_are_the_partition_of_unique(dtype):
 
 
 @pytest.mark.parametrize("name", ["bunny", "teapot", "armadillo"])
-def test_plain_obj_reader_gives_trimeshs_arrays(name):
+def test_numpy_obj_reader_gives_trimeshs_arrays(name):
     import trimesh
 
     path = os.path.join(MESHES, name + ".obj")
-    vertices, faces = read_simple_obj(path)
+    vertices, faces, _ = read_obj_file(path)
     with open(path, "rb") as fh:
         ref = trimesh.load(fh, file_type="obj", process=False)
     assert np.array_equal(vertices.view(np.int64), np.asarray(ref.vertices).view(np.int64))
@@ -272,26 +272,26 @@ def test_plain_obj_reader_gives_trimeshs_arrays(name):
 
 @pytest.mark.parametrize("text", [
     "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",            # texture coordinates
-    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n",        # a quad
     "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",                # relative indices
-    "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",                   # index out of range
-    "v 0 0 0 1\nv 1 0\nv 0 1 0\nf 1 2 3\n",                   # ragged lines
-    "v 0 0 0\nv 1 0 zero\nv 0 1 0\nf 1 2 3\n",                # junk
-    "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n",                 # non-finite
+    "v 0 0 0 1\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",                 # a w coordinate
     "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/2 3/3\n",             # slashes
     "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n",           # CR line ends
     "o thing\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",          # other keywords
 ])
-def test_plain_obj_reader_leaves_everything_else_to_trimesh(tmp_path, text):
+def test_numpy_obj_reader_agrees_with_trimesh_on_the_other_forms(tmp_path, text):
+    import trimesh
+
     path = tmp_path / "m.obj"
     path.write_text(text)
-    assert read_simple_obj(str(path)) is None
+    vertices, faces, _ = read_obj_file(str(path))
+    ref = trimesh.load(str(path), process=False, force="mesh")
+    assert np.array_equal(vertices[faces], np.asarray(ref.vertices)[np.asarray(ref.faces)])
 
 
-def test_plain_obj_reader_drops_unused_vertices_like_trimesh(tmp_path):
+def test_numpy_obj_reader_drops_unused_vertices_like_trimesh(tmp_path):
     path = tmp_path / "m.obj"
     path.write_text("# c\nv 9 9 9\nv 0 0 0\nv 1 0 0\n\nv 7 7 7\nv 0 1 0\nf 2 3 5\nf 5 3 2\n")
-    vertices, faces = read_simple_obj(str(path))
+    vertices, faces, _ = read_obj_file(str(path))
     assert np.array_equal(vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     assert np.array_equal(faces, [[0, 1, 2], [2, 1, 0]])
 

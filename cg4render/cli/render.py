@@ -66,6 +66,9 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
     finally:
         if progress is not None:
             progress.close()
+    if not quiet:
+        for warning in result.stats.warnings:
+            click.echo(f"cg4render: warning: {warning}", err=True)
     if stats and not quiet:
         click.echo(result.stats.format_table(), err=False)
     elif not quiet:

@@ -73,6 +73,12 @@ class Transform:
     translate: tuple = (0.0, 0.0, 0.0)
 
 
+# faces meeting at 60 degrees or more stay sharp: a cube (90), a CAD part's machined edges
+# (mostly 90) and a hexagonal prism (60) are sharp; a scanned mesh's faces meet at a few
+# degrees (the bunny changes on 0.04% of its pixels against plain averaging)
+DEFAULT_CREASE_ANGLE = 60.0
+
+
 @dataclass(frozen=True)
 class SceneObject:
     """A mesh file or a built-in primitive, its material and transform.
@@ -90,6 +96,7 @@ class SceneObject:
     transform: Transform
     line: int = field(metadata=NOT_A_KEY)
     flip_winding: bool = False
+    crease_angle: float = DEFAULT_CREASE_ANGLE   # degrees, see geometry.normals
 
 
 @dataclass(frozen=True)
@@ -103,7 +110,7 @@ class Scene:
 
 
 PRIMITIVES = {
-    "plane": {"size": 2.0},
+    "plane": {"size": 2.0, "subdivisions": 0},
     "cube": {"size": 1.0},
     "icosphere": {"subdivisions": 2, "radius": 1.0},
     "cylinder": {"radius": 1.0, "height": 2.0, "sections": 32},
@@ -120,4 +127,6 @@ def primitive_faces(name: str, params: dict) -> int:
         return 4 * int(params["sections"])
     if name == "icosphere":
         return 20 * 4 ** int(params["subdivisions"])
-    return 12 if name == "cube" else 2
+    if name == "plane":
+        return 2 * 4 ** int(params["subdivisions"])
+    return 12
