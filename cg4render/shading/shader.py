@@ -49,12 +49,17 @@ class Shader:
         self.vertex_colors = None
         if model == "phong":   # coordinate rows (3, n): each gather is one contiguous take
             self.corner_rows = np.ascontiguousarray(geometry.faces.T)
+            # a vertex split along a crease has one normal per side: its own corner rows
+            self.normal_corner_rows = self.corner_rows if geometry.normal_corners is None \
+                else np.ascontiguousarray(geometry.normal_corners.T)
             self.position_rows = np.ascontiguousarray(geometry.positions.T)
             self.normal_rows = np.ascontiguousarray(geometry.vertex_normals.T)
         if model == "gouraud":
             g = geometry
-            # lit once per vertex, clamped to [0, 1] per vertex (Gouraud 1971)
-            lit = illuminate(surface(g, g.positions, g.vertex_normals, g.vertex_object),
+            # lit once per vertex (a vertex split along a crease: once per side), clamped
+            # to [0, 1] per vertex (Gouraud 1971)
+            at = slice(None) if g.normal_vertex is None else g.normal_vertex
+            lit = illuminate(surface(g, g.positions[at], g.vertex_normals, g.vertex_object[at]),
                              lights, eye, stats)
             self.vertex_colors = np.clip(lit, 0.0, 1.0)
 
@@ -74,7 +79,7 @@ class Shader:
         return color[index.reshape(-1)]
 
     def _gouraud(self, face, bary):
-        corners = np.take(self.g.faces, face, axis=0)                      # (m, 3)
+        corners = self.g.shading_corners(face)                             # (m, 3)
         return np.einsum("mk,mkc->mc", bary, np.take(self.vertex_colors, corners, axis=0))
 
     def _phong(self, face, bary):
@@ -87,9 +92,11 @@ class Shader:
     def _phong_block(self, face, bary, out):
         """Phong at m points: position and normal interpolated, the normal renormalised."""
         corners = np.take(self.corner_rows, face, axis=1)                  # (3, m) vertex ids
+        normal_corners = corners if self.normal_corner_rows is self.corner_rows else \
+            np.take(self.normal_corner_rows, face, axis=1)                 # (3, m) normal rows
         weights = np.ascontiguousarray(bary.T)                             # (3, m)
         position = interpolate_rows(self.position_rows, corners, weights)  # (3, m)
-        normal = unit_rows(interpolate_rows(self.normal_rows, corners, weights))
+        normal = unit_rows(interpolate_rows(self.normal_rows, normal_corners, weights))
         illuminate_rows(position, normal, material_of(self.g, face), self.lights, self.eye,
                         self.stats, out)
 

@@ -395,3 +395,11 @@
   args:
   - --precision
   - float32
+- file: mesh_too_small.yaml
+  expect: 'smaller than the 1e-10 it renders right'
+  line: 3
+  why: a scene 2e-30 units across renders empty in either precision
+- file: crease_angle_over_180.yaml
+  expect: crease_angle
+  line: 3
+  why: a crease angle is an angle between normals, 0 to 180 degrees
