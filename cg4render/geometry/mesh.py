@@ -13,7 +13,7 @@ import numpy as np
 
 from cg4render.errors import UserError
 from cg4render.geometry.meshdata import Mesh
-from cg4render.geometry.vector import unit
+from cg4render.geometry.vector import cross_rows, dot_rows3
 from cg4render.scene import SceneObject, Transform
 
 MESH_FORMATS = (".obj", ".ply")
@@ -308,27 +308,46 @@ def face_normals(corners: np.ndarray) -> np.ndarray:
 
     corners : (f, 3, 3) float, the three corners of each face.
     Returns (f, 3); zero for zero-area faces, and for faces whose corners are collinear
-    up to rounding (see drop_degenerate).
+    up to rounding (see nondegenerate).
     """
-    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    return unit(drop_degenerate(cross, corners))
+    e1 = corners[:, 1] - corners[:, 0]
+    e2 = corners[:, 2] - corners[:, 0]
+    cross = cross_rows(e1, e2)
+    length = np.sqrt(dot_rows3(cross, cross))
+    keep = nondegenerate(length, e1, e2)
+    # N / |N| where kept (unit() of the kept cross products, the same bits), 0 elsewhere
+    cross /= np.where(keep, length, 1.0)[:, None]
+    cross[~keep] = 0.0
+    return cross
 
 
-def drop_degenerate(cross: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """The face cross products with zero rows where the corners are collinear up to rounding.
+def nondegenerate(length: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """(f,) bool: False where the corners are collinear up to rounding.
 
     |e1 x e2| <= DEGENERATE_SIN_ULPS eps |e1| |e2|: normalising such a cross product
     would give a unit vector in a random direction, which then pollutes the averaged
     vertex normals of the face's corners (and differs between float32 and float64).
 
-    cross : (f, 3) (b - a) x (c - a); corners : (f, 3, 3). Returns (f, 3).
+    length : (f,) |e1 x e2|; e1, e2 : (f, 3) the edges b - a and c - a.
     """
-    e1 = corners[:, 1] - corners[:, 0]
-    e2 = corners[:, 2] - corners[:, 0]
-    length = np.sqrt(np.einsum("fi,fi->f", cross, cross))
-    size = np.sqrt(np.einsum("fi,fi->f", e1, e1)) * np.sqrt(np.einsum("fi,fi->f", e2, e2))
-    tol = DEGENERATE_SIN_ULPS * np.finfo(corners.dtype).eps
-    return np.where((length > tol * size)[:, None], cross, 0.0)
+    size = np.sqrt(dot_rows3(e1, e1)) * np.sqrt(dot_rows3(e2, e2))
+    tol = DEGENERATE_SIN_ULPS * np.finfo(e1.dtype).eps
+    return length > tol * size
+
+
+def position_hash(u: np.ndarray) -> np.ndarray:
+    """(v,) uint64 hash of (v, 3) uint64 coordinate bits, mixed coordinate after coordinate.
+
+    Multiply-xorshift rounds (as in splitmix64), so mirror images do not collide: a
+    hash of independent products, u0 c0 ^ u1 c1 ^ u2 c2, is blind to flipping the sign
+    bits of two coordinates, and symmetric meshes (an icosphere) are full of such pairs.
+    """
+    h = np.zeros(len(u), np.uint64)
+    for axis, c in enumerate((0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9)):
+        h += u[:, axis]
+        h *= np.uint64(c)
+        h ^= h >> np.uint64(31)
+    return h
 
 
 def coincident_groups(vertices: np.ndarray) -> np.ndarray:
@@ -344,9 +363,7 @@ def coincident_groups(vertices: np.ndarray) -> np.ndarray:
                                                      else np.int32).reshape(-1, 3)
     # equal positions have equal keys, so all-distinct keys mean all-distinct positions
     # (the common case, settled with one sort of one key)
-    u = bits.astype(np.uint64)
-    key = np.sort(u[:, 0] * np.uint64(0x9E3779B97F4A7C15) ^ u[:, 1] * np.uint64(
-        0xC2B2AE3D27D4EB4F) ^ u[:, 2] * np.uint64(0x165667B19E3779F9))
+    key = np.sort(position_hash(bits.astype(np.uint64)))
     if not (key[1:] == key[:-1]).any():
         return np.arange(len(vertices), dtype=np.int64)
     order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0]))

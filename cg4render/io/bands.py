@@ -150,7 +150,8 @@ class ScanlineWriter:
             spec = image.pixel_spec(self.width, self.height, 3, np.float32)
         else:
             spec = image.pixel_spec(self.width, self.height, 3,
-                                    np.uint8 if self.bit_depth == 8 else np.uint16)
+                                    np.uint8 if self.bit_depth == 8 else np.uint16,
+                                    extra=image.PNG_EXTRA)
         self._atomic = image.atomic_path(self.path)
         tmp = self._atomic.__enter__()
         try:

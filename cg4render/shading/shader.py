@@ -10,17 +10,30 @@ from __future__ import annotations
 
 import numpy as np
 
-from cg4render.geometry.vector import unit
 from cg4render.geometry.world import Geometry
-from cg4render.shading.light import Surface, illuminate
+from cg4render.shading.light import Material, Surface, illuminate, illuminate_rows, unit_rows
 
 SHADINGS = ("flat", "gouraud", "phong")
+
+# Phong shades this many points at a time: the dozen (m,) temporaries of the
+# illumination model then stay in a core's L2 cache (16384 float64 = 128 KiB each)
+PHONG_BLOCK = 16384
 
 
 def surface(g: Geometry, position, normal, obj) -> Surface:
     """A Surface for points of objects `obj` (m,) of the world geometry `g`."""
     return Surface(position, normal, g.material_color[obj], g.material_ka[obj],
                    g.material_kd[obj], g.material_ks[obj], g.material_shininess[obj])
+
+
+def material_of(g: Geometry, face: np.ndarray) -> Material:
+    """The Material of points on faces `face` (m,): scalars when every object shares one."""
+    tables = (g.material_color, g.material_ka, g.material_kd, g.material_ks,
+              g.material_shininess)
+    if len(g.material_ka) == 1:   # one object: its material, broadcast
+        return Material(tables[0][0][:, None], *(t[0] for t in tables[1:]))
+    obj = np.take(g.face_object, face)
+    return Material(np.take(tables[0], obj, axis=0).T, *(np.take(t, obj) for t in tables[1:]))
 
 
 class Shader:
@@ -34,6 +47,13 @@ class Shader:
             raise ValueError(f"unknown shading {model!r}")
         self.model, self.g, self.lights, self.eye, self.stats = model, geometry, lights, eye, stats
         self.vertex_colors = None
+        if model == "phong":   # coordinate rows (3, n): each gather is one contiguous take
+            self.corner_rows = np.ascontiguousarray(geometry.faces.T)
+            # a vertex split along a crease has one normal per side: its own corner rows
+            self.normal_corner_rows = self.corner_rows if geometry.normal_corners is None \
+                else np.ascontiguousarray(geometry.normal_corners.T)
+            self.position_rows = np.ascontiguousarray(geometry.positions.T)
+            self.normal_rows = np.ascontiguousarray(geometry.vertex_normals.T)
         if model == "gouraud":
             g = geometry
             # lit once per vertex (a vertex split along a crease: once per side), clamped
@@ -52,7 +72,7 @@ class Shader:
     def _flat(self, face, bary):
         g = self.g
         visible, index = np.unique(face, return_inverse=True)
-        centroid = g.positions[g.faces[visible]].mean(axis=1)             # (u, 3)
+        centroid = np.take(g.positions, np.take(g.faces, visible, axis=0), axis=0).mean(axis=1)
         obj = g.face_object[visible]
         color = illuminate(surface(g, centroid, g.face_normals[visible], obj),
                            self.lights, self.eye, self.stats)
@@ -60,12 +80,37 @@ class Shader:
 
     def _gouraud(self, face, bary):
         corners = self.g.shading_corners(face)                             # (m, 3)
-        return np.einsum("mk,mkc->mc", bary, self.vertex_colors[corners])
+        return np.einsum("mk,mkc->mc", bary, np.take(self.vertex_colors, corners, axis=0))
 
     def _phong(self, face, bary):
-        g = self.g
-        corners = g.faces[face]                                            # (m, 3)
-        position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
-        normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[g.shading_corners(face)]))
-        return illuminate(surface(g, position, normal, g.face_object[face]),
-                          self.lights, self.eye, self.stats)
+        out = np.empty((len(face), 3), dtype=bary.dtype)
+        for a in range(0, len(face), PHONG_BLOCK):
+            b = min(a + PHONG_BLOCK, len(face))
+            self._phong_block(face[a:b], bary[a:b], out[a:b])
+        return out
+
+    def _phong_block(self, face, bary, out):
+        """Phong at m points: position and normal interpolated, the normal renormalised."""
+        corners = np.take(self.corner_rows, face, axis=1)                  # (3, m) vertex ids
+        normal_corners = corners if self.normal_corner_rows is self.corner_rows else \
+            np.take(self.normal_corner_rows, face, axis=1)                 # (3, m) normal rows
+        weights = np.ascontiguousarray(bary.T)                             # (3, m)
+        position = interpolate_rows(self.position_rows, corners, weights)  # (3, m)
+        normal = unit_rows(interpolate_rows(self.normal_rows, normal_corners, weights))
+        illuminate_rows(position, normal, material_of(self.g, face), self.lights, self.eye,
+                        self.stats, out)
+
+
+def interpolate_rows(table: np.ndarray, corners: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(3, m) sum_k weights[k] table[:, corners[k]]: a vertex attribute at m points.
+
+    table : (3, v) coordinate rows of a vertex attribute; corners : (3, m) vertex ids of
+    each point's face; weights : (3, m) its barycentrics. Summed corner 0, 1, 2 in order.
+    """
+    out = np.empty((3, corners.shape[1]), dtype=weights.dtype)
+    term = np.empty(corners.shape[1], dtype=weights.dtype)
+    for c in range(3):
+        np.multiply(weights[0], np.take(table[c], corners[0]), out=out[c])
+        for k in (1, 2):
+            out[c] += np.multiply(weights[k], np.take(table[c], corners[k]), out=term)
+    return out
