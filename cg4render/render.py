@@ -438,9 +438,10 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions,
 
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
     """
-    from cg4render.io.image import check_writable, output_format
+    from cg4render.io.image import check_distinct, check_writable, output_format
 
     check_writable(output)
+    check_distinct([output], {"scene file": scene_path})
     ext = output_format(output)
     options.keep_buffers = ext == ".exr"
     stats = Stats()

@@ -64,9 +64,9 @@ def run_guarded(debug: bool, fn, *args, **kwargs):
             raise
         click.echo(f"cg4render: {exc}", err=True)
         sys.exit(exc.exit_code)
-    except KeyboardInterrupt:
-        click.echo("cg4render: interrupted", err=True)
-        sys.exit(130)
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM/SIGHUP (cli/signals.py)
+        click.echo(f"cg4render: interrupted{f' by {exc}' if str(exc) else ''}", err=True)
+        sys.exit(getattr(exc, "exit_code", 130))
     except Exception as exc:  # a bug: say so in one line, traceback with --debug
         if debug:
             raise
@@ -87,6 +87,9 @@ def main():
     \b
     Other commands sit beside it; `cg4render COMMAND --help` tells more.
     """
+    from cg4render.cli.signals import end_cleanly_on_signals
+
+    end_cleanly_on_signals()
 
 
 @click.command("render", context_settings={"help_option_names": ["-h", "--help"]})

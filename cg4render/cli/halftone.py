@@ -43,13 +43,16 @@ def halftone_file(image, output, method, keep_size, separations, linear_input, d
     """Read, halftone, write the bilevel PNG (and the plates); returns (w, h, plates)."""
     from cg4render.io import image as image_io
     from cg4render.errors import UserError
-    from cg4render.post.halftone import apply_halftone, cmyk_separations, write_separations
+    from cg4render.post.halftone import apply_halftone, cmyk_separations, separation_paths, \
+        write_separations
 
     if separations and method != "cmyk":
         raise UserError(f"--separations needs --method cmyk (not {method})")
     if image_io.output_format(output) != ".png":
         raise UserError("a halftone is written as an 8-bit PNG (use a .png output)", output)
     image_io.check_writable(output)
+    image_io.check_distinct([output, *(separation_paths(separations) if separations else [])],
+                            {"input image": image})
     rgb = read_linear_rgb(image, linear_input)
     out = apply_halftone(rgb, method, keep_size=keep_size, domain=domain)
     plates = write_separations(separations, cmyk_separations(rgb)) if separations else []
@@ -70,7 +73,7 @@ def render_to_file_with_separations(scene_path: str, output: str, options, stem:
     from cg4render.errors import UserError
     from cg4render.post.halftone import cmyk_composite, cmyk_separations, separation_paths, \
         write_separations
-    from cg4render.io.image import check_writable, output_format
+    from cg4render.io.image import check_distinct, check_writable, output_format
     from cg4render.render import Stats, image_size, render_scene, write_result
     from cg4render.scene import load_scene
 
@@ -80,6 +83,7 @@ def render_to_file_with_separations(scene_path: str, output: str, options, stem:
     check_writable(output)
     for path in separation_paths(stem):
         check_writable(path)
+    check_distinct([output, *separation_paths(stem)], {"scene file": scene_path})
     continuous = replace(options, shade=options.shading_model, halftone=None,
                          keep_buffers=output_format(output) == ".exr")
     stats = Stats()

@@ -157,8 +157,15 @@ class ScanlineWriter:
     def __exit__(self, kind, exc, tb):
         from cg4render.errors import UserError
 
+        from cg4render.io.image import native_stderr_silenced
+
         out, self._out = self._out, None
-        closed = out.close() if out is not None else True
+        closed = True
+        if out is not None and kind is None and self.next_row == self.height:
+            closed = out.close()
+        elif out is not None:  # an unfinished file: libpng complains as it closes it
+            with native_stderr_silenced():
+                out.close()
         error = None
         if kind is None and self.next_row != self.height:
             error = RuntimeError(f"only {self.next_row} of {self.height} rows were written")

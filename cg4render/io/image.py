@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
+import zlib
 
 import numpy as np
 
@@ -40,6 +42,33 @@ def check_writable(path: str) -> None:
         raise UserError("output file exists and is not writable", path)
 
 
+def same_file(a: str, b: str) -> bool:
+    """True if paths `a` and `b` name one file (equal once resolved, or the same inode)."""
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def check_distinct(outputs, inputs=None) -> None:
+    """Refuse a command whose outputs would overwrite each other or one of its inputs.
+
+    outputs : sequence of str, the files the command writes, in the order it names them
+    inputs : dict of str -> str, what each input is ("scene file") -> its path
+    """
+    outputs = list(outputs)
+    for i, out in enumerate(outputs):
+        for earlier in outputs[:i]:
+            if same_file(out, earlier):
+                raise UserError(f"two outputs are one file ({earlier} and {out}): "
+                                "choose different names", out)
+        for what, path in (inputs or {}).items():
+            if same_file(out, path):
+                raise UserError(f"the output is the {what}: refusing to overwrite it", out)
+
+
 def srgb_encode(linear: np.ndarray) -> np.ndarray:
     """IEC 61966-2-1 sRGB transfer function of values clamped to [0, 1]."""
     c = np.clip(linear, 0.0, 1.0)
@@ -54,27 +83,179 @@ def quantize(values: np.ndarray, bit_depth: int) -> np.ndarray:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str):
-    """Yield a temporary path beside `path` (same extension); rename it into place on success."""
+def atomic_path(path: str, image: bool = True):
+    """Yield a temporary path beside `path` (same extension); rename it into place on success.
+
+    Before the rename the temporary file is verified (`verify_written`; `image` False
+    for files Python writes itself: reports, JSON), so a full disk
+    or a writer that failed without saying so keeps the old file; on any failure, and on
+    SIGINT, SIGTERM or SIGHUP (cg4render.cli.signals), the temporary file is removed.
+    The file gets the existing output's permission bits, else 0666 less the umask.
+    """
     folder = os.path.dirname(os.path.abspath(path))
     ext = os.path.splitext(path)[1]
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=ext,
-                               dir=folder)
+    mode = output_mode(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path, ext), suffix=ext, dir=folder)
+    except OSError as exc:
+        raise UserError(f"cannot create a file beside it: {exc.strerror or exc}",
+                        path) from None
     os.close(fd)
     try:
         yield tmp
-        os.chmod(tmp, 0o644)
+        verify_written(tmp, path, image)
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise UserError(f"cannot write: {exc.strerror or exc}", path) from None
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
 
 
+# mkstemp's random part: 8 characters
+TEMP_RANDOM = 8
+
+
+def temp_prefix(path: str, ext: str) -> str:
+    """".NAME." for the temporary file, shortened so the name fits the folder's NAME_MAX."""
+    name = os.path.basename(path)
+    name_max = name_limit(path)
+    prefix = f".{name}."
+    if len(os.fsencode(prefix)) + TEMP_RANDOM + len(os.fsencode(ext)) > name_max:
+        prefix = ".cg4render."
+    return prefix
+
+
+def name_limit(path: str) -> int:
+    """The longest file name (bytes) the output's folder takes (NAME_MAX, 255 on Linux)."""
+    try:
+        return os.pathconf(os.path.dirname(os.path.abspath(path)), "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
+
+
+def output_mode(path: str) -> int:
+    """Permission bits for `path`: those of the file it replaces, else 0666 less the umask."""
+    try:
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except OSError:
+        return 0o666 & ~current_umask()
+
+
+def current_umask() -> int:
+    """The process umask, read without changing it where /proc says it (Linux)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+PNG_END = b"IEND"
+# bytes read at once while checking a chunk's CRC: bounds verify_written's memory
+VERIFY_BLOCK = 1 << 20
+
+
+def verify_written(tmp: str, path: str, image: bool = True) -> None:
+    """Flush `tmp` to the disk and check that it is whole; UserError naming `path` if not.
+
+    Some writers (OpenImageIO's PNG writer, through libpng) do not report a failed
+    write: a full disk leaves a short or empty file. So every file is fsync'ed (late
+    errors of the disk itself); an image must not be empty; a PNG is read back whole,
+    chunk by chunk, checking each chunk's length and CRC-32 up to an IEND chunk that
+    ends the file; an EXR has its header read back by OpenImageIO (whose EXR writer
+    reports failed writes itself), as has any other image. The cost, one sequential
+    read of the compressed file from the page cache, is measured in docs/stability.md.
+    Files that are not images are written by Python, whose writes report a full disk.
+    """
+    with open(tmp, "rb") as fh:
+        os.fsync(fh.fileno())
+        size = os.fstat(fh.fileno()).st_size
+        if not image:
+            return
+        if size == 0:
+            raise UserError("write failed: the file is empty (is the disk full?)", path)
+        is_png = tmp.lower().endswith(".png")
+        problem = png_problem(fh, size) if is_png else header_problem(tmp)
+    if problem:
+        raise UserError(f"write failed: {problem} (is the disk full?)", path)
+
+
+def png_problem(fh, size: int) -> str | None:
+    """What is wrong with the PNG stream in `fh` (None if every chunk is whole).
+
+    A chunk is a 4-byte big-endian length, a 4-byte type, the data and the CRC-32 of
+    type and data (ISO/IEC 15948, section 5.3).
+    """
+    if fh.read(8) != PNG_SIGNATURE:
+        return "not a PNG signature"
+    at = 8
+    while at + 12 <= size:
+        head = fh.read(8)
+        length = int.from_bytes(head[:4], "big")
+        kind = head[4:]
+        if at + 12 + length > size:
+            return f"chunk at byte {at} runs past the end of the file"
+        crc = zlib.crc32(kind)
+        left = length
+        while left:
+            block = fh.read(min(left, VERIFY_BLOCK))
+            if not block:
+                return f"chunk at byte {at} is cut short"
+            crc = zlib.crc32(block, crc)
+            left -= len(block)
+        if int.from_bytes(fh.read(4), "big") != crc:
+            return f"chunk at byte {at} has a bad CRC"
+        at += 12 + length
+        if kind == PNG_END:
+            return None if at == size else "bytes after the IEND chunk"
+    return "the file ends before its IEND chunk"
+
+
+def header_problem(tmp: str) -> str | None:
+    """None if OpenImageIO reads the file's header back, else what it said."""
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(tmp)
+    if inp is None:
+        return f"cannot read it back ({oiio.geterror() or 'unreadable header'})"
+    inp.close()
+    return None
+
+
+@contextlib.contextmanager
+def native_stderr_silenced():
+    """Point file descriptor 2 at /dev/null for the block: libpng prints its own lines
+    ("No IDATs written into file") when an unfinished PNG is closed, and the one-line
+    contract lets no such line through. Used only on paths that are failing anyway."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def write_bytes(path: str, data: bytes) -> None:
     """Write `data` to `path` through a temporary file beside it (reports, plots, JSON)."""
     try:
-        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        with atomic_path(path, image=False) as tmp, open(tmp, "wb") as fh:
             fh.write(data)
     except OSError as exc:
         raise UserError(f"cannot write: {exc.strerror or exc}", path) from None

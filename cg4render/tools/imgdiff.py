@@ -19,7 +19,7 @@ import click
 import numpy as np
 
 from cg4render.errors import UserError
-from cg4render.io.image import quantize, write_pixels
+from cg4render.io.image import check_distinct, quantize, write_pixels
 
 # The OpenImageIO test suite's thresholds (testsuite/runtest.py), our defaults: one
 # 8-bit code (1/255 = 0.0039) is tolerated everywhere, up to 0.02 % of the pixels may
@@ -357,6 +357,9 @@ def write_difference(path, expected, actual, gain: float | None = None) -> float
 def run_diff(expected_path, actual_path, thresholds: Thresholds, output=None,
              scale: float | None = None) -> DiffResult:
     """Compare two files, optionally writing the difference image; the `diff` command's body."""
+    if output:
+        check_distinct([output], {"expected image": expected_path,
+                                  "actual image": actual_path})
     result = compare_files(expected_path, actual_path, thresholds)
     if output:
         expected, _ = read_image(expected_path)
