@@ -349,15 +349,16 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
-        elif options.halftone_method:
-            raise ValueError("halftoning needs the whole image: render without a sink")
+        elif options.halftone_method and not hasattr(sink, "halftone"):
+            raise ValueError("halftoning needs the whole image or a HalftoneWriter sink")
         _render_bands(algorithm, state, shader, bands, options, stats, sink, pool)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats)
     else:
-        result = RenderResult(None, None, None, None, None, stats, size=(width, height))
+        result = RenderResult(None, None, None, None, None, stats,
+                              size=getattr(sink, "size", (width, height)))
     method = options.halftone_method
-    if method:
+    if method and isinstance(sink, ImageAssembler):
         with stats.stage(f"halftone ({method})"):
             from cg4render.post.halftone import apply_halftone
             toned = apply_halftone(result.rgb.astype(np.float64), method,
@@ -433,35 +434,45 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -
 # To a file
 
 def render_to_file(scene_path: str, output: str, options: RenderOptions,
-                   meshes=None) -> RenderResult:
+                   meshes=None, separations: str | None = None) -> RenderResult:
     """Load, render and write atomically; nothing is written if anything fails.
 
+    Bands stream into the file as they finish (halftoned band by band when a halftone
+    is asked for), so memory is bounded by the band, not by the image.
+
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
+    separations : with the "cmyk" halftone, also write STEM_c.png ... STEM_k.png.
     """
     from cg4render.io.image import check_distinct, check_writable, output_format
 
-    check_writable(output)
-    check_distinct([output], {"scene file": scene_path})
+    outputs = [output]
+    if separations:
+        from cg4render.post.halftone import separation_paths
+        outputs += separation_paths(separations)
+    for path in outputs:
+        check_writable(path)
+    check_distinct(outputs, {"scene file": scene_path})
     ext = output_format(output)
     options.keep_buffers = ext == ".exr"
     stats = Stats()
     with stats.stage("load scene"):
         scene = load_scene(scene_path)
-    image_size(scene, options)
-    if options.halftone_method:  # halftoning needs the whole image
-        result = render_scene(scene, options, stats, meshes)
-        with stats.stage("write"):
-            write_result(output, result, options)
-    else:  # bands stream into the file as they finish
-        if meshes is None:
-            with stats.stage("load meshes"):
-                meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
-        width, height = image_size(scene, options)
+    width, height = image_size(scene, options)
+    if meshes is None:
+        with stats.stage("load meshes"):
+            meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    face_start = np.cumsum([0] + [len(m.faces) for m in meshes])
+    if options.halftone_method:
+        from cg4render.post.halftone.stream import HalftoneWriter
+        writer = HalftoneWriter(output, width, height, scene.image.background,
+                                options.halftone_method, options.keep_size, options.linear,
+                                options.bit_depth, np.dtype(options.precision), face_start,
+                                separations)
+    else:
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
-                                options.bit_depth, np.dtype(options.precision),
-                                np.cumsum([0] + [len(m.faces) for m in meshes]))
-        with writer:
-            result = render_scene(scene, options, stats, meshes, sink=writer)
+                                options.bit_depth, np.dtype(options.precision), face_start)
+    with writer:
+        result = render_scene(scene, options, stats, meshes, sink=writer)
     stats.finish()
     return result
 

@@ -2,104 +2,119 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import click
+import numpy as np
 
 from cg4render.post.halftone import METHODS
+
+# the render command's --max-pixels default (16384 x 16384)
+DEFAULT_MAX_PIXELS = 16384 * 16384
 
 FLOAT_FORMATS = ("float", "half", "double")
 
 
-def read_linear_rgb(path: str, linear_input: bool):
-    """(h, w, 3) float64 linear RGB of an image file.
+# rows of the input read, halftoned and written at once: the command's memory is a few
+# such bands (about 100 bytes per pixel of a band), whatever the image size
+HALFTONE_BAND_PIXELS = 1 << 20
+
+
+@contextlib.contextmanager
+def linear_rgb_bands(path: str, linear_input: bool, band_pixels: int = HALFTONE_BAND_PIXELS):
+    """Open an image file; yield (width, height, bands), bands an iterator of
+    (Band, (rows, width, 3) float64 linear RGB), top to bottom.
 
     Float files (EXR) are linear as stored; 8/16-bit files are sRGB-decoded unless
     `linear_input` (a PNG written with `--linear`). A grey file gives R = G = B.
+    NaN or infinite values are refused (they have no intensity to reproduce);
+    values below 0 or above 1 are clamped by the halftone.
     """
-    import numpy as np
     import OpenImageIO as oiio
 
     from cg4render.errors import UserError
+    from cg4render.io.image import native_stderr_silenced
+    from cg4render.pipeline.raster import image_bands
 
-    inp = oiio.ImageInput.open(path)
+    with native_stderr_silenced():
+        inp = oiio.ImageInput.open(path)
     if inp is None:
         raise UserError(f"cannot read image: {oiio.geterror()}", path)
+    spec = inp.spec()
+    is_float = str(spec.format) in FLOAT_FORMATS
+
+    def bands():
+        for band in image_bands(spec.width, spec.height, band_pixels):
+            with native_stderr_silenced():
+                pixels = inp.read_scanlines(band.y0, band.y1, 0, 0, spec.nchannels,
+                                            oiio.FLOAT)
+            if pixels is None or not isinstance(pixels, np.ndarray):
+                raise UserError(f"cannot read image pixels: {inp.geterror()}", path)
+            pixels = np.asarray(pixels, np.float64).reshape(band.y1 - band.y0, spec.width, -1)
+            rgb = np.repeat(pixels[..., :1], 3, axis=2) if pixels.shape[2] < 3 \
+                else pixels[..., :3]
+            bad = ~np.isfinite(rgb)
+            if bad.any():
+                y, x = (int(i[0]) for i in np.nonzero(bad.any(axis=2)))
+                raise UserError(f"the image holds NaN or infinite values (first at pixel "
+                                f"x={x}, y={band.y0 + y}); a halftone needs finite values",
+                                path)
+            if not is_float and not linear_input:
+                # IEC 61966-2-1 decoding: c / 12.92 up to 0.04045, else ((c + 0.055) / 1.055)^2.4
+                rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+            yield band, rgb
+
     try:
-        spec = inp.spec()
-        pixels = inp.read_image(format=oiio.FLOAT)
+        yield spec.width, spec.height, bands()
     finally:
         inp.close()
-    if pixels is None:
-        raise UserError("cannot read image pixels", path)
-    pixels = np.asarray(pixels, dtype=np.float64).reshape(spec.height, spec.width, -1)
-    channels = pixels.shape[2]
-    rgb = np.repeat(pixels[..., :1], 3, axis=2) if channels < 3 else pixels[..., :3]
-    if str(spec.format) not in FLOAT_FORMATS and not linear_input:
-        # IEC 61966-2-1 decoding: c / 12.92 up to 0.04045, else ((c + 0.055) / 1.055)^2.4
-        rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
-    return rgb
 
 
-def halftone_file(image, output, method, keep_size, separations, linear_input, domain):
-    """Read, halftone, write the bilevel PNG (and the plates); returns (w, h, plates)."""
-    from cg4render.io import image as image_io
+def halftone_file(image, output, method, keep_size, separations, linear_input, domain,
+                  max_pixels=DEFAULT_MAX_PIXELS):
+    """Read, halftone and write the bilevel PNG (and the plates) band by band.
+
+    Returns (w, h, plates) of the output.
+    """
     from cg4render.errors import UserError
-    from cg4render.post.halftone import apply_halftone, cmyk_separations, separation_paths, \
-        write_separations
+    from cg4render.io import image as image_io
+    from cg4render.post.halftone import output_shape, separation_paths
+    from cg4render.post.halftone.stream import HalftoneWriter
 
     if separations and method != "cmyk":
         raise UserError(f"--separations needs --method cmyk (not {method})")
     if image_io.output_format(output) != ".png":
         raise UserError("a halftone is written as an 8-bit PNG (use a .png output)", output)
-    image_io.check_writable(output)
-    image_io.check_distinct([output, *(separation_paths(separations) if separations else [])],
-                            {"input image": image})
-    rgb = read_linear_rgb(image, linear_input)
-    out = apply_halftone(rgb, method, keep_size=keep_size, domain=domain)
-    plates = write_separations(separations, cmyk_separations(rgb)) if separations else []
-    image_io.write_png(output, out)  # sRGB encoding maps 0 and 1 to codes 0 and 255
-    return out.shape[1], out.shape[0], plates
+    plates = separation_paths(separations) if separations else []
+    for path in (output, *plates):
+        image_io.check_writable(path)
+    image_io.check_distinct([output, *plates], {"input image": image})
+    with linear_rgb_bands(image, linear_input) as (width, height, bands):
+        out_h, out_w = output_shape(height, width, method, keep_size)
+        if out_w * out_h > max_pixels:
+            raise UserError(f"the halftone would be {out_w}x{out_h} = {out_w * out_h} "
+                            f"pixels, over --max-pixels {max_pixels}", image)
+        writer = HalftoneWriter(output, width, height, (0.0, 0.0, 0.0), method, keep_size,
+                                False, 8, None, None, separations, domain)
+        with writer:  # sRGB encoding maps 0 and 1 to codes 0 and 255
+            for band, rgb in bands:
+                writer.commit(band, (rgb, None))
+    return out_w, out_h, plates
 
 
 def render_to_file_with_separations(scene_path: str, output: str, options, stem: str):
     """`cg4render SCENE --halftone cmyk --separations STEM`: render once, write the
-    simulated print to `output` (as render_to_file does) and the four plates.
+    simulated print to `output` and the four plates, band by band.
 
     Returns the RenderResult, like cg4render.render.render_to_file.
     """
-    from dataclasses import replace
-
-    import numpy as np
-
     from cg4render.errors import UserError
-    from cg4render.post.halftone import cmyk_composite, cmyk_separations, separation_paths, \
-        write_separations
-    from cg4render.io.image import check_distinct, check_writable, output_format
-    from cg4render.render import Stats, image_size, render_scene, write_result
-    from cg4render.scene import load_scene
+    from cg4render.render import render_to_file
 
     if options.halftone_method != "cmyk":
         raise UserError(f"--separations needs --halftone cmyk "
                         f"(not {options.halftone_method or 'no halftone'})")
-    check_writable(output)
-    for path in separation_paths(stem):
-        check_writable(path)
-    check_distinct([output, *separation_paths(stem)], {"scene file": scene_path})
-    continuous = replace(options, shade=options.shading_model, halftone=None,
-                         keep_buffers=output_format(output) == ".exr")
-    stats = Stats()
-    with stats.stage("load scene"):
-        scene = load_scene(scene_path)
-    image_size(scene, continuous)
-    result = render_scene(scene, continuous, stats)
-    with stats.stage("halftone (cmyk)"):   # what render_scene's halftone stage computes
-        seps = cmyk_separations(result.rgb.astype(np.float64))
-        result.rgb = cmyk_composite(seps).astype(np.float32)
-    with stats.stage("write"):
-        write_result(output, result, options)
-        write_separations(stem, seps)
-    stats.finish()
-    result.stats = stats
-    return result
+    return render_to_file(scene_path, output, options, separations=stem)
 
 
 @click.command("halftone", context_settings={"help_option_names": ["-h", "--help"]})
@@ -122,10 +137,12 @@ def render_to_file_with_separations(scene_path: str, output: str, options, stem:
               show_default=True,
               help="Halftone linear luminance (keeps the light emitted), or its sRGB "
                    "code value (looks brighter; for comparison).")
+@click.option("--max-pixels", type=click.IntRange(min=1), default=DEFAULT_MAX_PIXELS,
+              show_default=True, help="Refuse halftones larger than this many pixels.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
 def halftone_cmd(image, output, method, keep_size, separations, linear_input, domain,
-                 quiet, debug):
+                 max_pixels, quiet, debug):
     """Halftone IMAGE (EXR linear, or an sRGB PNG) to a bilevel PNG.
 
     \b
@@ -137,7 +154,7 @@ def halftone_cmd(image, output, method, keep_size, separations, linear_input, do
     from cg4render.cli import run_guarded
 
     w, h, plates = run_guarded(debug, halftone_file, image, output, method, keep_size,
-                               separations, linear_input, domain)
+                               separations, linear_input, domain, max_pixels)
     if not quiet:
         extra = f" and {len(plates)} plates ({', '.join(plates)})" if plates else ""
         click.echo(f"wrote {output} ({w}x{h}, {method}){extra}")

@@ -90,10 +90,81 @@ class ImageAssembler:
         """Called in band order on the main thread (nothing left to do)."""
 
 
-class ScanlineWriter:
-    """Streams bands, in order, into a PNG or EXR file through OpenImageIO scanlines.
+class RowWriter:
+    """Rows, top to bottom, into one image file through OpenImageIO scanlines, atomically.
 
-    The file is written to a temporary name and renamed into place on success only.
+    The file is written to a temporary name (cg4render.io.image.atomic_path), verified
+    and renamed into place only when every row has been written; otherwise, and on
+    any error, the temporary file is removed and the old file stays.
+    """
+
+    def __init__(self, path: str, spec):
+        self.path, self.spec = path, spec
+        self.next_row = 0
+        self._atomic = self._out = None
+
+    def __enter__(self):
+        from cg4render.io import image
+
+        self._atomic = image.atomic_path(self.path)
+        tmp = self._atomic.__enter__()
+        try:
+            self._out = image.open_output(tmp, self.spec, self.path)
+        except BaseException as exc:
+            self._atomic.__exit__(type(exc), exc, exc.__traceback__)
+            raise
+        return self
+
+    def write(self, y0: int, rows: np.ndarray) -> None:
+        """rows : (n, width, channels) of the file's pixel type, for rows y0 .. y0 + n - 1."""
+        from cg4render.errors import UserError
+
+        if y0 != self.next_row:  # scanline files are written top to bottom
+            raise RuntimeError(f"rows from {y0} arrived before row {self.next_row}")
+        if not self._out.write_scanlines(y0, y0 + len(rows), 0, np.ascontiguousarray(rows)):
+            raise UserError(f"write failed: {self._out.geterror()}", self.path)
+        self.next_row = y0 + len(rows)
+
+    def __exit__(self, kind, exc, tb):
+        from cg4render.errors import UserError
+        from cg4render.io.image import native_stderr_silenced
+
+        out, self._out = self._out, None
+        complete = self.next_row == self.spec.height
+        closed = True
+        if out is not None and kind is None and complete:
+            closed = out.close()
+        elif out is not None:  # an unfinished file: libpng complains as it closes it
+            with native_stderr_silenced():
+                out.close()
+        error = None
+        if kind is None and not complete:
+            error = RuntimeError(f"only {self.next_row} of {self.spec.height} rows were written")
+        elif kind is None and closed is False:
+            error = UserError(f"write failed: {out.geterror()}", self.path)
+        if kind is None and error is None:
+            self._atomic.__exit__(None, None, None)          # verify, rename into place
+            return False
+        failure = exc if kind is not None else error
+        self._atomic.__exit__(type(failure), failure, failure.__traceback__)  # remove tmp
+        if error is not None:
+            raise error
+        return False
+
+
+def output_spec(width: int, height: int, exr: bool, bit_depth: int = 8):
+    """The ImageSpec of a render's file: EXR_CHANNELS float, else 8/16-bit RGB."""
+    from cg4render.io import image
+
+    if exr:
+        return image.pixel_spec(width, height, len(image.EXR_CHANNELS), np.float32,
+                                image.EXR_CHANNELS, image.EXR_EXTRA)
+    return image.pixel_spec(width, height, 3, np.uint8 if bit_depth == 8 else np.uint16)
+
+
+class ScanlineWriter:
+    """Streams bands, in order, into a PNG or EXR file (a RowWriter).
+
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
     """
 
@@ -106,26 +177,11 @@ class ScanlineWriter:
         self.linear, self.bit_depth = linear, bit_depth
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
         self.exr = path.lower().endswith(".exr")
-        self.next_row = 0
-        self._atomic = self._out = None
+        self._rows = RowWriter(path, output_spec(width, height, self.exr, bit_depth))
         self._background_code = None
 
     def __enter__(self):
-        from cg4render.io import image
-
-        if self.exr:
-            spec = image.pixel_spec(self.width, self.height, len(image.EXR_CHANNELS),
-                                    np.float32, image.EXR_CHANNELS, image.EXR_EXTRA)
-        else:
-            spec = image.pixel_spec(self.width, self.height, 3,
-                                    np.uint8 if self.bit_depth == 8 else np.uint16)
-        self._atomic = image.atomic_path(self.path)
-        tmp = self._atomic.__enter__()
-        try:
-            self._out = image.open_output(tmp, spec, self.path)
-        except BaseException as exc:
-            self._atomic.__exit__(type(exc), exc, exc.__traceback__)
-            raise
+        self._rows.__enter__()
         return self
 
     def put(self, bp: BandPixels) -> np.ndarray:
@@ -146,36 +202,7 @@ class ScanlineWriter:
         return image.exr_pixels(rgb, alpha, depth, face, obj)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:
-        from cg4render.errors import UserError
-
-        if band.y0 != self.next_row:  # scanline files are written top to bottom
-            raise RuntimeError(f"band at row {band.y0} arrived before row {self.next_row}")
-        if not self._out.write_scanlines(band.y0, band.y1, 0, payload):
-            raise UserError(f"write failed: {self._out.geterror()}", self.path)
-        self.next_row = band.y1
+        self._rows.write(band.y0, payload)
 
     def __exit__(self, kind, exc, tb):
-        from cg4render.errors import UserError
-
-        from cg4render.io.image import native_stderr_silenced
-
-        out, self._out = self._out, None
-        closed = True
-        if out is not None and kind is None and self.next_row == self.height:
-            closed = out.close()
-        elif out is not None:  # an unfinished file: libpng complains as it closes it
-            with native_stderr_silenced():
-                out.close()
-        error = None
-        if kind is None and self.next_row != self.height:
-            error = RuntimeError(f"only {self.next_row} of {self.height} rows were written")
-        elif kind is None and closed is False:
-            error = UserError(f"write failed: {out.geterror()}", self.path)
-        if kind is None and error is None:
-            self._atomic.__exit__(None, None, None)          # rename into place
-            return False
-        failure = exc if kind is not None else error
-        self._atomic.__exit__(type(failure), failure, failure.__traceback__)  # remove tmp
-        if error is not None:
-            raise error
-        return False
+        return self._rows.__exit__(kind, exc, tb)

@@ -31,7 +31,7 @@ from cg4render.post.halftone.cmyk import (
     CMYK_ANGLES, CMYK_PERIOD, CMYK_SUFFIXES, LATTICE_DOT_OFFSET, cmyk_composite,
     cmyk_separations, lattice_cell, lookup_cdf, rgb_to_cmyk, round_dot_cdf, round_dot_spot,
     screen_thresholds, separation_paths, write_separations)
-from cg4render.post.halftone.diffusion import floyd_steinberg
+from cg4render.post.halftone.diffusion import floyd_steinberg, floyd_steinberg_band
 from cg4render.post.halftone.intensity import (
     DOMAINS, REC709_LUMA, clamp_rgb, intensity_of, srgb_encode)
 from cg4render.post.halftone.ordered import (
@@ -44,7 +44,8 @@ __all__ = [
     "METHODS", "apply_halftone", "output_shape", "check_method", "bilevel_rgb",
     "DOMAINS", "REC709_LUMA", "clamp_rgb", "intensity_of", "srgb_encode",
     "PATTERN_2X2", "PATTERN_3X3", "bayer_matrix", "grow_patterns", "nearest_level",
-    "order_matrix", "pattern_cell", "tile_patterns", "floyd_steinberg",
+    "order_matrix", "pattern_cell", "tile_patterns", "floyd_steinberg", "BandHalftone",
+    "floyd_steinberg_band",
     "CMYK_ANGLES", "CMYK_PERIOD", "CMYK_SUFFIXES", "LATTICE_DOT_OFFSET", "cmyk_composite",
     "cmyk_separations", "lattice_cell", "lookup_cdf", "rgb_to_cmyk", "round_dot_cdf",
     "round_dot_spot", "screen_thresholds", "separation_paths", "write_separations",
@@ -88,16 +89,48 @@ def apply_halftone(rgb, method: str, keep_size: bool = False, *,
     -------
     (H', W', 3) float64, values exactly 0.0 or 1.0
     """
-    check_method(method)
-    if method == "cmyk":
-        return cmyk_composite(cmyk_separations(rgb))
-    intensity = intensity_of(rgb, domain)                    # (h, w)
-    if method == "floyd-steinberg":
-        return bilevel_rgb(floyd_steinberg(intensity))
-    matrix = order_matrix(method)
-    if method in ("2x2", "3x3") and not keep_size:
-        return bilevel_rgb(grow_patterns(intensity, matrix))
-    return bilevel_rgb(tile_patterns(intensity, matrix))
+    return BandHalftone(method, keep_size, domain)(rgb)
+
+
+class BandHalftone:
+    """apply_halftone band by band, top to bottom: the whole image's pixels, one band's memory.
+
+    Ordered dither and CMYK screens take their phase from the band's first image row;
+    Floyd-Steinberg carries one row of error (w + 2 floats) from a band to the next;
+    pattern cells are per pixel. So the bands of an image, halftoned in order, give
+    exactly the pixels of apply_halftone on the whole image.
+
+    Parameters are apply_halftone's. After a "cmyk" band, `separations` holds its
+    (h, w, 4) plates (1 where ink is printed).
+    """
+
+    def __init__(self, method: str, keep_size: bool = False, domain: str = "linear"):
+        self.method = check_method(method)
+        self.keep_size, self.domain = keep_size, domain
+        self.y0 = 0              # image row of the next band's first row
+        self.carry = None        # Floyd-Steinberg error diffused into that row
+        self.separations = None
+
+    @property
+    def scale(self) -> int:
+        """Output pixels per input pixel along each axis (n for grown n x n cells, else 1)."""
+        return output_shape(1, 1, self.method, self.keep_size)[0]
+
+    def __call__(self, rgb) -> np.ndarray:
+        """rgb : (h, w, 3) linear, the next band -> (scale h, scale w, 3) float64 of 0 and 1."""
+        y0 = self.y0
+        self.y0 += np.shape(rgb)[0]
+        if self.method == "cmyk":
+            self.separations = cmyk_separations(rgb, y0=y0)
+            return cmyk_composite(self.separations)
+        intensity = intensity_of(rgb, self.domain)           # (h, w)
+        if self.method == "floyd-steinberg":
+            on, self.carry = floyd_steinberg_band(intensity, self.carry)
+            return bilevel_rgb(on)
+        matrix = order_matrix(self.method)
+        if self.scale > 1:
+            return bilevel_rgb(grow_patterns(intensity, matrix))
+        return bilevel_rgb(tile_patterns(intensity, matrix, y0))
 
 
 def output_shape(h: int, w: int, method: str, keep_size: bool = False) -> tuple[int, int]:

@@ -106,12 +106,14 @@ def lattice_cell(angle_deg: float, period: float) -> np.ndarray | None:
 
 
 def screen_thresholds(h: int, w: int, angle_deg: float, period: float = CMYK_PERIOD,
-                      cdf: np.ndarray | None = None) -> np.ndarray:
+                      cdf: np.ndarray | None = None, y0: int = 0) -> np.ndarray:
     """Threshold of a clustered round-dot screen rotated by `angle_deg`, at pixel centres.
 
     Screen coordinates u = (x cos a + y sin a) / p, v = (-x sin a + y cos a) / p.
     Ink goes on where coverage > threshold = 1 - F(spot(u, v)); the pixels nearest a
     dot centre have the lowest thresholds, so dots grow from their centres and nest.
+
+    Rows y0 .. y0 + h - 1 of the screen (a band; the whole image when y0 = 0).
 
     Returns
     -------
@@ -119,11 +121,12 @@ def screen_thresholds(h: int, w: int, angle_deg: float, period: float = CMYK_PER
     """
     cell = lattice_cell(angle_deg, period)
     if cell is not None:
-        return np.tile(cell, (-(-h // cell.shape[0]), -(-w // cell.shape[1])))[:h, :w]
+        rows = cell[(y0 + np.arange(h)) % cell.shape[0]]     # (h, p) cell rows of each row
+        return np.tile(rows, (1, -(-w // cell.shape[1])))[:, :w]
     if cdf is None:
         cdf = round_dot_cdf()
     theta = np.deg2rad(angle_deg)
-    y = (np.arange(h) + 0.5)[:, None]                        # (h, 1) pixel centres
+    y = (np.arange(y0, y0 + h) + 0.5)[:, None]               # (h, 1) pixel centres
     x = (np.arange(w) + 0.5)[None, :]                        # (1, w)
     # cos(2 pi u) with u linear in x and y: cos(a + b) = cos a cos b - sin a sin b, so
     # the (h, w) fields are outer products of 1-D cosines (no per-pixel trigonometry)
@@ -135,16 +138,20 @@ def screen_thresholds(h: int, w: int, angle_deg: float, period: float = CMYK_PER
     return eps + (1.0 - 2.0 * eps) * (1.0 - lookup_cdf(cdf, spot))
 
 
-def cmyk_separations(rgb, angles=CMYK_ANGLES, period: float = CMYK_PERIOD) -> np.ndarray:
+def cmyk_separations(rgb, angles=CMYK_ANGLES, period: float = CMYK_PERIOD,
+                     y0: int = 0) -> np.ndarray:
     """Screened CMYK separations.
 
     Parameters
     ----------
     rgb : (h, w, 3) float, linear
+        Rows y0 .. y0 + h - 1 of the image (a band; the whole image when y0 = 0).
     angles : 4 floats
         Screen angle of C, M, Y, K in degrees.
     period : float
         Screen cell size in pixels.
+    y0 : int
+        The image row of the first row.
 
     Returns
     -------
@@ -155,7 +162,7 @@ def cmyk_separations(rgb, angles=CMYK_ANGLES, period: float = CMYK_PERIOD) -> np
     cdf = round_dot_cdf()
     seps = np.empty((h, w, 4))
     for ink in range(4):  # four inks, each a whole-image numpy step
-        seps[..., ink] = coverage[..., ink] > screen_thresholds(h, w, angles[ink], period, cdf)
+        seps[..., ink] = coverage[..., ink] > screen_thresholds(h, w, angles[ink], period, cdf, y0)
     return seps
 
 
@@ -207,6 +214,15 @@ def write_separations(path_stem, seps: np.ndarray) -> list[str]:
     for path in paths:
         check_writable(path)
     for ink, path in enumerate(paths):
-        plate = np.where(seps[..., ink:ink + 1] > 0.5, 0, 255).astype(np.uint8)  # (h, w, 1)
-        write_pixels(path, plate, (CMYK_SUFFIXES[ink].upper(),))
+        write_pixels(path, plate_pixels(seps, ink), (plate_channel(ink),))
     return paths
+
+
+def plate_pixels(seps: np.ndarray, ink: int) -> np.ndarray:
+    """(h, w, 4) separations -> (h, w, 1) uint8 plate of one ink: 0 where printed, else 255."""
+    return np.where(seps[..., ink:ink + 1] > 0.5, 0, 255).astype(np.uint8)
+
+
+def plate_channel(ink: int) -> str:
+    """The channel name of an ink's plate file: C, M, Y or K."""
+    return CMYK_SUFFIXES[ink].upper()

@@ -9,6 +9,11 @@ FS_RIGHT, FS_DOWN_LEFT, FS_DOWN, FS_DOWN_RIGHT = 7 / 16, 3 / 16, 5 / 16, 1 / 16
 
 
 def floyd_steinberg(intensity: np.ndarray) -> np.ndarray:
+    """Floyd-Steinberg error diffusion of a whole image: (h, w) float in [0, 1] -> (h, w) bool."""
+    return floyd_steinberg_band(intensity)[0]
+
+
+def floyd_steinberg_band(intensity: np.ndarray, carry: np.ndarray | None = None):
     """Floyd-Steinberg error diffusion in raster order, computed as a wavefront.
 
     Pixel (y, x) needs the errors of (y, x-1), (y-1, x-1), (y-1, x) and (y-1, x+1).
@@ -19,22 +24,32 @@ def floyd_steinberg(intensity: np.ndarray) -> np.ndarray:
     The errors reaching a pixel are added in the order raster scanning adds them, so
     the result equals the sequential algorithm bit for bit.
 
+    Bands of rows are diffused one after another by passing each band's returned
+    `carry` (the error its last row diffused into the row below) to the next: the
+    errors are added in the same order, so the bands give the whole image's bits.
+
     Parameters
     ----------
     intensity : (h, w) float in [0, 1]
+    carry : (w + 2,) float, optional
+        Error diffused into this band's first row by the row above it (padded by one
+        column each side, as returned); None for the image's first row.
 
     Returns
     -------
-    (h, w) bool
+    on : (h, w) bool
+    carry : (w + 2,) float, the error this band's last row diffuses into the next row
     """
     h, w = intensity.shape
-    if h == 0 or w == 0:
-        return np.zeros((h, w), dtype=bool)
     stride = w + 2                          # one pad column left and right, one pad row below
+    if h == 0 or w == 0:
+        return np.zeros((h, w), dtype=bool), np.zeros(stride) if carry is None else carry
     value = np.zeros((h + 1, stride))
     value[:h, 1:w + 1] = intensity
     value = value.ravel()
     error = np.zeros_like(value)            # error diffused into each pixel so far
+    if carry is not None:
+        error[:stride] = carry
     on = np.zeros_like(value, dtype=bool)
     for t in range(w + 2 * (h - 1)):
         y0 = max(0, (t - w + 2) // 2)       # rows whose x = t - 2 y lies in [0, w)
@@ -57,4 +72,4 @@ def floyd_steinberg(intensity: np.ndarray) -> np.ndarray:
         error[at(stride)] += FS_DOWN * e
         error[at(stride + 1)] += FS_DOWN_RIGHT * e
         error[at(1)] += FS_RIGHT * e
-    return on.reshape(h + 1, stride)[:h, 1:w + 1].copy()
+    return on.reshape(h + 1, stride)[:h, 1:w + 1].copy(), error[h * stride:].copy()

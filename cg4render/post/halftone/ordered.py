@@ -84,14 +84,17 @@ def grow_patterns(intensity: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     return cells.reshape(h * n, w * n)
 
 
-def tile_patterns(intensity: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+def tile_patterns(intensity: np.ndarray, matrix: np.ndarray, y0: int = 0) -> np.ndarray:
     """Ordered dither: cells tile the image; pixel (y, x) shows its own level's pattern
     at cell position (y mod n, x mod n). Flat regions get exactly the cell patterns.
 
     Parameters
     ----------
     intensity : (h, w) float in [0, 1]
+        Rows y0 .. y0 + h - 1 of the image (a band; the whole image when y0 = 0).
     matrix : (n, n) int order matrix
+    y0 : int
+        The image row of the first row.
 
     Returns
     -------
@@ -99,6 +102,6 @@ def tile_patterns(intensity: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """
     h, w = intensity.shape
     n = matrix.shape[0]
-    reps = (-(-h // n), -(-w // n))
-    tiled = np.tile(matrix, reps)[:h, :w]                    # (h, w) order of each pixel
+    rows = matrix[(y0 + np.arange(h)) % n]                  # (h, n) cell rows of each row
+    tiled = np.tile(rows, (1, -(-w // n)))[:, :w]            # (h, w) order of each pixel
     return tiled < nearest_level(intensity, n * n)
