@@ -25,8 +25,8 @@ from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, 
 from cg4render.errors import UserError
 from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
 from cg4render.shading.light import default_lights
-from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
-    recentred, unit, vertex_normals, world_from_object
+from cg4render.geometry.mesh import apply_affine, check_extent, check_precision_limits, \
+    face_normals, load_object_mesh, recentred, unit, vertex_normals, world_from_object
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.pipeline.raster import BAND_PIXELS, ScreenTriangles, image_bands, project_vertices, \
     screen_from_vertices, to_screen
@@ -311,6 +311,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     scene = recentred(scene, meshes)   # far from the origin: move it there, in float64
     check_extent(scene, meshes, options.precision)
+    check_precision_limits(scene, options.precision)
     model = options.shading_model
     workers = max(1, options.threads)
     with ThreadPoolExecutor(max_workers=workers) as pool:

@@ -272,6 +272,10 @@ def apply_affine(m: np.ndarray, points: np.ndarray) -> np.ndarray:
 # the largest coordinate (from the scene's centre) each precision renders without
 # overflow: |e1 x e2|^2 in the face normals is a product of four (L^4 < max float)
 MAX_EXTENT = {"float32": 1e9, "float64": 1e75}
+# the smallest: culling's V . N is a product of three lengths, which must stay well above
+# the smallest normal number (float32 1.2e-38: a bunny of reach 1e-13 renders, 1e-14 is
+# lost; float64 2.2e-308: 1e-101 renders, 1e-131 is lost), ten times or more inside
+MIN_EXTENT = {"float32": 1e-12, "float64": 1e-75}
 
 
 def world_bounds(scene, meshes):
@@ -292,7 +296,9 @@ def world_bounds(scene, meshes):
 def check_extent(scene, meshes, precision: str) -> None:
     """UserError if the (recentred) scene reaches farther than `precision` can render.
 
-    Beyond MAX_EXTENT the products in normals and culling overflow to inf and NaN.
+    Beyond MAX_EXTENT the products in normals and culling overflow to inf and NaN;
+    below MIN_EXTENT (all of the scene, camera included, that small) they underflow
+    to zero and the image would be empty.
     """
     from cg4render.errors import UserError
 
@@ -312,6 +318,41 @@ def check_extent(scene, meshes, precision: str) -> None:
         raise UserError(f"the scene reaches {extent:.3g} units from its centre, beyond "
                         f"the {limit:.0e} that {precision} renders without overflow{hint}",
                         scene.path, line or None)
+    smallest = MIN_EXTENT.get(precision, MIN_EXTENT["float64"])
+    if 0.0 < extent < smallest:
+        hint = ": use --precision float64" if precision == "float32" else \
+            ": scale the scene up"
+        raise UserError(f"the scene reaches only {extent:.3g} units from its centre, below "
+                        f"the {smallest:.0e} that {precision} renders without underflow{hint}",
+                        scene.path, line or None)
+
+
+# the narrowest field of view (degrees) each precision renders right: pixel coordinates
+# grow as 1 / tan(fov / 2) and rounding in the camera transform grows with them
+# (float32: 1e-9 renders, 1e-12 does not; float64: 1e-16 renders, 1e-20 does not)
+MIN_FOV = {"float32": 1e-8, "float64": 1e-15}
+
+
+def check_precision_limits(scene, precision: str) -> None:
+    """UserError if a camera or material value is beyond what `precision` renders.
+
+    The camera's fov must be at least MIN_FOV; a nonzero shininess must be at least
+    the precision's smallest normal number, or the cast makes it 0 and x^0 = 1 turns
+    the specular highlight on where R . V <= 0.
+    """
+    from cg4render.errors import UserError
+
+    if scene.camera is not None and scene.camera.fov < MIN_FOV[precision]:
+        raise UserError(f"camera.fov {scene.camera.fov:.3g} is below the {MIN_FOV[precision]:g} "
+                        f"degrees that {precision} renders"
+                        + (": use --precision float64" if precision == "float32" else ""),
+                        scene.path)
+    tiny = float(np.finfo(precision).tiny)
+    for obj in scene.objects:
+        if 0.0 < obj.material.shininess < tiny:
+            raise UserError(f"shininess {obj.material.shininess:.3g} is below the {tiny:.3g} "
+                            f"that {precision} holds (use 0, or at least {tiny:.3g})",
+                            scene.path, obj.line or None)
 
 
 def replace_objects(scene, objects):
@@ -376,28 +417,38 @@ DEGENERATE_SIN_ULPS = 4
 def face_normals(corners: np.ndarray) -> np.ndarray:
     """Unit face normals N = (b - a) x (c - a) / |...|.
 
+    Each edge is first scaled by a power of two to a largest component in [0.5, 1):
+    exact, so the normal has the same bits as without scaling, but neither the cross
+    product nor its squared length can underflow (a 1e-9 mesh in float32) or overflow.
+
     corners : (f, 3, 3) float, the three corners of each face.
     Returns (f, 3); zero for zero-area faces, and for faces whose corners are collinear
     up to rounding (see drop_degenerate).
     """
-    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    return unit(drop_degenerate(cross, corners))
+    e1 = binade_scaled(corners[:, 1] - corners[:, 0])
+    e2 = binade_scaled(corners[:, 2] - corners[:, 0])
+    return unit(drop_degenerate(np.cross(e1, e2), e1, e2))
 
 
-def drop_degenerate(cross: np.ndarray, corners: np.ndarray) -> np.ndarray:
+def binade_scaled(v: np.ndarray) -> np.ndarray:
+    """(n, 3) rows times 2^-k, k the binary exponent of the row's largest |component|
+    (rows of zeros, inf or NaN unchanged); exact wherever no component turns subnormal."""
+    _, exponent = np.frexp(np.max(np.abs(v), axis=1))
+    return np.ldexp(v, -exponent[:, None])
+
+
+def drop_degenerate(cross: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
     """The face cross products with zero rows where the corners are collinear up to rounding.
 
     |e1 x e2| <= DEGENERATE_SIN_ULPS eps |e1| |e2|: normalising such a cross product
     would give a unit vector in a random direction, which then pollutes the averaged
     vertex normals of the face's corners (and differs between float32 and float64).
 
-    cross : (f, 3) (b - a) x (c - a); corners : (f, 3, 3). Returns (f, 3).
+    cross : (f, 3) e1 x e2; e1, e2 : (f, 3) the edges b - a and c - a. Returns (f, 3).
     """
-    e1 = corners[:, 1] - corners[:, 0]
-    e2 = corners[:, 2] - corners[:, 0]
     length = np.sqrt(np.einsum("fi,fi->f", cross, cross))
     size = np.sqrt(np.einsum("fi,fi->f", e1, e1)) * np.sqrt(np.einsum("fi,fi->f", e2, e2))
-    tol = DEGENERATE_SIN_ULPS * np.finfo(corners.dtype).eps
+    tol = DEGENERATE_SIN_ULPS * np.finfo(e1.dtype).eps
     return np.where((length > tol * size)[:, None], cross, 0.0)
 
 

@@ -15,13 +15,18 @@ from cg4render.scene import Camera
 AUTO_FOV = 45.0
 
 
+def direction(v: np.ndarray) -> np.ndarray:
+    """v / |v| for a nonzero (3,) vector, scaled to a largest component of 1 first so
+    that |v| can neither underflow (a subnormal `up`) nor overflow."""
+    v = v / np.max(np.abs(v))
+    return v / np.linalg.norm(v)
+
+
 def lookat(eye, target, up) -> np.ndarray:
     """(4, 4) camera_from_world: eye at the origin, looking down -z, up along +y."""
     eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
-    forward = target - eye
-    forward /= np.linalg.norm(forward)
-    right = np.cross(forward, up)
-    right /= np.linalg.norm(right)
+    forward = direction(target - eye)
+    right = direction(np.cross(forward, direction(up)))
     true_up = np.cross(right, forward)
     m = np.eye(4)
     m[0, :3], m[1, :3], m[2, :3] = right, true_up, -forward
@@ -57,7 +62,8 @@ def frame_bounding_sphere(points: np.ndarray, width: int, height: int) -> Camera
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = (lo + hi) / 2.0
     radius = float(np.sqrt(((points - centre) ** 2).sum(axis=1).max()))
-    radius = max(radius, 1e-12 * max(1.0, float(np.abs(centre).max())), 1e-300)
+    # a point (radius 0) still gets a frame: relative to its distance from the origin
+    radius = max(radius, 1e-12 * float(np.abs(centre).max()), np.finfo(np.float64).tiny)
     half = math.radians(AUTO_FOV) / 2.0
     if width < height:  # the horizontal field of view is the narrower one
         half = math.atan(math.tan(half) * width / height)

@@ -387,3 +387,25 @@
   args:
   - --precision
   - float32
+- file: fov_below_precision.yaml
+  expect: below the 1e-15 degrees that float64 renders
+  line: null
+  why: a 1e-300 degree field of view
+- file: shininess_below_float32.yaml
+  expect: that float32 holds
+  line: 3
+  why: a shininess float32 rounds to 0 (x^0 = 1 lights the whole surface)
+  args:
+  - --precision
+  - float32
+- file: scene_below_float32.yaml
+  expect: renders without underflow
+  line: 3
+  why: a cube 1e-14 across under --precision float32
+  args:
+  - --precision
+  - float32
+- file: scene_below_float64.yaml
+  expect: renders without underflow
+  line: 3
+  why: a cube 1e-80 across
