@@ -9,10 +9,8 @@ from __future__ import annotations
 
 import os
 import shutil
-import signal
 import subprocess
 import sys
-import time
 
 import pytest
 import yaml
@@ -150,18 +148,4 @@ def test_failed_write_leaves_nothing(tmp_path):
     assert target.read_bytes() == GOOD_BYTES
 
 
-def test_interrupted_render_leaves_nothing(tmp_path):
-    """Ctrl-C in the middle of a render: exit 130, one line, the earlier image intact."""
-    target = tmp_path / "image.png"
-    target.write_bytes(GOOD_BYTES)
-    scene = os.path.join(REPO, "scenes", "stress", "huge_image.yaml")
-    proc = subprocess.Popen([sys.executable, "-m", "cg4render", scene, "-o", str(target),
-                             "--width", "4096", "--height", "4096"], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, (proc.returncode, err)
-    assert err.strip() == "cg4render: interrupted"
-    assert os.listdir(tmp_path) == ["image.png"]
-    assert target.read_bytes() == GOOD_BYTES
+# Ctrl-C, SIGTERM and SIGHUP in the middle of a render: tests/test_output_safety.py

@@ -17,7 +17,13 @@ from click.testing import CliRunner
 from cg4render.cli import main
 from cg4render.io.image import read_image, write_pixels
 from cg4render.post.halftone import METHODS, BandHalftone, apply_halftone
-from cg4render.render import RenderOptions, render_scene, render_to_file, write_result
+from cg4render.render import (
+    RenderOptions,
+    post_process,
+    render_scene,
+    render_to_file,
+    write_result,
+)
 from cg4render.scene import load_scene
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -63,13 +69,15 @@ def scene_path(tmp_path):
 def test_streamed_halftone_file_has_the_bytes_of_a_whole_image_write(
         scene_path, tmp_path, ext, method, keep_size):
     """render_to_file (bands of 300 pixels, halftoned as they come) writes the bytes
-    the whole-image render plus write_result writes."""
+    of the whole-image render, post_process and write_result."""
     streamed = tmp_path / ("streamed" + ext)
     kw = dict(halftone=method, keep_size=keep_size)
     render_to_file(scene_path, str(streamed), RenderOptions(band_pixels=300, **kw))
     options = RenderOptions(keep_buffers=ext == ".exr", **kw)
     whole = tmp_path / ("whole" + ext)
-    write_result(str(whole), render_scene(load_scene(scene_path), options), options)
+    result = render_scene(load_scene(scene_path), options)
+    post_process(result, options)
+    write_result(str(whole), result, options)
     assert streamed.read_bytes() == whole.read_bytes()
 
 

@@ -19,8 +19,8 @@ import pytest
 from click.testing import CliRunner
 
 from cg4render.cli import main
-from cg4render.io.image import png_problem, verify_written, write_png
 from cg4render.errors import UserError
+from cg4render.io.image import png_problem, verify_written, write_png
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENE = """\

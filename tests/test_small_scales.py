@@ -10,9 +10,9 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import render_text
 
 from cg4render.geometry.mesh import face_normals
-from conftest import render_text
 
 SPHERE = """\
 image: {{width: 64, height: 48}}

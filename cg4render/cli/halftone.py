@@ -1,4 +1,4 @@
-"""Halftone commands: `cg4render halftone IMAGE` (no re-render) and the render command's `--separations` (one render, print and plates)."""
+"""`cg4render halftone IMAGE`: halftone an already-rendered image without rendering again."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import contextlib
 import click
 import numpy as np
 
+from cg4render.cli.command import command
 from cg4render.post.halftone import METHODS
 
 # the render command's --max-pixels default (16384 x 16384)
@@ -102,22 +103,7 @@ def halftone_file(image, output, method, keep_size, separations, linear_input, d
     return out_w, out_h, plates
 
 
-def render_to_file_with_separations(scene_path: str, output: str, options, stem: str):
-    """`cg4render SCENE --halftone cmyk --separations STEM`: render once, write the
-    simulated print to `output` and the four plates, band by band.
-
-    Returns the RenderResult, like cg4render.render.render_to_file.
-    """
-    from cg4render.errors import UserError
-    from cg4render.render import render_to_file
-
-    if options.halftone_method != "cmyk":
-        raise UserError(f"--separations needs --halftone cmyk "
-                        f"(not {options.halftone_method or 'no halftone'})")
-    return render_to_file(scene_path, output, options, separations=stem)
-
-
-@click.command("halftone", context_settings={"help_option_names": ["-h", "--help"]})
+@command("halftone")
 @click.argument("image", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--output", default="halftone.png", show_default=True,
               help="Bilevel 8-bit PNG (values 0 and 255 only).")
@@ -151,10 +137,8 @@ def halftone_cmd(image, output, method, keep_size, separations, linear_input, do
         cg4render halftone shaded.exr -m floyd-steinberg -o fs.png
         cg4render halftone shaded.exr -m cmyk --separations plates/shaded -o cmyk.png
     """
-    from cg4render.cli import run_guarded
-
-    w, h, plates = run_guarded(debug, halftone_file, image, output, method, keep_size,
-                               separations, linear_input, domain, max_pixels)
+    w, h, plates = halftone_file(image, output, method, keep_size, separations, linear_input,
+                                 domain, max_pixels)
     if not quiet:
         extra = f" and {len(plates)} plates ({', '.join(plates)})" if plates else ""
         click.echo(f"wrote {output} ({w}x{h}, {method}){extra}")

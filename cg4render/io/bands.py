@@ -10,10 +10,14 @@ file holds the same bytes as one written whole.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cg4render.pipeline.raster import Band
+from cg4render import stages
+
+if TYPE_CHECKING:  # for annotations only: io sits below the pipeline
+    from cg4render.pipeline.raster import Band
 
 
 @dataclass
@@ -168,7 +172,7 @@ class ScanlineWriter:
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
     """
 
-    STAGE = "write"  # the Stats stage that `commit` times
+    STAGE = stages.WRITE  # the Stats stage that `commit` times
 
     def __init__(self, path: str, width: int, height: int, background, linear: bool,
                  bit_depth: int, depth_dtype, object_face_start):

@@ -13,6 +13,7 @@ import contextlib
 
 import numpy as np
 
+from cg4render import stages
 from cg4render.io.bands import BandPixels, RowWriter, dense_buffers, dense_rgb, output_spec
 from cg4render.io.image import exr_pixels, pixel_spec, png_pixels
 from cg4render.post.halftone import BandHalftone
@@ -37,12 +38,13 @@ class HalftoneWriter:
     domain : the intensity halftoned (apply_halftone)
     """
 
-    STAGE = "halftone and write"
+    STAGE = stages.HALFTONE  # the Stats stage `commit` times: halftone, encode, write
 
     def __init__(self, path, width, height, background, method, keep_size, linear,
                  bit_depth, depth_dtype, object_face_start, separations=None,
                  domain="linear"):
         self.halftone = BandHalftone(method, keep_size, domain)
+        self.STAGE = stages.detailed(stages.HALFTONE, method)
         self.scale = self.halftone.scale
         self.exr = path.lower().endswith(".exr")
         self.background = np.asarray(background, np.float32)
