@@ -207,6 +207,24 @@ def test_signal_removes_the_temporary_file(tmp_path, signum):
     assert target.read_bytes() == b"an earlier image"
 
 
+@pytest.mark.parametrize("delay", [0.5, 1.0, 1.5])
+def test_early_sigterm_never_replaces_the_output(tmp_path, delay):
+    """SIGTERM while the command is still starting (trimesh's imports swallow the
+    exception): the render may go on, but the file is never renamed into place."""
+    target = tmp_path / "image.png"
+    target.write_bytes(b"an earlier image")
+    scene = os.path.join(REPO, "scenes", "stress", "huge_image.yaml")
+    proc = subprocess.Popen([sys.executable, "-m", "cg4render", scene, "-o", str(target),
+                             "--width", "256", "--height", "256"], cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode in (128 + signal.SIGTERM, -signal.SIGTERM), (proc.returncode, err)
+    assert os.listdir(tmp_path) == ["image.png"]
+    assert target.read_bytes() == b"an earlier image"
+
+
 # ---------------------------------------------------------------------------------------
 # Modes and names
 

@@ -63,6 +63,6 @@ def main():
     \b
     Other commands sit beside it; `cg4render COMMAND --help` tells more.
     """
-    from cg4render.cli.signals import end_cleanly_on_signals
+    from cg4render.io.signals import end_cleanly_on_signals
 
     end_cleanly_on_signals()

@@ -32,7 +32,7 @@ class Command(click.Command):
                 raise
             click.echo(f"cg4render: {exc}", err=True)
             ctx.exit(exc.exit_code)
-        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP (cli/signals.py)
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP (io/signals.py)
             click.echo(f"cg4render: interrupted{f' by {exc}' if str(exc) else ''}", err=True)
             ctx.exit(getattr(exc, "exit_code", INTERRUPTED_EXIT_CODE))
         except Exception as exc:

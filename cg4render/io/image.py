@@ -15,6 +15,7 @@ import zlib
 import numpy as np
 
 from cg4render.errors import UserError
+from cg4render.io.signals import raise_if_ended
 
 OUTPUT_FORMATS = (".png", ".exr")
 
@@ -89,7 +90,7 @@ def atomic_path(path: str, image: bool = True):
     Before the rename the temporary file is verified (`verify_written`; `image` False
     for files Python writes itself: reports, JSON), so a full disk
     or a writer that failed without saying so keeps the old file; on any failure, and on
-    SIGINT, SIGTERM or SIGHUP (cg4render.cli.signals), the temporary file is removed.
+    SIGINT, SIGTERM or SIGHUP (cg4render.io.signals), the temporary file is removed.
     The file gets the existing output's permission bits, else 0666 less the umask.
     """
     folder = os.path.dirname(os.path.abspath(path))
@@ -104,6 +105,7 @@ def atomic_path(path: str, image: bool = True):
     try:
         yield tmp
         verify_written(tmp, path, image)
+        raise_if_ended()
         os.chmod(tmp, mode)
         os.replace(tmp, path)
     except OSError as exc:
