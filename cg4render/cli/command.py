@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import click
 
-from cg4render.errors import UserError
+from cg4render.errors import UserError, one_line
 
 CONTEXT_SETTINGS = {"help_option_names": ["-h", "--help"]}
 INTERRUPTED_EXIT_CODE = 130
@@ -38,7 +38,7 @@ class Command(click.Command):
         except Exception as exc:
             if debug:
                 raise
-            click.echo(f"cg4render: internal error: {type(exc).__name__}: {exc} "
+            click.echo(f"cg4render: internal error: {type(exc).__name__}: {one_line(exc)} "
                        "(run with --debug for the traceback)", err=True)
             ctx.exit(INTERNAL_ERROR_EXIT_CODE)
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 
 import yaml
 
@@ -30,8 +31,35 @@ class LineList(list):
     item_lines: list
 
 
+# YAML nodes a scene may hold, counted with every alias expanded (what walking the
+# tree visits): real scenes have hundreds; a 464-byte alias bomb expands to 10^9
+MAX_SCENE_NODES = 100_000
+
+
 class _LineLoader(yaml.SafeLoader):
-    """SafeLoader whose mappings and sequences carry their source lines."""
+    """SafeLoader whose mappings and sequences carry their source lines.
+
+    The composer counts nodes as it reads them and the document's expanded size (each
+    alias counted as the whole tree it names) is checked before anything is built, so
+    neither a long list nor an alias bomb costs more than MAX_SCENE_NODES nodes.
+    """
+
+    nodes_read = 0
+
+    def compose_node(self, parent, index):
+        self.nodes_read += 1
+        if self.nodes_read > MAX_SCENE_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"more than {MAX_SCENE_NODES} YAML nodes", self.peek_event().start_mark)
+        return super().compose_node(parent, index)
+
+    def get_single_node(self):
+        node = super().get_single_node()
+        if node is not None and expanded_size(node) > MAX_SCENE_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"aliases expand to more than {MAX_SCENE_NODES} YAML nodes",
+                node.start_mark)
+        return node
 
     def construct_mapping(self, node, deep=False):
         if not isinstance(node, yaml.MappingNode):
@@ -79,6 +107,33 @@ _LineLoader.add_implicit_resolver(
     list("-+.0123456789"))
 
 
+def expanded_size(root) -> int:
+    """Nodes in the tree under `root` with every alias expanded, counted up to just over
+    MAX_SCENE_NODES (shared nodes are sized once, so the count is linear in the file);
+    a tree that holds itself (`&a [*a]`) is infinite."""
+    size: dict[int, int] = {}
+    open_nodes: set[int] = set()      # entered, children not yet sized: an ancestor
+    stack = [(root, False)]
+    while stack:
+        node, children_done = stack.pop()
+        if id(node) in size:
+            continue
+        if not children_done and id(node) in open_nodes:
+            return MAX_SCENE_NODES + 1    # an alias to one of its own ancestors
+        children = [c for pair in node.value for c in pair] if isinstance(
+            node, yaml.MappingNode) else node.value if isinstance(node, yaml.SequenceNode) \
+            else []
+        if children_done:
+            size[id(node)] = min(1 + sum(size.get(id(c), MAX_SCENE_NODES + 1)
+                                         for c in children), MAX_SCENE_NODES + 1)
+            open_nodes.discard(id(node))
+            continue
+        open_nodes.add(id(node))
+        stack.append((node, True))
+        stack.extend((c, False) for c in children if id(c) not in size)
+    return size[id(root)]
+
+
 def parse_yaml(text: str, path: str):
     """Parse YAML text into LineDict / LineList values; errors name file and line."""
     try:
@@ -95,18 +150,29 @@ def parse_yaml(text: str, path: str):
 
 
 def read_scene_file(path: str | os.PathLike) -> bytes:
-    """The bytes of a scene file; a folder, a missing, unreadable or oversized file is a
-    UserError naming it."""
+    """The bytes of a scene file; a folder, a FIFO or device, a missing, unreadable or
+    oversized file is a UserError naming it.
+
+    The file is opened without blocking (a FIFO with no writer would wait forever),
+    must be a regular file, and at most MAX_SCENE_BYTES + 1 bytes are read, whatever
+    its size claims (/proc files say 0).
+    """
     path = os.fspath(path)
     try:
         if os.path.isdir(path):
             raise UserError("is a folder, not a scene file", path)
-        size = os.path.getsize(path)
-        if size > MAX_SCENE_BYTES:
-            raise UserError(f"scene file too large ({size} bytes; the limit is "
-                            f"{MAX_SCENE_BYTES})", path)
-        with open(path, "rb") as fh:
-            raw = fh.read()
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with open(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise UserError("not a regular file (a FIFO, socket or device)", path)
+            size = os.fstat(fd).st_size
+            if size > MAX_SCENE_BYTES:
+                raise UserError(f"scene file too large ({size} bytes; the limit is "
+                                f"{MAX_SCENE_BYTES})", path)
+            raw = fh.read(MAX_SCENE_BYTES + 1)
+        if len(raw) > MAX_SCENE_BYTES:
+            raise UserError(f"scene file too large (over the limit of {MAX_SCENE_BYTES} "
+                            "bytes)", path)
     except FileNotFoundError:
         raise UserError("scene file not found", path) from None
     except PermissionError:

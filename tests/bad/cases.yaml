@@ -409,3 +409,15 @@
   expect: renders without underflow
   line: 3
   why: a cube 1e-80 across
+- file: yaml_alias_bomb.yaml
+  expect: aliases expand to more than 100000 YAML nodes
+  line: 2
+  why: a 470-byte alias bomb (nine levels of nine aliases)
+- file: yaml_alias_recursive.yaml
+  expect: aliases expand to more than 100000 YAML nodes
+  line: 2
+  why: a list holding itself through an alias
+- file: mesh_path_control_chars.yaml
+  expect: meshes/\x1b]0;pwned\x07.obj
+  line: 3
+  why: control characters from the scene are escaped, never echoed raw

@@ -1,0 +1,3 @@
+# bad input: an alias inside the node it names
+a: &a [*a]
+objects: [{primitive: cube}]
