@@ -184,11 +184,10 @@ def check_full_disk(small_disk, scene, tmp_path, command, leave):
 # ---------------------------------------------------------------------------------------
 # Signals: SIGTERM and SIGHUP clean up as SIGINT does
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT],
-                         ids=["SIGTERM", "SIGHUP", "SIGINT"])
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_signal_removes_the_temporary_file(tmp_path, signum):
     """The signal arrives while the temporary file exists: it is removed, the old image
-    stays, one line, exit 128 + the signal (130 for SIGINT)."""
+    stays, one line, exit 128 + the signal (SIGINT: tests/test_bad_input.py)."""
     target = tmp_path / "image.png"
     target.write_bytes(b"an earlier image")
     scene = os.path.join(REPO, "scenes", "stress", "huge_image.yaml")

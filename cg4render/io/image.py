@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import os
 import stat
+import sys
 import tempfile
 import zlib
 
@@ -240,6 +241,7 @@ def native_stderr_silenced():
     """Point file descriptor 2 at /dev/null for the block: libpng prints its own lines
     ("No IDATs written into file") when an unfinished PNG is closed, and the one-line
     contract lets no such line through. Used only on paths that are failing anyway."""
+    sys.stderr.flush()
     try:
         saved = os.dup(2)
     except OSError:

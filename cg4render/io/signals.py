@@ -19,10 +19,13 @@ _received: list[int] = []
 
 
 class Terminated(KeyboardInterrupt):
-    """Raised in the main thread by an ending signal; exit code 128 + its number."""
+    """Raised in the main thread by an ending signal; exit code 128 + its number.
+
+    str() names the signal ("SIGTERM"), except for SIGINT: a plain Ctrl-C.
+    """
 
     def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
+        super().__init__(*(() if signum == signal.SIGINT else (signal.Signals(signum).name,)))
         self.exit_code = 128 + signum
 
 
