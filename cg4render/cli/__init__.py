@@ -7,11 +7,13 @@ comparison, colour-science or EXR machinery.
 from __future__ import annotations
 
 import importlib
+import sys
 
 import click
 
 from cg4render import __version__
 from cg4render.cli.command import CONTEXT_SETTINGS
+from cg4render.errors import one_line
 
 # name -> "module:attribute" of a click command, imported on first use
 SUBCOMMANDS = {
@@ -43,6 +45,27 @@ class DefaultRenderGroup(click.Group):
                 return None  # a subcommand not built yet
             raise
         return getattr(module, attr)
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
+             **extra):
+        """click's main, with its usage errors as one line: "cg4render: MESSAGE (see
+        'COMMAND --help')", exit code 2 (click prints a usage block of three lines)."""
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, False, **extra)
+        try:
+            code = super().main(args, prog_name, complete_var, False, **extra)
+        except click.UsageError as exc:
+            where = exc.ctx.command_path if exc.ctx is not None else "cg4render"
+            click.echo(f"cg4render: {one_line(exc.format_message())} "
+                       f"(see '{where} --help')", err=True)
+            sys.exit(exc.exit_code)
+        except click.ClickException as exc:
+            click.echo(f"cg4render: {one_line(exc.format_message())}", err=True)
+            sys.exit(exc.exit_code)
+        except click.Abort:
+            click.echo("cg4render: aborted", err=True)
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) and not isinstance(code, bool) else 0)
 
     def parse_args(self, ctx, args):
         # anything that is not a subcommand nor a group option is a scene to render

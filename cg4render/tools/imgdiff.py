@@ -225,6 +225,10 @@ def compare_arrays(expected, actual, thresholds: Thresholds | None = None,
         hardfail=float(thresholds.hardfail), passed=bool(passed))
 
 
+# the largest image read for a comparison: the render command's --max-pixels default
+MAX_IMAGE_PIXELS = 16384 * 16384
+
+
 def read_image(path) -> tuple[np.ndarray, object]:
     """Read an image file as stored values, no colour conversion.
 
@@ -240,6 +244,10 @@ def read_image(path) -> tuple[np.ndarray, object]:
     if not os.path.isfile(path):
         raise UserError("no such image file", path=path)
     buf = oiio.ImageBuf(path)
+    spec = buf.spec()                      # the header only: pixels are read below
+    if not buf.has_error and spec.width * spec.height * max(1, spec.depth) > MAX_IMAGE_PIXELS:
+        raise UserError(f"image too large to compare ({spec.width}x{spec.height}; at most "
+                        f"{MAX_IMAGE_PIXELS} pixels)", path=path)
     pixels = buf.get_pixels(oiio.FLOAT) if not buf.has_error else None
     if buf.has_error or pixels is None:
         message = buf.geterror().strip().splitlines()

@@ -1,0 +1,69 @@
+"""The one-line contract on the command line: usage errors and oversized images.
+
+Every failure prints exactly one line, "cg4render: ...", exits 2 and writes nothing;
+for `diff` exit 1 means "the images differ", so a bad input must never give 1.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import zlib
+
+import pytest
+from click.testing import CliRunner
+
+from cg4render.cli import main
+
+SCENE = "image: {width: 16, height: 12}\nobjects: [{primitive: cube}]\n"
+
+
+def png_of_zeros(path, width: int, height: int) -> None:
+    """A valid 8-bit grey PNG of zeros, compressed to a few hundred KB whatever its size."""
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    squeeze = zlib.compressobj(9)
+    row = b"\x00" * (1 + width)
+    body = b"".join(squeeze.compress(row) for _ in range(height)) + squeeze.flush()
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    with open(path, "wb") as fh:
+        fh.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", body)
+                 + chunk(b"IEND", b""))
+
+
+def one_line(result, expect):
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert result.exit_code == 2, (result.exit_code, result.stderr)
+    assert len(lines) == 1 and lines[0].startswith("cg4render: "), result.stderr
+    assert expect in lines[0], lines[0]
+    assert "Usage:" not in result.output and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize("args, expect", [
+    (["{scene}", "--bogus"], "No such option '--bogus'"),
+    (["{scene}", "--width", "x"], "Invalid value for '--width'"),
+    (["{scene}", "--hsr", "nope"], "Invalid value for '--hsr'"),
+    (["halftone", "{d}/missing.png"], "does not exist"),
+    (["diff", "{d}/a.png"], "Missing argument 'ACTUAL'"),
+    (["color"], "Missing argument"),
+])
+def test_usage_error_is_one_line(tmp_path, args, expect):
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(SCENE)
+    args = [a.format(scene=scene, d=tmp_path) for a in args]
+    result = CliRunner().invoke(main, args)
+    one_line(result, expect)
+    assert "--help'" in result.stderr
+
+
+@pytest.mark.parametrize("command", [["diff", "{big}", "{big}"], ["halftone", "{big}"]])
+def test_image_over_the_pixel_limit_is_refused_from_its_header(tmp_path, command):
+    """A valid 20000 x 20000 PNG (400 M pixels, 390 KB): refused before its pixels are
+    read (a 1.6 GB float image), exit 2, nothing written."""
+    big = tmp_path / "big.png"
+    png_of_zeros(big, 20000, 20000)
+    args = [a.format(big=big) for a in command] + ["-o", str(tmp_path / "out.png")]
+    result = CliRunner().invoke(main, args)
+    one_line(result, "pixels")
+    assert sorted(os.listdir(tmp_path)) == ["big.png"]
