@@ -67,3 +67,22 @@ def test_image_over_the_pixel_limit_is_refused_from_its_header(tmp_path, command
     result = CliRunner().invoke(main, args)
     one_line(result, "pixels")
     assert sorted(os.listdir(tmp_path)) == ["big.png"]
+
+
+@pytest.mark.parametrize("text, expect", [
+    ("[" * 3000 + "]" * 3000, "nested too deeply"),
+    ("[" + "9" * 400 + ", 0, 0]", "an integer of 400 digits"),
+    ("9" * 400 + ",0,0", "finite numbers"),
+    ("{hsv: [" + "1" * 5000 + ", 0, 0]}", "an integer of 5000 digits"),
+])
+def test_color_argument_errors_are_one_short_line(text, expect):
+    result = CliRunner().invoke(main, ["color", text])
+    one_line(result, expect)
+    assert len(result.stderr) < 300
+
+
+def test_color_reads_numbers_as_a_scene_does():
+    """{kelvin: 1e6}, the documented maximum, is a number (YAML 1.1 read it as a string)."""
+    result = CliRunner().invoke(main, ["color", "{kelvin: 1e6}"])
+    assert result.exit_code == 0, result.stderr
+    assert "linear RGB" in result.stdout

@@ -38,10 +38,15 @@ def parse_color_text(text: str) -> np.ndarray:
         if raw.startswith(("[", "{")):
             import yaml
 
-            try:
-                value = yaml.safe_load(raw)
+            from cg4render.scene.loader import yaml_value
+
+            try:   # the scene's rules: {kelvin: 1e6} is a number, as in a scene
+                value = yaml_value(raw)
             except yaml.YAMLError as exc:
-                raise ValueError(f"not valid YAML ({exc.problem or exc})") from None
+                raise ValueError(f"not valid YAML ({getattr(exc, 'problem', None) or exc})") \
+                    from None
+            except RecursionError:
+                raise ValueError("nested too deeply") from None
             return parse_color(value)
         if ":" in raw:
             name, _, rest = raw.partition(":")
@@ -53,8 +58,9 @@ def parse_color_text(text: str) -> np.ndarray:
             raise ValueError("use '#rrggbb', r,g,b (linear), model:values such as "
                              "hsv:25,0.6,0.8, or YAML such as '{hsv: [25, 0.6, 0.8]}'")
         return parse_color([_number(part) for part in parts])
-    except ValueError as exc:
-        raise UserError(f"colour {text!r}: {exc}") from None
+    except (ValueError, OverflowError, RecursionError) as exc:
+        shown = text if len(text) <= 60 else f"{text[:28]}...{text[-28:]}"
+        raise UserError(f"colour {shown!r}: {exc}") from None
 
 
 def _number(part: str) -> float:

@@ -34,6 +34,8 @@ class LineList(list):
 # YAML nodes a scene may hold, counted with every alias expanded (what walking the
 # tree visits): real scenes have hundreds; a 464-byte alias bomb expands to 10^9
 MAX_SCENE_NODES = 100_000
+# the most digits an integer may have: 10^308 is near float64's largest, 1.8e308
+MAX_INT_DIGITS = 308
 
 
 class _LineLoader(yaml.SafeLoader):
@@ -52,6 +54,16 @@ class _LineLoader(yaml.SafeLoader):
             raise yaml.composer.ComposerError(
                 None, None, f"more than {MAX_SCENE_NODES} YAML nodes", self.peek_event().start_mark)
         return super().compose_node(parent, index)
+
+    def construct_yaml_int(self, node):
+        """An integer, refused past float range: every scene number becomes a float
+        (and Python refuses to read integers of over 4300 digits at all)."""
+        digits = len(str(node.value).lstrip("+-").replace("_", ""))
+        if digits > MAX_INT_DIGITS:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"an integer of {digits} digits (numbers stop near 1.8e308)",
+                node.start_mark)
+        return super().construct_yaml_int(node)
 
     def get_single_node(self):
         node = super().get_single_node()
@@ -99,6 +111,7 @@ class _LineLoader(yaml.SafeLoader):
 
 _LineLoader.add_constructor("tag:yaml.org,2002:map", _LineLoader.construct_mapping)
 _LineLoader.add_constructor("tag:yaml.org,2002:seq", _LineLoader.construct_sequence)
+_LineLoader.add_constructor("tag:yaml.org,2002:int", _LineLoader.construct_yaml_int)
 # YAML 1.1 (PyYAML) reads 1e-6, 1.0e7 and 2E5 as strings: its float pattern wants a dot
 # and a signed exponent. Scenes are full of such numbers, so read them as YAML 1.2 does.
 _LineLoader.add_implicit_resolver(
@@ -132,6 +145,12 @@ def expanded_size(root) -> int:
         stack.append((node, True))
         stack.extend((c, False) for c in children if id(c) not in size)
     return size[id(root)]
+
+
+def yaml_value(text: str):
+    """A YAML value read with the scene's rules (numbers such as 1e6, node and integer
+    limits); raises yaml.YAMLError or RecursionError as yaml.load does."""
+    return yaml.load(text, Loader=_LineLoader)  # noqa: S506 (a SafeLoader subclass)
 
 
 def parse_yaml(text: str, path: str):

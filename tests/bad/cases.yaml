@@ -421,3 +421,11 @@
   expect: meshes/\x1b]0;pwned\x07.obj
   line: 3
   why: control characters from the scene are escaped, never echoed raw
+- file: number_400_digits.yaml
+  expect: an integer of 400 digits
+  line: 4
+  why: an integer past float range (was OverflowError)
+- file: number_5000_digits.yaml
+  expect: an integer of 5000 digits
+  line: 2
+  why: an integer over Python's 4300-digit limit (was ValueError in the constructor)
