@@ -1,10 +1,11 @@
 """Fuzzing the scene loader (hypothesis): whatever the bytes, a Scene or a UserError, never a crash.
 
-Four streams of inputs, 5100 examples in all (about 35 s on 2 cores):
+Six streams of inputs, 5400 examples in all (about 50 s on 2 cores):
 random YAML documents over the scene vocabulary; byte-level mutations of the real
 scenes (scenes/*.yaml, scenes/stress/*.yaml); structural mutations of the same scenes
 (one value in the tree replaced by a random one); and schema-valid scenes with extreme
-numbers, rendered at 8 x 6 pixels, which must give finite images.
+numbers, rendered at 8 x 6 pixels, which must give finite images; anchors and aliases
+in every shape (fans, chains, self-reference); integers of up to 4400 digits anywhere.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cg4render import scene as scene_mod
-from cg4render.errors import UserError
+from cg4render.errors import MAX_MESSAGE_CHARS, MAX_PATH_CHARS, UserError
 from cg4render.scene import Scene, scene_from_bytes
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -49,6 +50,7 @@ def load(raw: bytes, path: str):
     except UserError as exc:
         text = str(exc)
         assert "\n" not in text and text.startswith(path)
+        assert len(text) < MAX_PATH_CHARS + MAX_MESSAGE_CHARS + 20   # bounded, any input
         return None
     assert isinstance(result, Scene)
     assert result.objects
@@ -218,3 +220,50 @@ def test_fuzz_sources_exist():
     """The mutation streams start from the real scenes (none silently missing)."""
     assert len(REAL_SCENES) >= 15
     assert all(len(v) > 0 for v in SOURCES.values())
+
+
+@st.composite
+def alias_structures(draw):
+    """YAML text with anchors and aliases: fans, chains, nests and self-reference, laid
+    over a valid scene (its objects come last, so an alias may stand in any section)."""
+    levels = draw(st.integers(1, 8))
+    width = draw(st.integers(1, 12))
+    lines = ["a0: &a0 [" + ", ".join(draw(st.lists(st.sampled_from(
+        ["0.5", "1", "lol", "{x: 1}", "[1, 2]"]), min_size=1, max_size=width))) + "]"]
+    for level in range(1, levels):
+        refs = [f"*a{draw(st.integers(0, level - 1))}" for _ in range(width)]
+        if draw(st.booleans()):
+            refs.append(f"*a{level}")             # an alias inside its own anchor
+        lines.append(f"a{level}: &a{level} [" + ", ".join(refs) + "]")
+    section = draw(st.sampled_from(["image", "camera", "lights", "materials"]))
+    lines.append(f"{section}: *a{draw(st.integers(0, levels - 1))}")
+    lines.append("objects: [{primitive: cube}]")
+    return "\n".join(lines) + "\n"
+
+
+@fuzz(150)
+@given(alias_structures())
+def test_alias_structures(text):
+    """Any shape of aliases (up to 12^8 nodes expanded): a Scene or one bounded line."""
+    load(text.encode("utf-8"), os.path.join(REPO, "scenes", "fuzz.yaml"))
+
+
+# integers as text (Python's str() refuses ints of over 4300 digits): up to 4400 digits
+huge_integers = st.builds(lambda sign, lead, digits: sign + lead + digits,
+                          st.sampled_from(["", "-", "+"]), st.sampled_from("123456789"),
+                          st.text("0123456789", min_size=280, max_size=4400))
+
+
+@fuzz(150)
+@given(st.sampled_from(sorted(SOURCES)), huge_integers, st.data())
+def test_huge_integers_anywhere(path, number, data):
+    """An integer of 281 to 4401 digits in place of any value of a real scene."""
+    tree = yaml.safe_load(SOURCES[path])
+    spots = [p for p in _paths(tree) if p]
+    where = data.draw(st.sampled_from(spots))
+    node = tree
+    for key in where[:-1]:
+        node = node[key]
+    node[where[-1]] = "HUGE_NUMBER_HERE"
+    text = yaml.safe_dump(tree, width=10 ** 6).replace("HUGE_NUMBER_HERE", number)
+    load(text.encode("utf-8"), path)
