@@ -184,16 +184,22 @@ def check_full_disk(small_disk, scene, tmp_path, command, leave):
 # ---------------------------------------------------------------------------------------
 # Signals: SIGTERM and SIGHUP clean up as SIGINT does
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
-def test_signal_removes_the_temporary_file(tmp_path, signum):
-    """The signal arrives while the temporary file exists: it is removed, the old image
-    stays, one line, exit 128 + the signal (SIGINT: tests/test_bad_input.py)."""
+def start_render(tmp_path, size: int):
+    """A child rendering a size x size image over an earlier image.png: (target, process)."""
     target = tmp_path / "image.png"
     target.write_bytes(b"an earlier image")
     scene = os.path.join(REPO, "scenes", "stress", "huge_image.yaml")
     proc = subprocess.Popen([sys.executable, "-m", "cg4render", scene, "-o", str(target),
-                             "--width", "4096", "--height", "4096"], cwd=REPO,
+                             "--width", str(size), "--height", str(size)], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return target, proc
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_signal_removes_the_temporary_file(tmp_path, signum):
+    """The signal arrives while the temporary file exists: it is removed, the old image
+    stays, one line, exit 128 + the signal (SIGINT: tests/test_bad_input.py)."""
+    target, proc = start_render(tmp_path, 4096)
     deadline = time.monotonic() + 60
     while not any(n.startswith(".image.png.") for n in os.listdir(tmp_path)):
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
@@ -210,12 +216,7 @@ def test_signal_removes_the_temporary_file(tmp_path, signum):
 def test_early_sigterm_never_replaces_the_output(tmp_path, delay):
     """SIGTERM while the command is still starting (trimesh's imports swallow the
     exception): the render may go on, but the file is never renamed into place."""
-    target = tmp_path / "image.png"
-    target.write_bytes(b"an earlier image")
-    scene = os.path.join(REPO, "scenes", "stress", "huge_image.yaml")
-    proc = subprocess.Popen([sys.executable, "-m", "cg4render", scene, "-o", str(target),
-                             "--width", "256", "--height", "256"], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    target, proc = start_render(tmp_path, 256)
     time.sleep(delay)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)

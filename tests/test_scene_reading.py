@@ -65,22 +65,18 @@ def test_alias_bomb_is_refused_in_bounded_memory(tmp_path):
     assert_one_line_exit_2(proc, "aliases expand to more than", tmp_path)
 
 
-def test_wide_alias_fan_is_refused(tmp_path):
-    """One anchor named 40000 times (120000 nodes expanded): each alias counts its tree."""
-    scene = tmp_path / "fan.yaml"
-    scene.write_text("a: &a [1, 2]\nb: [" + ", ".join(["*a"] * 40000) + "]\n"
-                     "objects: [{primitive: cube}]\n")
+@pytest.mark.parametrize("head, expect", [
+    # one anchor named 40000 times (120000 nodes expanded): each alias counts its tree
+    ("a: &a [1, 2]\nb: [" + ", ".join(["*a"] * 40000) + "]\n", "aliases expand to more than"),
+    # a 600 KB background of 300000 numbers: refused at the node cap while composed
+    ("image: {background: [" + ", ".join(["0.5"] * 300000) + "]}\n",
+     "more than 100000 YAML nodes"),
+], ids=["alias-fan", "long-list"])
+def test_too_many_nodes_is_one_short_line(tmp_path, head, expect):
+    scene = tmp_path / "many.yaml"
+    scene.write_text(head + "objects: [{primitive: cube}]\n")
     proc = run_limited([str(scene), "-o", str(tmp_path / "out.png")], tmp_path)
-    assert_one_line_exit_2(proc, "aliases expand to more than", tmp_path)
-
-
-def test_long_list_is_refused_while_read(tmp_path):
-    """A 600 KB background of 300000 numbers: refused at the node cap, one short line."""
-    scene = tmp_path / "long.yaml"
-    scene.write_text("image: {background: [" + ", ".join(["0.5"] * 300000) + "]}\n"
-                     "objects: [{primitive: cube}]\n")
-    proc = run_limited([str(scene), "-o", str(tmp_path / "out.png")], tmp_path)
-    assert_one_line_exit_2(proc, "more than 100000 YAML nodes", tmp_path)
+    assert_one_line_exit_2(proc, expect, tmp_path)
     assert len(proc.stderr) < 2 * MAX_MESSAGE_CHARS
 
 
