@@ -235,6 +235,20 @@ def test_failing_cases_are_reported_and_the_rest_go_on(scene, tmp_path):
     assert all("missing.obj" in c["error"] and "file not found" in c["error"] for c in failed)
     assert "2 of 4 cases ok" in r.output and "FAILED" in r.output
 
+    # a scene that does not even load (an unknown key) is failed rows too
+    bad_yaml = tmp_path / "typo.yaml"
+    bad_yaml.write_text("objets: []\n")
+    r = CliRunner().invoke(compare_cmd, [scene, str(bad_yaml), "--hsr", "zbuffer", "--shade",
+                                         "flat", "--repeat", "1", "--width", str(W),
+                                         "--height", str(H), "-o", str(tmp_path / "t")])
+    assert r.exit_code == 1, r.output
+    status = {c["key"]: (c["status"], c["error"]) for c in load_json(tmp_path / "t")["cases"]}
+    assert status["ico-zbuffer-flat"][0] == "ok"
+    assert status["typo-zbuffer-flat"][0] == "failed"
+    assert "did you mean 'objects'" in status["typo-zbuffer-flat"][1]
+    only_bad = CliRunner().invoke(compare_cmd, [str(bad_yaml), "-o", str(tmp_path / "u")])
+    assert only_bad.exit_code == 2 and "typo.yaml" in only_bad.stderr
+
     # one bad job among good ones, straight through the runner
     jobs = [Job("case", scene, "ico", "zbuffer", "flat", width=W, height=H),
             Job("case", scene, "ico", "no-such-hsr", "flat", width=W, height=H),

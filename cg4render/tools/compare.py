@@ -966,8 +966,14 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
     if not scenes:
         raise UserError("give at least one scene file")
     scenes = [os.path.abspath(s) for s in scenes]
-    for path in scenes:
-        load_scene(path)  # a bad scene is one clear line before anything runs
+    problems = []
+    for path in scenes:  # a bad scene's cases fail as rows; with no good scene, one line
+        try:
+            load_scene(path)
+        except UserError as exc:
+            problems.append(exc)
+    if len(problems) == len(scenes):
+        raise problems[0]
     available = hsr_registry.available()
     hsrs = parse_list(hsr, available, "hsr")
     shades = parse_list(shade, SHADES, "shade")
