@@ -414,3 +414,48 @@ def test_png_reference_is_decoded_from_srgb(scene, tmp_path):
     row = report.rows[0]
     assert 0 < row["max_error"] <= 0.5 / 255 * 2.4 + 1e-6
     assert row["rmse"] < 1e-3
+
+
+def worker_pids(parent: int) -> list[int]:
+    """Pids of the processes whose parent is `parent` (Linux /proc)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == parent:
+                pids.append(int(entry))
+    return pids
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="finds the workers through /proc")
+def test_a_killed_worker_is_replaced_and_its_case_retried(scene, tmp_path):
+    """`compare -j 2`, one worker SIGKILLed mid-run: a fresh pool finishes every case."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "r"
+    proc = subprocess.Popen([sys.executable, "-m", "cg4render", "compare", scene, "--hsr",
+                             "zbuffer,painter", "--shade", "flat,phong", "--repeat", "2",
+                             "-j", "2", "-o", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    workers = []
+    while len(workers) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        # the spawn context starts a resource tracker too: workers run cg4render jobs
+        workers = [p for p in worker_pids(proc.pid)
+                   if "resource_tracker" not in open(f"/proc/{p}/cmdline").read()]
+        time.sleep(0.05)
+    assert len(workers) >= 2, proc.communicate()
+    time.sleep(1.0)
+    os.kill(workers[0], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, (stdout, stderr)
+    status = {c["key"]: c["status"] for c in load_json(out)["cases"]}
+    assert len(status) == 4 and set(status.values()) == {"ok"}, status

@@ -354,7 +354,8 @@ def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
             on_result=None) -> dict:
     """Run every job. Each result goes to ``on_result(job, result)`` as it arrives (then
     nothing is kept here); without it, the results come back as a dict key -> result.
-    A job whose worker dies comes back failed, like any other failure."""
+    A job whose worker dies is retried once in a fresh pool of workers, then comes back
+    failed, like any other failure."""
     progress = progress or Progress(len(jobs), False)
     results = {}
 
@@ -371,18 +372,30 @@ def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
         elif n_procs > 1 and len(jobs) > 1:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor, as_completed
+            from concurrent.futures.process import BrokenProcessPool
 
             # spawn, not fork: the parent may hold OpenImageIO and numpy threads
             context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=n_procs, mp_context=context) as pool:
-                futures = {pool.submit(run_job, job): job for job in jobs}
-                for future in as_completed(futures):
-                    job = futures[future]
-                    try:
-                        res = future.result()
-                    except Exception as exc:  # the worker process died
-                        res = _failed(job, exc)
-                    done(job, res)
+            # a worker that dies (killed, out of memory) breaks the whole pool: every
+            # unfinished job goes to a fresh pool, and a job in two broken pools fails
+            pending, broken = list(jobs), {}
+            while pending:
+                with ProcessPoolExecutor(max_workers=n_procs, mp_context=context) as pool:
+                    futures = {pool.submit(run_job, job): job for job in pending}
+                    pending = []
+                    for future in as_completed(futures):
+                        job = futures[future]
+                        try:
+                            res = future.result()
+                        except BrokenProcessPool as exc:
+                            broken[job.key] = broken.get(job.key, 0) + 1
+                            if broken[job.key] < 2:
+                                pending.append(job)
+                                continue
+                            res = _failed(job, exc)
+                        except Exception as exc:  # the job could not be sent or returned
+                            res = _failed(job, exc)
+                        done(job, res)
         else:
             for job in jobs:
                 done(job, run_job(job))
