@@ -89,10 +89,10 @@ def atomic_path(path: str, image: bool = True):
     """Yield a temporary path beside `path` (same extension); rename it into place on success.
 
     Before the rename the temporary file is verified (`verify_written`; `image` False
-    for files Python writes itself: reports, JSON), so a full disk
-    or a writer that failed without saying so keeps the old file; on any failure, and on
-    SIGINT, SIGTERM or SIGHUP (cg4render.io.signals), the temporary file is removed.
-    The file gets the existing output's permission bits, else 0666 less the umask.
+    for files Python writes itself: reports, JSON), so a full disk or a writer that
+    failed without saying so keeps the old file; on any failure, and after SIGINT,
+    SIGTERM or SIGHUP (cg4render.io.signals), the temporary file is removed. The file
+    gets the permission bits of the file it replaces, else 0666 less the umask.
     """
     folder = os.path.dirname(os.path.abspath(path))
     ext = os.path.splitext(path)[1]
