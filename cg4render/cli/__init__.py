@@ -84,6 +84,8 @@ def main():
     Render a scene (the default command):
         cg4render scene.yaml --hsr zbuffer --shade phong -o out.png
     \b
+    `cg4render render --help` lists every render option (--hsr, --shade, --width,
+    --height, --halftone, --stats, ...); they go after the scene as above.
     Other commands sit beside it; `cg4render COMMAND --help` tells more.
     """
     from cg4render.io.signals import end_cleanly_on_signals

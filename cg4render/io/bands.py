@@ -44,6 +44,13 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     return rgb.reshape(h, w, 3)
 
 
+def mesh_local_rows(face: np.ndarray, obj: np.ndarray, object_face_start: np.ndarray):
+    """The face's row in its own mesh (EXR primid): scene-wide face index minus the first
+    face of its object. face, obj : (...) int64, -1 where empty -> (...) int64, -1 empty."""
+    start = np.asarray(object_face_start, np.int64)
+    return np.where(face >= 0, face - start[np.maximum(obj, 0)], -1)
+
+
 def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
@@ -156,18 +163,21 @@ class RowWriter:
         return False
 
 
-def output_spec(width: int, height: int, exr: bool, bit_depth: int = 8):
-    """The ImageSpec of a render's file: EXR_CHANNELS float, else 8/16-bit RGB."""
+def output_spec(width: int, height: int, fmt, bit_depth: int = 8):
+    """The ImageSpec of a render's file in OutputFormat `fmt`: EXR_CHANNELS float with
+    the AOVs, float RGB for other linear formats, else 8/16-bit RGB codes."""
     from cg4render.io import image
 
-    if exr:
+    if fmt.aovs:
         return image.pixel_spec(width, height, len(image.EXR_CHANNELS), np.float32,
                                 image.EXR_CHANNELS, image.EXR_EXTRA)
+    if fmt.linear:
+        return image.pixel_spec(width, height, 3, np.float32)
     return image.pixel_spec(width, height, 3, np.uint8 if bit_depth == 8 else np.uint16)
 
 
 class ScanlineWriter:
-    """Streams bands, in order, into a PNG or EXR file (a RowWriter).
+    """Streams bands, in order, into an image file (any OUTPUT_FORMATS) through a RowWriter.
 
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
     """
@@ -180,8 +190,10 @@ class ScanlineWriter:
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
-        self.exr = path.lower().endswith(".exr")
-        self._rows = RowWriter(path, output_spec(width, height, self.exr, bit_depth))
+        from cg4render.io.image import format_of
+
+        self.format = format_of(path)
+        self._rows = RowWriter(path, output_spec(width, height, self.format, bit_depth))
         self._background_code = None
 
     def __enter__(self):
@@ -191,7 +203,7 @@ class ScanlineWriter:
     def put(self, bp: BandPixels) -> np.ndarray:
         from cg4render.io import image
 
-        if not self.exr:  # encode the covered pixels; the background is one colour
+        if not self.format.linear:  # encode the covered pixels; the background is one colour
             h, w = bp.band.shape
             if self._background_code is None:
                 tile = np.broadcast_to(self.background, (1, 64, 3))
@@ -202,8 +214,11 @@ class ScanlineWriter:
             band[bp.pixels] = image.png_pixels(bp.rgb[None], self.linear, self.bit_depth)[0]
             return band.reshape(h, w, 3)
         rgb = dense_rgb(bp, self.background)
+        if not self.format.aovs:
+            return np.ascontiguousarray(rgb, np.float32)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
-        return image.exr_pixels(rgb, alpha, depth, face, obj)
+        return image.exr_pixels(rgb, alpha, depth,
+                                mesh_local_rows(face, obj, self.object_face_start), obj)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:
         self._rows.write(band.y0, payload)

@@ -14,8 +14,15 @@ import contextlib
 import numpy as np
 
 from cg4render import stages
-from cg4render.io.bands import BandPixels, RowWriter, dense_buffers, dense_rgb, output_spec
-from cg4render.io.image import exr_pixels, pixel_spec, png_pixels
+from cg4render.io.bands import (
+    BandPixels,
+    RowWriter,
+    dense_buffers,
+    dense_rgb,
+    mesh_local_rows,
+    output_spec,
+)
+from cg4render.io.image import exr_pixels, format_of, pixel_spec, png_pixels
 from cg4render.post.halftone import BandHalftone
 from cg4render.post.halftone.cmyk import plate_channel, plate_pixels, separation_paths
 
@@ -46,12 +53,12 @@ class HalftoneWriter:
         self.halftone = BandHalftone(method, keep_size, domain)
         self.STAGE = stages.detailed(stages.HALFTONE, method)
         self.scale = self.halftone.scale
-        self.exr = path.lower().endswith(".exr")
+        self.format = format_of(path)
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
         self.size = (width * self.scale, height * self.scale)
-        self.writers = [RowWriter(path, output_spec(*self.size, self.exr, bit_depth))]
+        self.writers = [RowWriter(path, output_spec(*self.size, self.format, bit_depth))]
         if separations:
             self.writers += [RowWriter(p, pixel_spec(width, height, 1, np.uint8,
                                                      (plate_channel(ink),)))
@@ -72,7 +79,7 @@ class HalftoneWriter:
         """On a worker thread: the band's dense linear RGB (and EXR buffers)."""
         rgb = dense_rgb(bp, self.background)
         buffers = dense_buffers(bp, self.depth_dtype, self.object_face_start) \
-            if self.exr and self.scale == 1 else None
+            if self.format.aovs and self.scale == 1 else None
         return rgb, buffers
 
     def commit(self, band, payload) -> None:
@@ -80,14 +87,18 @@ class HalftoneWriter:
         rgb, buffers = payload
         toned = self.halftone(rgb.astype(np.float64))     # (scale h, scale w, 3)
         y0 = band.y0 * self.scale
-        if not self.exr:
+        if not self.format.linear:
             rows = png_pixels(toned, self.linear, self.bit_depth)
+        elif not self.format.aovs:
+            rows = toned.astype(np.float32)
         elif buffers is None:  # grown cells: every output pixel is covered, no depth
             shape = toned.shape[:2]
             rows = exr_pixels(toned, np.ones(shape, np.float32), np.full(shape, np.inf),
                               np.full(shape, -1), np.full(shape, -1))
         else:
-            rows = exr_pixels(toned, *buffers)
+            alpha, depth, face, obj = buffers
+            rows = exr_pixels(toned, alpha, depth,
+                              mesh_local_rows(face, obj, self.object_face_start), obj)
         self.writers[0].write(y0, rows)
         for ink, plate in enumerate(self.writers[1:]):
             plate.write(band.y0, plate_pixels(self.halftone.separations, ink))
