@@ -220,12 +220,17 @@ def test_progress_bar_only_on_a_terminal(scene, tmp_path, capsys):
     assert capsys.readouterr().err == ""
 
 
+def compare_small(scenes, shade, out):
+    """`compare SCENES --hsr zbuffer --shade SHADE` at W x H, one repeat, into `out`."""
+    return CliRunner().invoke(compare_cmd, [*map(str, scenes), "--hsr", "zbuffer", "--shade",
+                                            shade, "--repeat", "1", "--width", str(W),
+                                            "--height", str(H), "-o", str(out)])
+
+
 def test_failing_cases_are_reported_and_the_rest_go_on(scene, tmp_path):
     broken = tmp_path / "broken.yaml"
     broken.write_text("objects:\n  - mesh: missing.obj\n")
-    r = CliRunner().invoke(compare_cmd, [scene, str(broken), "--hsr", "zbuffer", "--shade",
-                                         "flat,phong", "--repeat", "1", "--width", str(W),
-                                         "--height", str(H), "-o", str(tmp_path / "r")])
+    r = compare_small([scene, broken], "flat,phong", tmp_path / "r")
     assert r.exit_code == 1, r.output
     data = load_json(tmp_path / "r")
     status = {c["key"]: c["status"] for c in data["cases"]}
@@ -238,9 +243,7 @@ def test_failing_cases_are_reported_and_the_rest_go_on(scene, tmp_path):
     # a scene that does not even load (an unknown key) is failed rows too
     bad_yaml = tmp_path / "typo.yaml"
     bad_yaml.write_text("objets: []\n")
-    r = CliRunner().invoke(compare_cmd, [scene, str(bad_yaml), "--hsr", "zbuffer", "--shade",
-                                         "flat", "--repeat", "1", "--width", str(W),
-                                         "--height", str(H), "-o", str(tmp_path / "t")])
+    r = compare_small([scene, bad_yaml], "flat", tmp_path / "t")
     assert r.exit_code == 1, r.output
     status = {c["key"]: (c["status"], c["error"]) for c in load_json(tmp_path / "t")["cases"]}
     assert status["ico-zbuffer-flat"][0] == "ok"
