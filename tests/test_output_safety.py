@@ -195,6 +195,7 @@ def start_render(tmp_path, size: int):
     return target, proc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_signal_removes_the_temporary_file(tmp_path, signum):
     """The signal arrives while the temporary file exists: it is removed, the old image
@@ -212,6 +213,7 @@ def test_signal_removes_the_temporary_file(tmp_path, signum):
     assert target.read_bytes() == b"an earlier image"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.5, 1.0, 1.5])
 def test_early_sigterm_never_replaces_the_output(tmp_path, delay):
     """SIGTERM while the command is still starting (trimesh's imports swallow the
