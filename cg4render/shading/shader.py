@@ -36,8 +36,10 @@ class Shader:
         self.vertex_colors = None
         if model == "gouraud":
             g = geometry
-            # lit once per vertex, clamped to [0, 1] per vertex (Gouraud 1971)
-            lit = illuminate(surface(g, g.positions, g.vertex_normals, g.vertex_object),
+            # lit once per vertex (a vertex split along a crease: once per side), clamped
+            # to [0, 1] per vertex (Gouraud 1971)
+            at = slice(None) if g.normal_vertex is None else g.normal_vertex
+            lit = illuminate(surface(g, g.positions[at], g.vertex_normals, g.vertex_object[at]),
                              lights, eye, stats)
             self.vertex_colors = np.clip(lit, 0.0, 1.0)
 
@@ -57,13 +59,13 @@ class Shader:
         return color[index.reshape(-1)]
 
     def _gouraud(self, face, bary):
-        corners = self.g.faces[face]                                       # (m, 3)
+        corners = self.g.shading_corners(face)                             # (m, 3)
         return np.einsum("mk,mkc->mc", bary, self.vertex_colors[corners])
 
     def _phong(self, face, bary):
         g = self.g
         corners = g.faces[face]                                            # (m, 3)
         position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
-        normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[corners]))
+        normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[g.shading_corners(face)]))
         return illuminate(surface(g, position, normal, g.face_object[face]),
                           self.lights, self.eye, self.stats)

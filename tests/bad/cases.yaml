@@ -437,3 +437,7 @@
   expect: an integer of 5000 digits
   line: 2
   why: an integer over Python's 4300-digit limit (was ValueError in the constructor)
+- file: crease_angle_over_180.yaml
+  expect: crease_angle
+  line: 3
+  why: a crease angle is an angle between normals, 0 to 180 degrees
