@@ -28,7 +28,13 @@ import numpy as np
 from cg4render import hsr as hsr_registry
 from cg4render import stages
 from cg4render.errors import UserError
-from cg4render.geometry.mesh import check_extent, inside_out, load_object_mesh, recentred
+from cg4render.geometry.mesh import (
+    check_extent,
+    check_precision_limits,
+    inside_out,
+    load_object_mesh,
+    recentred,
+)
 from cg4render.hsr.contract import HsrContext
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.io.image import OUTPUT_FORMATS
@@ -220,6 +226,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     warn_inside_out(scene, meshes, stats)
     scene = recentred(scene, meshes)   # far from the origin: move it there, in float64
     check_extent(scene, meshes, options.precision)
+    check_precision_limits(scene, options.precision)
     model = options.shading_model
     workers = max(1, options.threads)
     with ThreadPoolExecutor(max_workers=workers) as pool:
@@ -261,7 +268,8 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
                               object_face_start=g.object_face_start)
     else:
-        result = RenderResult(None, None, None, None, None, stats, size=(width, height))
+        result = RenderResult(None, None, None, None, None, stats,
+                              size=getattr(sink, "size", (width, height)))
     stats.finish()
     return result
 
@@ -374,46 +382,53 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
                    separations: str | None = None, progress=None) -> RenderResult:
     """Load, render, post-process and write atomically; nothing is written if anything fails.
 
+    Bands stream into the file as they finish (halftoned band by band when a halftone
+    is asked for: cg4render.post.halftone.stream), so memory is bounded by the band,
+    not by the image.
+
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
     separations : with a "cmyk" halftone, also write the four plates STEM_c.png ...
         STEM_k.png under this stem (its folder is created if missing).
     progress : called (bands done, bands total) after each band (a terminal's line).
     """
-    from cg4render.io.image import check_writable
+    from cg4render.io.image import check_distinct, check_writable
 
+    outputs = [output]
     if separations:
-        from cg4render.post.halftone import separation_paths, write_separations
+        from cg4render.post.halftone import separation_paths
         from cg4render.post.halftone.cmyk import make_plate_folder
 
         if options.halftone_method != "cmyk":
             raise UserError(f"--separations needs --halftone cmyk "
                             f"(not {options.halftone_method or 'no halftone'})")
+        outputs += separation_paths(separations)
     options.keep_buffers = check_output(output, options).aovs
+    check_distinct(outputs, {"scene file": scene_path})
     if separations:
         make_plate_folder(separations)
-        for path in separation_paths(separations):
+        for path in outputs[1:]:
             check_writable(path)
     stats = Stats()
     stats.progress = progress
     with stats.stage(stages.LOAD_SCENE):
         scene = load_scene(scene_path)
     width, height = image_size(scene, options)
-    if options.halftone_method:  # post stages need the whole image
-        result = render_scene(scene, options, stats, meshes)
-        plates = post_process(result, options)
-        with stats.stage(stages.WRITE):
-            write_result(output, result, options)
-            if separations:
-                write_separations(separations, plates)
+    if meshes is None:
+        with stats.stage(stages.LOAD_MESHES):
+            meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    face_start = np.cumsum([0] + [len(m.faces) for m in meshes])
+    if options.halftone_method:  # the post stage runs band by band, in order
+        from cg4render.post.halftone.stream import HalftoneWriter
+
+        writer = HalftoneWriter(output, width, height, scene.image.background,
+                                options.halftone_method, options.keep_size, options.linear,
+                                options.bit_depth, np.dtype(options.precision), face_start,
+                                separations)
     else:  # bands stream into the file as they finish
-        if meshes is None:
-            with stats.stage(stages.LOAD_MESHES):
-                meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
-                                options.bit_depth, np.dtype(options.precision),
-                                np.cumsum([0] + [len(m.faces) for m in meshes]))
-        with writer:
-            result = render_scene(scene, options, stats, meshes, sink=writer)
+                                options.bit_depth, np.dtype(options.precision), face_start)
+    with writer:
+        result = render_scene(scene, options, stats, meshes, sink=writer)
     stats.finish()
     return result
 

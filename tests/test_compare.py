@@ -220,12 +220,17 @@ def test_progress_bar_only_on_a_terminal(scene, tmp_path, capsys):
     assert capsys.readouterr().err == ""
 
 
+def compare_small(scenes, shade, out):
+    """`compare SCENES --hsr zbuffer --shade SHADE` at W x H, one repeat, into `out`."""
+    return CliRunner().invoke(compare_cmd, [*map(str, scenes), "--hsr", "zbuffer", "--shade",
+                                            shade, "--repeat", "1", "--width", str(W),
+                                            "--height", str(H), "-o", str(out)])
+
+
 def test_failing_cases_are_reported_and_the_rest_go_on(scene, tmp_path):
     broken = tmp_path / "broken.yaml"
     broken.write_text("objects:\n  - mesh: missing.obj\n")
-    r = CliRunner().invoke(compare_cmd, [scene, str(broken), "--hsr", "zbuffer", "--shade",
-                                         "flat,phong", "--repeat", "1", "--width", str(W),
-                                         "--height", str(H), "-o", str(tmp_path / "r")])
+    r = compare_small([scene, broken], "flat,phong", tmp_path / "r")
     assert r.exit_code == 1, r.output
     data = load_json(tmp_path / "r")
     status = {c["key"]: c["status"] for c in data["cases"]}
@@ -234,6 +239,18 @@ def test_failing_cases_are_reported_and_the_rest_go_on(scene, tmp_path):
     failed = [c for c in data["cases"] if c["status"] == "failed"]
     assert all("missing.obj" in c["error"] and "file not found" in c["error"] for c in failed)
     assert "2 of 4 cases ok" in r.output and "FAILED" in r.output
+
+    # a scene that does not even load (an unknown key) is failed rows too
+    bad_yaml = tmp_path / "typo.yaml"
+    bad_yaml.write_text("objets: []\n")
+    r = compare_small([scene, bad_yaml], "flat", tmp_path / "t")
+    assert r.exit_code == 1, r.output
+    status = {c["key"]: (c["status"], c["error"]) for c in load_json(tmp_path / "t")["cases"]}
+    assert status["ico-zbuffer-flat"][0] == "ok"
+    assert status["typo-zbuffer-flat"][0] == "failed"
+    assert "did you mean 'objects'" in status["typo-zbuffer-flat"][1]
+    only_bad = CliRunner().invoke(compare_cmd, [str(bad_yaml), "-o", str(tmp_path / "u")])
+    assert only_bad.exit_code == 2 and "typo.yaml" in only_bad.stderr
 
     # one bad job among good ones, straight through the runner
     jobs = [Job("case", scene, "ico", "zbuffer", "flat", width=W, height=H),
@@ -400,6 +417,51 @@ def test_png_reference_is_decoded_from_srgb(scene, tmp_path):
     row = report.rows[0]
     assert 0 < row["max_error"] <= 0.5 / 255 * 2.4 + 1e-6
     assert row["rmse"] < 1e-3
+
+
+def worker_pids(parent: int) -> list[int]:
+    """Pids of the processes whose parent is `parent` (Linux /proc)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == parent:
+                pids.append(int(entry))
+    return pids
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="finds the workers through /proc")
+def test_a_killed_worker_is_replaced_and_its_case_retried(scene, tmp_path):
+    """`compare -j 2`, one worker SIGKILLed mid-run: a fresh pool finishes every case."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "r"
+    proc = subprocess.Popen([sys.executable, "-m", "cg4render", "compare", scene, "--hsr",
+                             "zbuffer,painter", "--shade", "flat,phong", "--repeat", "2",
+                             "-j", "2", "-o", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    workers = []
+    while len(workers) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        # the spawn context starts a resource tracker too: workers run cg4render jobs
+        workers = [p for p in worker_pids(proc.pid)
+                   if "resource_tracker" not in open(f"/proc/{p}/cmdline").read()]
+        time.sleep(0.05)
+    assert len(workers) >= 2, proc.communicate()
+    time.sleep(1.0)
+    os.kill(workers[0], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, (stdout, stderr)
+    status = {c["key"]: c["status"] for c in load_json(out)["cases"]}
+    assert len(status) == 4 and set(status.values()) == {"ok"}, status
 
 
 def test_a_rerun_into_the_same_folder_leaves_no_image_of_the_earlier_run(scene, tmp_path):

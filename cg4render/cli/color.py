@@ -35,10 +35,15 @@ def color_value_from_text(text: str):
     if raw.startswith(("[", "{")):
         import yaml
 
-        try:
-            return yaml.safe_load(raw)
+        from cg4render.scene.loader import yaml_value
+
+        try:   # the scene's rules: {kelvin: 1e6} is a number, as in a scene
+            return yaml_value(raw)
         except yaml.YAMLError as exc:
-            raise ValueError(f"not valid YAML ({exc.problem or exc})") from None
+            raise ValueError(f"not valid YAML ({getattr(exc, 'problem', None) or exc})") \
+                from None
+        except RecursionError:
+            raise ValueError("nested too deeply") from None
     if ":" in raw:
         name, _, rest = raw.partition(":")
         numbers = [_number(part) for part in rest.split(",")]
@@ -64,8 +69,9 @@ def parse_color_text(text: str) -> np.ndarray:
 
     try:
         return parse_color(color_value_from_text(text))
-    except ValueError as exc:
-        raise UserError(f"colour {text!r}: {exc}") from None
+    except (ValueError, OverflowError, RecursionError) as exc:
+        shown = text if len(text) <= 60 else f"{text[:28]}...{text[-28:]}"
+        raise UserError(f"colour {shown!r}: {exc}") from None
 
 
 def mark_from_text(text: str):

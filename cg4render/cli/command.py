@@ -2,15 +2,16 @@
 
 Every cg4render command is a `Command` (made with the `command` decorator): a
 UserError raised anywhere below it prints "cg4render: FILE:LINE: message" and exits
-with code 2; Ctrl-C exits 130; any other exception is a bug, printed as one line that
-points at `--debug`, which shows the traceback instead.
+with code 2; Ctrl-C exits 130 (SIGTERM and SIGHUP: 128 + the signal's number); any
+other exception is a bug, printed as one line that points at `--debug`, which shows
+the traceback instead.
 """
 
 from __future__ import annotations
 
 import click
 
-from cg4render.errors import UserError
+from cg4render.errors import UserError, one_line
 
 CONTEXT_SETTINGS = {"help_option_names": ["-h", "--help"]}
 INTERRUPTED_EXIT_CODE = 130
@@ -31,13 +32,13 @@ class Command(click.Command):
                 raise
             click.echo(f"cg4render: {exc}", err=True)
             ctx.exit(exc.exit_code)
-        except KeyboardInterrupt:
-            click.echo("cg4render: interrupted", err=True)
-            ctx.exit(INTERRUPTED_EXIT_CODE)
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP (io/signals.py)
+            click.echo(f"cg4render: interrupted{f' by {exc}' if str(exc) else ''}", err=True)
+            ctx.exit(getattr(exc, "exit_code", INTERRUPTED_EXIT_CODE))
         except Exception as exc:
             if debug:
                 raise
-            click.echo(f"cg4render: internal error: {type(exc).__name__}: {exc} "
+            click.echo(f"cg4render: internal error: {type(exc).__name__}: {one_line(exc)} "
                        "(run with --debug for the traceback)", err=True)
             ctx.exit(INTERNAL_ERROR_EXIT_CODE)
 

@@ -355,7 +355,8 @@ def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
             on_result=None, run=None) -> dict:
     """Run every job. Each result goes to ``on_result(job, result)`` as it arrives (then
     nothing is kept here); without it, the results come back as a dict key -> result.
-    A job whose worker dies comes back failed, like any other failure.
+    A job whose worker dies is retried once in a fresh pool of workers, then comes back
+    failed, like any other failure.
 
     run : the function a worker applies to a job (a module-level function, so that it
     pickles; it never raises), `run_job` unless given; jobs need a `key`.
@@ -377,18 +378,30 @@ def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
         elif n_procs > 1 and len(jobs) > 1:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor, as_completed
+            from concurrent.futures.process import BrokenProcessPool
 
             # spawn, not fork: the parent may hold OpenImageIO and numpy threads
             context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=n_procs, mp_context=context) as pool:
-                futures = {pool.submit(run, job): job for job in jobs}
-                for future in as_completed(futures):
-                    job = futures[future]
-                    try:
-                        res = future.result()
-                    except Exception as exc:  # the worker process died
-                        res = _failed(job, exc)
-                    done(job, res)
+            # a worker that dies (killed, out of memory) breaks the whole pool: every
+            # unfinished job goes to a fresh pool, and a job in two broken pools fails
+            pending, broken = list(jobs), {}
+            while pending:
+                with ProcessPoolExecutor(max_workers=n_procs, mp_context=context) as pool:
+                    futures = {pool.submit(run, job): job for job in pending}
+                    pending = []
+                    for future in as_completed(futures):
+                        job = futures[future]
+                        try:
+                            res = future.result()
+                        except BrokenProcessPool as exc:
+                            broken[job.key] = broken.get(job.key, 0) + 1
+                            if broken[job.key] < 2:
+                                pending.append(job)
+                                continue
+                            res = _failed(job, exc)
+                        except Exception as exc:  # the job could not be sent or returned
+                            res = _failed(job, exc)
+                        done(job, res)
         else:
             for job in jobs:
                 done(job, run(job))
@@ -1008,8 +1021,14 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
     if not scenes:
         raise UserError("give at least one scene file")
     scenes = [os.path.abspath(s) for s in scenes]
-    for path in scenes:
-        load_scene(path)  # a bad scene is one clear line before anything runs
+    problems = []
+    for path in scenes:  # a bad scene's cases fail as rows; with no good scene, one line
+        try:
+            load_scene(path)
+        except UserError as exc:
+            problems.append(exc)
+    if len(problems) == len(scenes):
+        raise problems[0]
     available = hsr_registry.available()
     hsrs = parse_list(hsr, available, "hsr")
     shades = parse_list(shade, SHADES, "shade")
