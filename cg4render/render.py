@@ -92,6 +92,11 @@ class Stats:
         with self._lock:
             self.counts[name] = self.counts.get(name, 0) + int(count)
 
+    def peak(self, name: str, count: int):
+        """Keep the largest count seen under `name`."""
+        with self._lock:
+            self.counts[name] = max(self.counts.get(name, 0), int(count))
+
     def note(self, name: str, text: str):
         with self._lock:
             self.notes.setdefault(name, text)
@@ -211,7 +216,8 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
         material_ka=np.array([m.ka for m in mats], dtype),
         material_kd=np.array([m.kd for m in mats], dtype),
         material_ks=np.array([m.ks for m in mats], dtype),
-        material_shininess=np.array([m.shininess for m in mats], dtype)), normals
+        material_shininess=np.array([m.shininess for m in mats], dtype),
+        material_opacity=np.array([m.opacity for m in mats], dtype)), normals
 
 
 def camera_matrices(scene: Scene, positions: np.ndarray, width: int, height: int):
@@ -322,10 +328,15 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         camera, camera_from_world, clip_from_world = camera_matrices(scene, g.positions,
                                                                      width, height)
         eye = np.asarray(camera.eye, dtype)
-        front = None
-        if options.cull:
+        kt = g.face_kt()                    # None: every surface opaque, no layers
+        front = lit_behind = None
+        if options.cull or kt is not None:
             with stats.stage("cull"):
                 front = front_faces(g, eye, pool, workers)
+        if kt is not None:  # transmitting faces: never culled, lit two-sided
+            lit_behind = ~front & (kt > 0)
+            front = front | (kt > 0)
+            stats.note("transmission", f"{int(np.count_nonzero(kt > 0))} transmitting faces")
         lights = default_lights(camera_from_world) if scene.default_lights else scene.lights
         stats.note("lights", ", ".join(l.type for l in lights) or "none")
         screen = visible_screen_triangles(g, clip_from_world, eye, camera, width, height,
@@ -335,7 +346,10 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             bands = image_bands(width, height, options.band_pixels)
             algorithm = hsr_registry.algorithm(options.hsr)
         with stats.stage(f"hsr prepare ({options.hsr})"):
-            if "pool" in inspect.signature(algorithm.prepare).parameters:
+            if kt is not None:
+                state = algorithm.prepare_layers(screen, bands, stats, kt, pool=pool,
+                                                 workers=workers)
+            elif "pool" in inspect.signature(algorithm.prepare).parameters:
                 state = algorithm.prepare(screen, bands, stats, pool=pool, workers=workers)
             else:
                 state = algorithm.prepare(screen, bands, stats)
@@ -345,13 +359,18 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
         with stats.stage(f"shade setup ({model})"):
-            shader = Shader(model, g, lights, eye, stats)
+            shader = Shader(model, g, lights, eye, stats, lit_behind)
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
         elif options.halftone_method:
             raise ValueError("halftoning needs the whole image: render without a sink")
-        _render_bands(algorithm, state, shader, bands, options, stats, sink, pool)
+        if kt is None:
+            _render_bands(algorithm, state, shader, bands, options, stats, sink, pool)
+        else:
+            _render_bands(algorithm, state, shader, bands, options, stats, sink, pool,
+                          layered_band(algorithm, state, shader, kt, scene.image.background,
+                                       options, stats))
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats)
     else:
@@ -377,32 +396,69 @@ def timed(fn, *args):
     return fn(*args), time.perf_counter() - t0
 
 
-def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -> None:
+def layered_band(algorithm, state, shader, kt, background, options, stats):
+    """band -> (BandPixels without its sink, visibility seconds, shading seconds) for
+    scenes with transmitting surfaces: the band's per-pixel lists, resolved a row slice
+    at a time (`hsr.layers`), shaded and composited with the over operator."""
+    from cg4render.hsr.layers import report
+    from cg4render.shading.composite import composite
+
+    perspective_interp = options.interp == "perspective"
+
+    def resolve(band):
+        parts, t_vis, t_shade = [], 0.0, 0.0
+        for rows in algorithm.layer_rows(state, band):
+            t0 = time.perf_counter()
+            layers = algorithm.resolve_layers(state, band, rows, perspective_interp, stats)
+            t1 = time.perf_counter()
+            c = composite(layers, shader, kt, background)
+            t_vis, t_shade = t_vis + t1 - t0, t_shade + time.perf_counter() - t1
+            report(stats, layers)
+            c.pixels = c.pixels + (rows.y0 - band.y0) * band.width
+            parts.append(c)
+        join = lambda name: np.concatenate([getattr(c, name) for c in parts])  # noqa: E731
+        return BandPixels(band, join("pixels"), join("rgb").astype(np.float32), join("face"),
+                          join("depth"), join("alpha").astype(np.float32),
+                          join("layers")), t_vis, t_shade
+
+    return resolve
+
+
+def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool,
+                  layered=None) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
 
     Each band is resolved, shaded at its covered pixels only, and handed to
     `sink.put` on its worker thread; `sink.commit` then takes the bands in order on
     this thread. At most 2 bands per worker are in flight, so memory stays bounded by
-    the band size whatever the image size.
+    the band size whatever the image size. layered : see `layered_band` (scenes with
+    transmitting surfaces), None for the opaque path.
     """
     perspective_interp = options.interp == "perspective"
     repaired = []
 
     def one_band(band):
         t0 = time.perf_counter()
-        vb = algorithm.resolve_band(state, band, perspective_interp, stats)
-        t1 = time.perf_counter()
-        rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
-        t2 = time.perf_counter()
-        finite = np.isfinite(rgb)
+        if layered is None:
+            vb = algorithm.resolve_band(state, band, perspective_interp, stats)
+            t1 = time.perf_counter()
+            rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
+            t2 = time.perf_counter()
+            bp = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
+        else:
+            bp, seconds_vis, seconds_shade = layered(band)
+            t1 = t0 + seconds_vis
+            t2 = t1 + seconds_shade
+        finite = np.isfinite(bp.rgb)
         if not finite.all():  # the last guard: no NaN or Inf reaches an image
             repaired.append(int(np.count_nonzero(~finite)))
-            rgb = np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max, neginf=0.0)
-        payload = sink.put(BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth))
+            bp.rgb = np.nan_to_num(bp.rgb, nan=0.0, posinf=np.finfo(np.float32).max,
+                                   neginf=0.0)
+        payload = sink.put(bp)
         stats.add_time(f"visibility ({options.hsr})", t1 - t0)
         stats.add_time(f"shading ({shader.model})", t2 - t1)
         stats.add_time("band output", time.perf_counter() - t2)
-        stats.add("visible pixels", len(vb.pixels))
+        stats.add("visible pixels", len(bp.pixels))
         return payload
 
     def commit(band, payload):

@@ -25,7 +25,7 @@ SUBCOMMANDS = {
     "halftone": "cg4render.cli.halftone:halftone_cmd",
 }
 
-HSR_CHOICES = ("zbuffer", "painter", "warnock")
+HSR_CHOICES = ("zbuffer", "painter", "warnock", "abuffer")
 SHADE_CHOICES = ("flat", "gouraud", "phong", "halftone")
 
 

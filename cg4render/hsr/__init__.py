@@ -1,7 +1,8 @@
 """Hidden-surface removal algorithms; each returns the same VisibilityBuffer per band.
 
 An algorithm is a module with `prepare(screen, bands, stats) -> state` (whole-image work:
-binning, sorting, splitting) and `resolve_band(state, band, perspective, stats)`.
+binning, sorting, splitting) and `resolve_band(state, band, perspective, stats)`; for scenes with transmitting
+surfaces, `prepare_layers`, `layer_rows` and `resolve_layers` (see `hsr.layers`).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ ALGORITHMS = {
     "zbuffer": "cg4render.hsr.zbuffer",
     "painter": "cg4render.hsr.painter",
     "warnock": "cg4render.hsr.warnock",
+    "abuffer": "cg4render.hsr.abuffer",
 }
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cg4render.hsr.layers import Layers, from_last_opaque, layer_rows_of, layers_of, tri_kt
 from cg4render.hsr.planes import DepthPlanes, depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import bin_to_bands
@@ -535,6 +536,7 @@ class Prepared:
     piece_xy: np.ndarray
     piece_rank: np.ndarray
     orig_of_rank: np.ndarray
+    kt: np.ndarray | None = None      # (n,) kt of each triangle (transmitting scenes)
 
 
 SPLIT = -2
@@ -758,15 +760,14 @@ def piece_ranks(prepared: Prepared, tri: np.ndarray, x: np.ndarray, y: np.ndarra
     return prepared.piece_rank[piece[first]]
 
 
-def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
-    """Paint back to front: per pixel, the fragment with the highest paint rank is seen.
+def paint_ranks(prepared: Prepared, band: Band, rows: Band, stats):
+    """The fragments of `rows` (triangles binned to `band`) and each one's paint rank.
 
     The original triangles are scan-converted (their coverage is the z-buffer's, with no
     seams along cuts); a fragment of a split triangle takes the rank of the piece that
-    holds its pixel centre. The winner's original triangle goes to the VisibilityBuffer,
-    so depth and barycentrics come from exactly the arithmetic the z-buffer uses.
+    holds its pixel centre.
     """
-    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
+    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], rows)
     if stats is not None:
         stats.add("fragments", len(frags.tri))
     rank = prepared.tri_rank[frags.tri]
@@ -774,10 +775,47 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
     if len(split):
         pixel = frags.pixel[split]
         dtype = prepared.screen.xy.dtype
-        x = (pixel % band.width).astype(dtype) + 0.5
-        y = (pixel // band.width + band.y0).astype(dtype) + 0.5
+        x = (pixel % rows.width).astype(dtype) + 0.5
+        y = (pixel // rows.width + rows.y0).astype(dtype) + 0.5
         rank[split] = piece_ranks(prepared, frags.tri[split], x, y)
+    return frags, rank
+
+
+def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
+    """Paint back to front: per pixel, the fragment with the highest paint rank is seen.
+
+    The winner's original triangle goes to the VisibilityBuffer, so depth and
+    barycentrics come from exactly the arithmetic the z-buffer uses.
+    """
+    frags, rank = paint_ranks(prepared, band, band, stats)
     last = np.full(band.shape[0] * band.shape[1], -1, np.int64)
     np.maximum.at(last, frags.pixel, rank)                # the last painted wins
     winner = prepared.orig_of_rank[last]        # rank -1 (nothing painted) -> the -1 sentinel
     return visibility_from_winners(prepared.screen, winner, band, perspective)
+
+
+# ---------------------------------------------------------------------------------------
+# Transmitting surfaces (the contract in hsr.layers): painted back to front, blended
+
+def prepare_layers(screen: ScreenTriangles, bands, stats, kt: np.ndarray, pool=None,
+                   workers: int = 1) -> Prepared:
+    """`prepare` (the paint order, with its splits), and every triangle's kt."""
+    prepared = prepare(screen, bands, stats)
+    prepared.kt = tri_kt(screen, kt)
+    return prepared
+
+
+def layer_rows(prepared: Prepared, band: Band) -> list:
+    return layer_rows_of(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
+
+
+def resolve_layers(prepared: Prepared, band: Band, rows: Band, perspective: bool,
+                   stats) -> Layers:
+    """Per pixel, the fragments in paint order (back to front) from the last opaque one
+    painted on: what blending each surface over the painted image leaves visible."""
+    frags, rank = paint_ranks(prepared, band, rows, stats)
+    order = np.lexsort((rank, frags.pixel))
+    pixel, tri = frags.pixel[order], frags.tri[order]
+    seen = from_last_opaque(pixel, np.take(prepared.kt, tri) == 0)
+    return layers_of(prepared.screen, rows, pixel[seen], tri[seen], perspective,
+                     front_first=False)

@@ -24,11 +24,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cg4render.hsr.layers import Layers, layer_rows_of, layers_of, order_nearest_first, \
+    segment_starts, tri_kt, up_to_first_opaque
 from cg4render.hsr.planes import depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import nearest_per_pixel
-from cg4render.pipeline.raster import Band, ScreenTriangles, edge_table, first_centre_at_or_after, \
-    spans
+from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, \
+    first_centre_at_or_after, spans
 
 DISJOINT, INTERSECTING, CONTAINED, SURROUNDING = 0, 1, 2, 3
 # how an area was decided (--stats names: "warnock <decision>")
@@ -167,10 +169,10 @@ def raster_in_areas(screen, edges, width: int, winner: np.ndarray, rect: np.ndar
     winner[row[frag_pair] * width + col] = tri[pair[frag_pair]]
 
 
-def nearest_at_pixels(screen, edges, planes, width: int, winner: np.ndarray,
-                      rect: np.ndarray, area: np.ndarray, tri: np.ndarray):
-    """One-pixel areas: of the triangles covering the centre (the core's rule), the one
-    with the largest q there wins (ties: the lowest index), as in the z-buffer."""
+def covering_at_pixels(screen, edges, planes, width: int, rect: np.ndarray,
+                       area: np.ndarray, tri: np.ndarray):
+    """The pairs (area, tri) whose triangle covers the centre of its one-pixel area (the
+    core's rule), and q there: three (k,) arrays."""
     x, y = rect[area, 0], rect[area, 1]
     first, end = triangle_rows(screen, tri)
     in_rows = (first <= y) & (y < end)          # the row rule first: spans needs it
@@ -178,7 +180,14 @@ def nearest_at_pixels(screen, edges, planes, width: int, winner: np.ndarray,
     lo, hi = spans(screen, edges, tri, y, width)
     covers = (lo <= x) & (x < hi)
     area, tri, x, y = area[covers], tri[covers], x[covers], y[covers]
-    q = planes.at(tri, x + 0.5, y + 0.5)    # the scanline core's q arithmetic
+    return area, tri, planes.at(tri, x + 0.5, y + 0.5)    # the scanline core's q arithmetic
+
+
+def nearest_at_pixels(screen, edges, planes, width: int, winner: np.ndarray,
+                      rect: np.ndarray, area: np.ndarray, tri: np.ndarray):
+    """One-pixel areas: of the triangles covering the centre (the core's rule), the one
+    with the largest q there wins (ties: the lowest index), as in the z-buffer."""
+    area, tri, q = covering_at_pixels(screen, edges, planes, width, rect, area, tri)
     best = nearest_per_pixel(area, tri, q, len(rect))
     hit = best >= 0
     winner[rect[hit, 1] * width + rect[hit, 0]] = best[hit]
@@ -402,3 +411,181 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
     w = prepared.width
     winner = prepared.winner[band.y0 * w:band.y1 * w]
     return visibility_from_winners(prepared.screen, winner, band, perspective)
+
+
+# ---------------------------------------------------------------------------------------
+# Transmitting surfaces (the contract in hsr.layers): subdivided per row slice
+
+class PairSink:
+    """Stands in for the winner array of the fill helpers: `sink[pixels] = tris` records
+    (pixel, tri, key) triples, key being the position of tri in its pixel's list."""
+
+    def __init__(self):
+        self.parts = []
+        self.key = 0
+
+    def __setitem__(self, pixel, tri):
+        pixel = np.asarray(pixel, np.int64)
+        self.parts.append((pixel, np.broadcast_to(np.asarray(tri, np.int64), pixel.shape),
+                           np.broadcast_to(np.asarray(self.key, np.int64), pixel.shape)))
+
+    def arrays(self):
+        if not self.parts:
+            empty = np.zeros(0, np.int64)
+            return empty, empty, empty
+        return tuple(np.concatenate(a) for a in zip(*self.parts))
+
+
+class LayerSubdivision(Subdivision):
+    """Warnock's subdivision of one row slice for transmitting surfaces.
+
+    An area is decided when nothing is in it; when one polygon is; when an opaque
+    polygon surrounds it in front of all others; or when every polygon surrounds it and
+    their depth order is strict at the four corner centres (planes are affine, so the
+    order then holds over the whole area): the order of every surface is known. Any
+    other area is split, down to the pixel, where the polygons covering its centre are
+    sorted by depth (largest q first, then the lowest index).
+    """
+
+    def __init__(self, prepared: "LayeredPrepared", rows: Band):
+        self.screen, self.table, self.edges = prepared.screen, prepared.table, prepared.edges
+        self.planes, self.eps, self.kt = prepared.planes, prepared.eps, prepared.kt
+        self.width, self.rows = rows.width, rows
+        self.tally = LevelTally()
+        self.pairs = PairSink()
+
+    def decide(self, level: int, areas: Areas, area: np.ndarray, tri: np.ndarray):
+        cls = classify(self.table, areas, area, tri)
+        keep = cls != DISJOINT
+        area, tri, cls = area[keep], tri[keep], cls[keep]
+        a, rect = len(areas), areas.rect
+        count = np.bincount(area, minlength=a)
+        surrounding = cls == SURROUNDING
+        n_sur = np.bincount(area[surrounding], minlength=a)
+        decision = np.full(a, -1, np.int8)
+        decision[count == 0] = 0
+        single = count == 1
+        only = np.full(a, -1, np.int64)
+        only[area[single[area]]] = tri[single[area]]
+        only_sur = np.zeros(a, bool)
+        only_sur[area[single[area] & surrounding]] = True
+        decision[single & only_sur] = 1
+        decision[single & ~only_sur] = 2
+        front, front_tri = self.surrounding_in_front(areas, area, tri, surrounding,
+                                                     (count >= 2) & (n_sur >= 1))
+        front &= self.kt[np.maximum(front_tri, 0)] == 0           # an opaque front only
+        decision[front] = 3
+        ordered = self.ordered_surround(areas, area, tri, (decision < 0) & (n_sur == count))
+        decision[ordered[0]] = 3
+        pixel = (rect[:, 2] - rect[:, 0] == 1) & (rect[:, 3] - rect[:, 1] == 1)
+        decision[(decision < 0) & pixel] = 4
+        decision[decision < 0] = 5
+        self.tally.add(level, np.bincount(decision, minlength=len(DECISIONS)))
+        sink = self.pairs
+        sink.key = 0
+        for d, winners in ((1, only), (3, front_tri)):
+            chosen = decision == d
+            if d == 3:
+                chosen &= front
+            fill_areas(sink, self.width, rect[chosen], winners[chosen])
+        d2 = np.flatnonzero(decision == 2)
+        raster_in_areas(self.screen, self.edges, self.width, sink, rect[d2], only[d2])
+        o_area, o_tri, o_key = ordered[1:]
+        for key in np.unique(o_key):           # one fill per list position (few)
+            sink.key = int(key)
+            at = o_key == key
+            fill_areas(sink, self.width, rect[o_area[at]], o_tri[at])
+        at_pixel = decision[area] == 4
+        if at_pixel.any():
+            local = np.cumsum(decision == 4) - 1
+            one = rect[decision == 4]
+            p_area, p_tri, p_q = covering_at_pixels(self.screen, self.edges, self.planes,
+                                                    self.width, one, local[area[at_pixel]],
+                                                    tri[at_pixel])
+            order = order_nearest_first(p_area, p_tri, p_q)
+            p_area, p_tri = p_area[order], p_tri[order]
+            key = np.arange(len(p_area)) - np.repeat(segment_starts(p_area)[:-1],
+                                                     np.diff(segment_starts(p_area)))
+            sink.parts.append((one[p_area, 1] * self.width + one[p_area, 0], p_tri, key))
+        split = decision == 5
+        if not split.any():
+            return None
+        return split_areas(self.table, areas, split, area, tri)
+
+    def ordered_surround(self, areas: Areas, area, tri, candidate):
+        """Areas (a,) bool whose polygons (all surrounding) have a strict depth order at
+        the four corner centres; and, for them, (area, tri, position) of every polygon
+        up to the first opaque one, nearest first."""
+        pick = candidate[area]
+        s_area, s_tri = area[pick], tri[pick]
+        X0, Y0, X1, Y1 = areas.samples()
+        qc = self.planes.at(s_tri, (X0[s_area] + X1[s_area]) / 2,
+                            (Y0[s_area] + Y1[s_area]) / 2)
+        order = order_nearest_first(s_area, s_tri, qc)
+        s_area, s_tri = s_area[order], s_tri[order]
+        ok = np.ones(len(s_area), bool)
+        same = s_area[1:] == s_area[:-1]            # consecutive polygons of one area
+        for x, y in ((X0, Y0), (X1, Y0), (X0, Y1), (X1, Y1)):
+            xs, ys = x[s_area], y[s_area]
+            q = self.planes.at(s_tri, xs, ys)
+            ok[1:] &= ~same | (q[:-1] - q[1:] > self.eps)
+        ordered = candidate & (np.bincount(s_area[~ok], minlength=len(areas)) == 0)
+        keep = ordered[s_area]
+        s_area, s_tri = s_area[keep], s_tri[keep]
+        starts = segment_starts(s_area)
+        position = np.arange(len(s_area)) - np.repeat(starts[:-1], np.diff(starts))
+        seen = up_to_first_opaque(s_area, self.kt[s_tri] == 0)
+        return ordered, s_area[seen], s_tri[seen], position[seen]
+
+    def resolve(self, bins: np.ndarray) -> tuple:
+        """Subdivide the slice; (pixel, tri) in each pixel's order, pixel in the slice."""
+        r = self.rows
+        root = Areas(np.array([[0, r.y0, r.width, r.y1]], np.int64))
+        self.run_stack([(0, root, np.zeros(len(bins), np.int64), bins)])
+        pixel, tri, key = self.pairs.arrays()
+        order = np.lexsort((key, pixel))
+        return pixel[order] - r.y0 * r.width, tri[order]
+
+
+@dataclass
+class LayeredPrepared:
+    """The whole-image state for transmitting scenes: tables and bins; the subdivision
+    itself runs per row slice (`resolve_layers`), so memory is bounded by the slice."""
+
+    screen: ScreenTriangles
+    table: TriangleTable
+    edges: object
+    planes: object
+    eps: float
+    kt: np.ndarray
+    bins: dict
+
+
+def prepare_layers(screen: ScreenTriangles, bands, stats, kt: np.ndarray, pool=None,
+                   workers: int = 1) -> LayeredPrepared:
+    edges = edge_table(screen)
+    bins = bands_of_rows(edges, bands) if len(screen) else \
+        {b.y0: np.zeros(0, np.int64) for b in bands}
+    return LayeredPrepared(screen, triangle_table(screen), edges, depth_planes(screen),
+                           depth_tolerance(screen), tri_kt(screen, kt), bins)
+
+
+def layer_rows(prepared: LayeredPrepared, band: Band) -> list:
+    return layer_rows_of(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
+
+
+def resolve_layers(prepared: LayeredPrepared, band: Band, rows: Band, perspective: bool,
+                   stats) -> Layers:
+    """Subdivide the rows, then each pixel's list up to its first opaque surface."""
+    tris = prepared.bins[band.y0]
+    first, end = triangle_rows(prepared.screen, tris)
+    tris = tris[(end > rows.y0) & (first < rows.y1)]
+    sub = LayerSubdivision(prepared, rows)
+    pixel, tri = sub.resolve(tris)
+    if stats is not None:
+        total = sum(sub.tally.per_level.values(), np.zeros(len(DECISIONS), np.int64))
+        for name, count in zip(DECISIONS, total.tolist()):
+            stats.add(f"warnock {name}", count)
+        stats.peak("warnock levels", len(sub.tally.per_level))
+    seen = up_to_first_opaque(pixel, prepared.kt[tri] == 0)
+    return layers_of(prepared.screen, rows, pixel[seen], tri[seen], perspective)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cg4render.hsr.layers import Layers, layer_rows_of, layers_of, order_nearest_first, tri_kt
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, rasterize_band
 
@@ -24,6 +25,7 @@ class Prepared:
         self.bins = bands_of_rows(self.edges, bands) if len(screen) else \
             {b.y0: np.zeros(0, np.int64) for b in bands}
         screen.setup(pool, workers)  # once here, not raced for by the first bands
+        self.kt = None               # (n,) kt of each triangle (transmitting scenes)
 
 
 def bin_to_bands(screen: ScreenTriangles, bands) -> dict:
@@ -83,3 +85,43 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
     pixels, winner = nearest_at_pixels(frags.pixel, frags.tri, frags.q,
                                        band.shape[0] * band.shape[1])
     return visibility_at_pixels(prepared.screen, pixels, winner, band, perspective)
+
+
+# ---------------------------------------------------------------------------------------
+# Transmitting surfaces (the contract in hsr.layers)
+
+def prepare_layers(screen: ScreenTriangles, bands, stats, kt: np.ndarray, pool=None,
+                   workers: int = 1) -> Prepared:
+    """`prepare`, and the transmission coefficient of every triangle (kt : (f,) per face)."""
+    prepared = Prepared(screen, bands, stats, pool, workers)
+    prepared.kt = tri_kt(screen, kt)
+    return prepared
+
+
+def layer_rows(prepared: Prepared, band: Band) -> list:
+    return layer_rows_of(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
+
+
+def resolve_layers(prepared: Prepared, band: Band, rows: Band, perspective: bool,
+                   stats) -> Layers:
+    """The opaque surfaces by the depth buffer, then the transmitting fragments in front of
+    each pixel's opaque depth, sorted per pixel nearest first, the opaque one last."""
+    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], rows)
+    if stats is not None:
+        stats.add("fragments", len(frags.tri))
+    n_pixels = rows.shape[0] * rows.shape[1]
+    opaque = np.take(prepared.kt, frags.tri) == 0
+    o = np.flatnonzero(opaque)
+    covered, winner = nearest_at_pixels(frags.pixel[o], frags.tri[o], frags.q[o], n_pixels)
+    depth_q = np.full(n_pixels, -np.inf, frags.q.dtype)      # the opaque depth buffer
+    np.maximum.at(depth_q, frags.pixel[o], frags.q[o])
+    in_front_tri = np.full(n_pixels, np.iinfo(np.int64).max, np.int64)
+    in_front_tri[covered] = winner
+    t = np.flatnonzero(~opaque)
+    tq, tp, tt = frags.q[t], frags.pixel[t], frags.tri[t]
+    ahead = (tq > depth_q[tp]) | ((tq == depth_q[tp]) & (tt < in_front_tri[tp]))
+    pixel = np.concatenate([tp[ahead], covered])
+    tri = np.concatenate([tt[ahead], winner])
+    q = np.concatenate([tq[ahead], depth_q[covered]])
+    order = order_nearest_first(pixel, tri, q)
+    return layers_of(prepared.screen, rows, pixel[order], tri[order], perspective)

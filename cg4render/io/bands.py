@@ -22,6 +22,8 @@ class BandPixels:
 
     pixels : (m,) int64 ascending row-major index in the band
     rgb : (m, 3) float32 linear colour; face : (m,) int64; depth : (m,) float (w)
+    alpha : (m,) float32 coverage (1 - prod kt with transmitting surfaces), None: all 1
+    layers : (m,) int64 surfaces composited at each pixel, None: one each
     """
 
     band: Band
@@ -29,6 +31,12 @@ class BandPixels:
     rgb: np.ndarray
     face: np.ndarray
     depth: np.ndarray
+    alpha: np.ndarray | None = None
+    layers: np.ndarray | None = None
+
+    def covered_alpha(self):
+        """(m,) or scalar alpha of the covered pixels."""
+        return 1.0 if self.alpha is None else self.alpha
 
 
 def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
@@ -44,7 +52,7 @@ def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
     alpha = np.zeros(h * w, np.float32)
-    alpha[bp.pixels] = 1.0
+    alpha[bp.pixels] = bp.covered_alpha()
     depth = np.full(h * w, np.inf, depth_dtype)
     depth[bp.pixels] = bp.depth
     face = np.full(h * w, -1, np.int64)
@@ -80,7 +88,7 @@ class ImageAssembler:
         rgb[bp.pixels] = bp.rgb
         alpha = self.alpha[rows].reshape(-1)
         alpha[:] = 0.0
-        alpha[bp.pixels] = 1.0
+        alpha[bp.pixels] = bp.covered_alpha()
         if self.keep:
             _, self.depth[rows], self.face[rows], self.obj[rows] = dense_buffers(
                 bp, self.depth_dtype, self.object_face_start)

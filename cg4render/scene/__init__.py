@@ -145,6 +145,7 @@ class Material:
     kd: float = 0.7
     ks: float = 0.2
     shininess: float = 32.0
+    opacity: float = 1.0    # 1 - kt, the transmission coefficient kt (1: opaque)
 
 
 @dataclass(frozen=True)
@@ -201,7 +202,7 @@ LIGHT_KEYS = {
 TOP_KEYS = {"image", "camera", "lights", "materials", "objects"}
 IMAGE_KEYS = {"width", "height", "background"}
 CAMERA_KEYS = {"eye", "look_at", "up", "fov", "near", "far"}
-MATERIAL_KEYS = {"color", "ka", "kd", "ks", "shininess"}
+MATERIAL_KEYS = {"color", "ka", "kd", "ks", "shininess", "opacity"}
 TRANSFORM_KEYS = {"scale", "rotate", "translate"}
 OBJECT_KEYS = {"mesh", "primitive", "material", "transform", "flip_winding"}
 
@@ -518,7 +519,8 @@ def _read_material(r: _Reader, m, what) -> Material:
         ka=r.number(m, "ka", d.ka, what, lo=0, hi=MAX_COMPONENT),
         kd=r.number(m, "kd", d.kd, what, lo=0, hi=MAX_COMPONENT),
         ks=r.number(m, "ks", d.ks, what, lo=0, hi=MAX_COMPONENT),
-        shininess=r.number(m, "shininess", d.shininess, what, lo=0, hi=MAX_EXPONENT))
+        shininess=r.number(m, "shininess", d.shininess, what, lo=0, hi=MAX_EXPONENT),
+        opacity=r.number(m, "opacity", d.opacity, what, lo=0, hi=1))
 
 
 def _read_materials(r: _Reader, doc) -> dict:

@@ -41,6 +41,14 @@ class Geometry:
     material_kd: np.ndarray
     material_ks: np.ndarray
     material_shininess: np.ndarray
+    material_opacity: np.ndarray | None = None     # (k,) 1 - kt; None: all opaque
+
+    def face_kt(self) -> np.ndarray | None:
+        """(f,) transmission coefficient kt = 1 - opacity of every face, or None when
+        every surface is opaque (the scene then needs no layers)."""
+        if self.material_opacity is None or (self.material_opacity >= 1).all():
+            return None
+        return 1 - self.material_opacity[self.face_object]
 
     def surface(self, position, normal, obj) -> Surface:
         """A Surface for points of objects `obj` (m,)."""
@@ -53,19 +61,27 @@ class Shader:
     """Shades bands of a VisibilityBuffer with one shading model.
 
     Work that does not depend on the pixel (Gouraud's vertex colours) is done once here.
+    lit_behind : (f,) bool, faces lit two-sided from behind (transmitting faces seen from
+    their back: their normals are flipped toward the eye), or None (no such faces).
     """
 
-    def __init__(self, model: str, geometry: Geometry, lights, eye: np.ndarray, stats=None):
+    def __init__(self, model: str, geometry: Geometry, lights, eye: np.ndarray, stats=None,
+                 lit_behind: np.ndarray | None = None):
         if model not in SHADINGS:
             raise ValueError(f"unknown shading {model!r}")
         self.model, self.g, self.lights, self.eye, self.stats = model, geometry, lights, eye, stats
-        self.vertex_colors = None
+        self.lit_behind = lit_behind if lit_behind is not None and lit_behind.any() else None
+        self.vertex_colors = self.vertex_colors_behind = None
         if model == "gouraud":
             g = geometry
             # lit once per vertex, clamped to [0, 1] per vertex (Gouraud 1971)
             lit = illuminate(g.surface(g.positions, g.vertex_normals, g.vertex_object),
                              lights, eye, stats)
             self.vertex_colors = np.clip(lit, 0.0, 1.0)
+            if self.lit_behind is not None:   # the same, with every normal flipped
+                lit = illuminate(g.surface(g.positions, -g.vertex_normals, g.vertex_object),
+                                 lights, eye, stats)
+                self.vertex_colors_behind = np.clip(lit, 0.0, 1.0)
 
     def shade(self, vb: VisibilityBuffer) -> np.ndarray:
         """(h, w, 3) linear RGB of the covered pixels (zero elsewhere)."""
@@ -85,23 +101,35 @@ class Shader:
             return np.zeros((0, 3), dtype=bary.dtype)
         return getattr(self, "_" + self.model)(face, bary)
 
+    def toward_eye(self, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
+        """(m, 3) normals of faces `face` (m,), flipped where the face is lit from behind."""
+        if self.lit_behind is None:
+            return normal
+        return np.where(self.lit_behind[face][:, None], -normal, normal)
+
     def _flat(self, face, bary):
         g = self.g
         visible, index = np.unique(face, return_inverse=True)
         centroid = g.positions[g.faces[visible]].mean(axis=1)             # (u, 3)
         obj = g.face_object[visible]
-        color = illuminate(g.surface(centroid, g.face_normals[visible], obj),
-                           self.lights, self.eye, self.stats)
+        normal = self.toward_eye(g.face_normals[visible], visible)
+        color = illuminate(g.surface(centroid, normal, obj), self.lights, self.eye,
+                           self.stats)
         return color[index.reshape(-1)]
 
     def _gouraud(self, face, bary):
         corners = self.g.faces[face]                                       # (m, 3)
-        return np.einsum("mk,mkc->mc", bary, self.vertex_colors[corners])
+        rgb = np.einsum("mk,mkc->mc", bary, self.vertex_colors[corners])
+        if self.lit_behind is not None:
+            behind = np.flatnonzero(self.lit_behind[face])
+            rgb[behind] = np.einsum("mk,mkc->mc", bary[behind],
+                                    self.vertex_colors_behind[corners[behind]])
+        return rgb
 
     def _phong(self, face, bary):
         g = self.g
         corners = g.faces[face]                                            # (m, 3)
         position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
         normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[corners]))
-        return illuminate(g.surface(position, normal, g.face_object[face]),
-                          self.lights, self.eye, self.stats)
+        return illuminate(g.surface(position, self.toward_eye(normal, face),
+                                    g.face_object[face]), self.lights, self.eye, self.stats)
