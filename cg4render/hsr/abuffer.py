@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cg4render.hsr.layers import Layers, layers_of, order_nearest_first, up_to_first_opaque
+from cg4render.hsr.layers import Layers, layers_of, order_by_depth, up_to_first_opaque
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.hsr.zbuffer import Prepared, layer_rows, prepare, prepare_layers  # noqa: F401
 from cg4render.pipeline.raster import Band, rasterize_band
@@ -24,7 +24,7 @@ def sorted_fragments(prepared: Prepared, band: Band, rows: Band, stats):
     frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], rows)
     if stats is not None:
         stats.add("fragments", len(frags.tri))
-    order = order_nearest_first(frags.pixel, frags.tri, frags.q)
+    order = order_by_depth(frags.pixel, frags.q)
     return frags.pixel[order], frags.tri[order]
 
 

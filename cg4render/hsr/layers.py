@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.hsr.visibility import visibility_at_pixels
+from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.pipeline.raster import Band, EdgeTable, ScreenTriangles
 
 # fragments resolved at a time: a band is cut into row slices of about this many (an
@@ -33,27 +33,47 @@ LAYER_FRAGMENTS = 1 << 20
 class Layers:
     """The surfaces seen at each covered pixel of `rows`, in order.
 
-    rows : Band, the slice of rows the lists cover
-    pixels : (m,) int64 ascending row-major index in `rows`
-    start : (m + 1,) int64, pixel i's fragments are [start[i], start[i + 1])
-    face : (k,) int64 global primitive id; depth : (k,) float eye depth w;
-    bary : (k, 3) float barycentrics in the face
+    screen : the triangles; rows : Band, the slice of rows the lists cover
+    pixel, tri : (k,) int64 fragments, row-major pixel index in `rows` (ascending) and
+        index into `screen`; each pixel's run is its list
+    start : (m + 1,) int64, pixel i's list is fragments [start[i], start[i + 1])
+    perspective : interpolation of the barycentrics (see `surfaces`)
     front_first : True when each list runs nearest first (the over operator front to
         back); False when it runs back to front (the painter's order of blending)
     """
 
+    screen: ScreenTriangles
     rows: Band
-    pixels: np.ndarray
+    pixel: np.ndarray
+    tri: np.ndarray
     start: np.ndarray
-    face: np.ndarray
-    depth: np.ndarray
-    bary: np.ndarray
+    perspective: bool = True
     front_first: bool = True
+
+    @property
+    def pixels(self) -> np.ndarray:
+        """(m,) the covered pixels, ascending."""
+        return self.pixel[self.start[:-1]]
 
     @property
     def counts(self) -> np.ndarray:
         """(m,) list length of each covered pixel."""
         return np.diff(self.start)
+
+    def faces(self, index: np.ndarray) -> np.ndarray:
+        """(j,) global primitive ids of fragments `index`."""
+        return np.take(self.screen.face, np.take(self.tri, index))
+
+    def surfaces(self, index: np.ndarray) -> VisibilityBuffer:
+        """Face, depth and barycentrics of fragments `index` (j,), from the arithmetic
+        every HSR uses for its visible surface (`visibility_at_pixels`), so two
+        algorithms that order alike agree bit for bit."""
+        return visibility_at_pixels(self.screen, np.take(self.pixel, index),
+                                    np.take(self.tri, index), self.rows, self.perspective)
+
+    def nearest(self) -> VisibilityBuffer:
+        """The nearest surface of each covered pixel (its face and depth go to the EXR)."""
+        return self.surfaces(self.start[:-1] if self.front_first else self.start[1:] - 1)
 
 
 def segment_starts(pixel: np.ndarray) -> np.ndarray:
@@ -98,17 +118,16 @@ def order_nearest_first(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray) -> np
     return np.lexsort((tri, -q, pixel))
 
 
+def order_by_depth(pixel: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """order_nearest_first for fragments in ascending triangle order (as the scanline
+    core emits them): a stable sort by pixel, then depth, keeps that order on ties."""
+    return np.lexsort((-q, pixel))
+
+
 def layers_of(screen: ScreenTriangles, rows: Band, pixel: np.ndarray, tri: np.ndarray,
               perspective: bool, front_first: bool = True) -> Layers:
-    """Layers from fragments already ordered per pixel (pixel : (k,) sorted, tri : (k,)).
-
-    Depth and barycentrics come from the arithmetic every HSR uses for its visible
-    surface (`visibility_at_pixels`), so two algorithms that order alike agree bit for bit.
-    """
-    start = segment_starts(pixel)
-    vb = visibility_at_pixels(screen, pixel, tri, rows, perspective)
-    return Layers(rows, pixel[start[:-1]], start, vb.pixel_face, vb.pixel_depth,
-                  vb.pixel_bary, front_first)
+    """Layers from fragments already ordered per pixel (pixel : (k,) sorted, tri : (k,))."""
+    return Layers(screen, rows, pixel, tri, segment_starts(pixel), perspective, front_first)
 
 
 def tri_kt(screen: ScreenTriangles, kt: np.ndarray) -> np.ndarray:

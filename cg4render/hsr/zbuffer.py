@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cg4render.hsr.layers import Layers, layer_rows_of, layers_of, order_nearest_first, tri_kt
+from cg4render.hsr.layers import Layers, layer_rows_of, layers_of, order_by_depth, tri_kt
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, rasterize_band
 
@@ -111,17 +111,21 @@ def resolve_layers(prepared: Prepared, band: Band, rows: Band, perspective: bool
         stats.add("fragments", len(frags.tri))
     n_pixels = rows.shape[0] * rows.shape[1]
     opaque = np.take(prepared.kt, frags.tri) == 0
-    o = np.flatnonzero(opaque)
-    covered, winner = nearest_at_pixels(frags.pixel[o], frags.tri[o], frags.q[o], n_pixels)
-    depth_q = np.full(n_pixels, -np.inf, frags.q.dtype)      # the opaque depth buffer
-    np.maximum.at(depth_q, frags.pixel[o], frags.q[o])
-    in_front_tri = np.full(n_pixels, np.iinfo(np.int64).max, np.int64)
-    in_front_tri[covered] = winner
-    t = np.flatnonzero(~opaque)
-    tq, tp, tt = frags.q[t], frags.pixel[t], frags.tri[t]
-    ahead = (tq > depth_q[tp]) | ((tq == depth_q[tp]) & (tt < in_front_tri[tp]))
-    pixel = np.concatenate([tp[ahead], covered])
-    tri = np.concatenate([tt[ahead], winner])
-    q = np.concatenate([tq[ahead], depth_q[covered]])
-    order = order_nearest_first(pixel, tri, q)
+    keep = ~opaque
+    if opaque.any():
+        o = np.flatnonzero(opaque)
+        covered, winner = nearest_at_pixels(frags.pixel[o], frags.tri[o], frags.q[o],
+                                            n_pixels)
+        depth_q = np.full(n_pixels, -np.inf, frags.q.dtype)      # the opaque depth buffer
+        np.maximum.at(depth_q, frags.pixel[o], frags.q[o])
+        winner_of = np.full(n_pixels, np.iinfo(np.int64).max, np.int64)
+        winner_of[covered] = winner
+        front_q, front_tri = depth_q[frags.pixel], winner_of[frags.pixel]
+        # transmitting fragments in front of the opaque depth (at it: lower index first,
+        # the z-buffer's tie rule), and the opaque winner itself
+        keep &= (frags.q > front_q) | ((frags.q == front_q) & (frags.tri < front_tri))
+        keep |= frags.tri == front_tri
+    kept = np.flatnonzero(keep)               # still in ascending triangle order
+    pixel, tri = frags.pixel[kept], frags.tri[kept]
+    order = order_by_depth(pixel, frags.q[kept])
     return layers_of(prepared.screen, rows, pixel[order], tri[order], perspective)

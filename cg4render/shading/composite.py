@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.hsr.layers import Layers
+from cg4render.pipeline.raster import expand_runs
 
 
 @dataclass
@@ -39,42 +40,69 @@ class Composite:
     layers: np.ndarray
 
 
+def rank_major(layers: Layers):
+    """Fragments grouped by list position: (perm (k,), live (R,)).
+
+    Pixels are ranked by list length, longest first (by_length (m,)); then
+    perm = [the r-th fragment of pixels by_length[:live[r]] for r = 0, 1, ...], where
+    live[r] counts the lists longer than r. So position r of every list is one slice
+    perm[offset[r]:offset[r + 1]], in by_length order, and the blending loop runs over
+    slices only.
+    """
+    counts = layers.counts
+    by_length = np.argsort(-counts, kind="stable")                      # (m,)
+    depth = int(counts.max(initial=0))
+    live = len(counts) - np.searchsorted(np.sort(counts), np.arange(depth), side="right")
+    first = layers.start[:-1][by_length]
+    rank = np.repeat(np.arange(depth), live)                             # (k,)
+    perm = expand_runs(np.zeros(depth, np.int64), live)       # pixel position in by_length
+    perm = first[perm] + rank
+    return by_length, perm, live
+
+
 def composite(layers: Layers, shader, kt: np.ndarray, background) -> Composite:
     """Shade every listed surface and composite each pixel's list with the over operator.
 
     shader : a shading.shader.Shader (lights both sides of transmitting back faces);
     kt : (f,) transmission coefficient per face; background : (3,) linear RGB.
     """
-    counts = layers.counts
-    shaded = shader.shade_points(layers.face, layers.bary)                # (k, 3)
-    kt_frag = np.take(kt, layers.face).astype(shaded.dtype)              # (k,)
+    by_length, perm, live = rank_major(layers)
+    nearest = layers.nearest()
+    dtype = nearest.dtype
+    m = len(by_length)
+    if shader.model == "flat":   # one colour per face: each seen face is lit once
+        face = layers.faces(perm)
+        seen = np.zeros(len(shader.g.faces), bool)
+        seen[face] = True
+        visible = np.flatnonzero(seen)
+        index = np.cumsum(seen) - 1
+        shaded = shader.shade_points(visible, np.zeros((len(visible), 3), dtype))[
+            index[face]] if len(face) else np.zeros((0, 3), dtype)
+    else:
+        vb = layers.surfaces(perm)
+        face = vb.pixel_face
+        shaded = shader.shade_points(face, vb.pixel_bary)                # (k, 3)
+    kt_frag = np.take(kt, face).astype(shaded.dtype)                    # (k,)
     bg = np.asarray(background, shaded.dtype)
-    m = len(counts)
-    by_length = np.argsort(-counts, kind="stable")       # longest lists first
-    # live[r]: how many lists are longer than r (they lead by_length)
-    live = m - np.searchsorted(np.sort(counts), np.arange(int(counts.max(initial=0))),
-                               side="right")
-    first = layers.start[:-1]
+    offset = np.r_[0, np.cumsum(live)]
     if layers.front_first:
         transmittance = np.ones(m, shaded.dtype)
         rgb = np.zeros((m, 3), shaded.dtype)
-        for r, n_live in enumerate(live):                # the over operator, front to back
-            p = by_length[:n_live]
-            i = first[p] + r
-            rgb[p] += (transmittance[p] * (1 - kt_frag[i]))[:, None] * shaded[i]
-            transmittance[p] *= kt_frag[i]
+        for r, n in enumerate(live):                     # the over operator, front to back
+            i = slice(offset[r], offset[r + 1])
+            rgb[:n] += (transmittance[:n] * (1 - kt_frag[i]))[:, None] * shaded[i]
+            transmittance[:n] *= kt_frag[i]
         rgb += transmittance[:, None] * bg
         alpha = 1 - transmittance
-        nearest = first
     else:
         rgb = np.broadcast_to(bg, (m, 3)).copy()
         alpha = np.zeros(m, shaded.dtype)
-        for r, n_live in enumerate(live):                # blended back to front
-            p = by_length[:n_live]
-            i = first[p] + r
+        for r, n in enumerate(live):                     # blended back to front
+            i = slice(offset[r], offset[r + 1])
             k = kt_frag[i]
-            rgb[p] = (1 - k)[:, None] * shaded[i] + k[:, None] * rgb[p]
-            alpha[p] = (1 - k) + k * alpha[p]
-        nearest = layers.start[1:] - 1
-    return Composite(layers.pixels, rgb, alpha, layers.face[nearest], layers.depth[nearest],
-                     counts)
+            rgb[:n] = (1 - k)[:, None] * shaded[i] + k[:, None] * rgb[:n]
+            alpha[:n] = (1 - k) + k * alpha[:n]
+    back = np.empty(m, np.int64)
+    back[by_length] = np.arange(m)                       # by_length order -> pixel order
+    return Composite(layers.pixels, rgb[back], alpha[back], nearest.pixel_face,
+                     nearest.pixel_depth, layers.counts)

@@ -387,3 +387,11 @@
   args:
   - --precision
   - float32
+- file: opacity_over_one.yaml
+  expect: opacity must be <= 1
+  line: 4
+  why: an opacity of 1.5 (kt = 1 - opacity must lie in [0, 1])
+- file: opacity_negative.yaml
+  expect: opacity must be >= 0
+  line: 3
+  why: an opacity of -0.2
