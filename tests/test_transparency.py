@@ -192,3 +192,39 @@ def test_translucent_bunny(tmp_path, with_oracle, hsr):
 @pytest.mark.parametrize("hsr", ALGORITHMS)
 def test_fifty_translucent_spheres(tmp_path, with_oracle, hsr):
     assert_agrees_with_oracle(spheres_scene(tmp_path), hsr, "gouraud")
+
+
+@pytest.mark.slow
+def test_two_hundred_layers_in_bounded_memory(tmp_path):
+    """200 translucent full-width strips (kt 0.99) at 1920x1080, through the command line
+    to EXR: peak RSS under 2 GiB (the 94 million fragments alone would take 2.2 GiB as
+    pixel, triangle and depth arrays), and the strip's centre is the 200-fold composite:
+    A = 1 - 0.99^200, I = 0.5 A + 0.1 (1 - A)."""
+    import subprocess
+    import sys
+
+    from cg4render.io.image import read_image
+
+    quads = "".join(
+        f"\n  - {{primitive: plane, size: 1, material: {{color: [0.5, 0.5, 0.5], ka: 1,"
+        f" kd: 0, ks: 0, opacity: 0.01}}, transform: {{scale: [8, 1, 1],"
+        f" rotate: [90, 0, 0], translate: [0, 0, {-k * 0.01:.2f}]}}}}" for k in range(200))
+    scene = write_scene(tmp_path, "image: {width: 1920, height: 1080, background: [0.1, 0.1,"
+                        " 0.1]}\ncamera: {eye: [0, 0, 5], look_at: [0, 0, 0], fov: 40}\n"
+                        "lights: [{type: ambient, color: [1, 1, 1]}]\nobjects:" + quads + "\n")
+    out = tmp_path / "stack.exr"
+    wrapper = ("import sys\nfrom cg4render.cli import main\n"
+               "from cg4render.tools.stress import peak_rss_mb\n"
+               "try:\n    main(sys.argv[1:])\nexcept SystemExit as exc:\n    status = exc.code\n"
+               "print('peak-mib', peak_rss_mb(), file=sys.stderr)\nsys.exit(status)\n")
+    proc = subprocess.run([sys.executable, "-c", wrapper, scene, "-o", str(out), "--shade",
+                           "flat", "-q"], capture_output=True, text=True, timeout=1200)
+    assert proc.returncode == 0, proc.stderr
+    peak_mib = float(proc.stderr.split("peak-mib")[1].split()[0])
+    print(f"200 layers at 1920x1080: peak RSS {peak_mib:.0f} MiB")
+    assert peak_mib < 2048
+    image = read_image(str(out))
+    a = 1 - 0.99 ** 200
+    np.testing.assert_allclose(image[540, 960, :4], [0.5 * a + 0.1 * (1 - a)] * 3 + [a],
+                               atol=1e-5)
+    assert image[0, 960, 3] == 0
