@@ -228,3 +228,24 @@ def test_two_hundred_layers_in_bounded_memory(tmp_path):
     np.testing.assert_allclose(image[540, 960, :4], [0.5 * a + 0.1 * (1 - a)] * 3 + [a],
                                atol=1e-5)
     assert image[0, 960, 3] == 0
+
+
+@pytest.mark.parametrize("hsr", ALGORITHMS)
+def test_two_translucent_planes_crossing_over_the_whole_image(tmp_path, with_oracle, hsr):
+    """Two tilted quads that pierce each other along a vertical line, each covering the
+    whole image: every area of Warnock's is surrounded by both, and their order flips
+    across the line, so no area holding the line may be decided by one order."""
+    text = f"""
+        image: {{width: 64, height: 48, background: {BG.tolist()}}}
+        camera: {{eye: [0, 0, 5], look_at: [0, 0, 0], fov: 40}}
+        objects:
+          - primitive: plane
+            size: 8
+            material: {{color: [1, 0.2, 0.1], opacity: 0.5}}
+            transform: {{rotate: [90, 30, 0]}}
+          - primitive: plane
+            size: 8
+            material: {{color: [0.1, 0.3, 1], opacity: 0.4}}
+            transform: {{rotate: [90, -30, 0], translate: [0.3, 0, 0]}}
+        """
+    assert_agrees_with_oracle(write_scene(tmp_path, text), hsr, "phong")

@@ -36,8 +36,11 @@ DISJOINT, INTERSECTING, CONTAINED, SURROUNDING = 0, 1, 2, 3
 # how an area was decided (--stats names: "warnock <decision>")
 # empty: all disjoint; lone surround: one surrounding polygon and no other; lone inside:
 # one intersecting or contained polygon; front surround: a surrounding polygon in front
-# of all others; pixel: nearest at the centre of a one-pixel area; split: into four
-DECISIONS = ("empty", "lone surround", "lone inside", "front surround", "pixel", "split")
+# of all others; pixel: nearest at the centre of a one-pixel area; split: into four;
+# ordered (transmitting scenes): every polygon surrounds, in a depth order known over
+# the whole area
+DECISIONS = ("empty", "lone surround", "lone inside", "front surround", "pixel", "split",
+             "ordered")
 # (area, triangle) pairs per batch: a level larger than this is processed in pieces
 MAX_BATCH_PAIRS = 1 << 21
 # threads, and the open areas a level needs before its batches are shared among them
@@ -476,7 +479,7 @@ class LayerSubdivision(Subdivision):
         front &= self.kt[np.maximum(front_tri, 0)] == 0           # an opaque front only
         decision[front] = 3
         ordered = self.ordered_surround(areas, area, tri, (decision < 0) & (n_sur == count))
-        decision[ordered[0]] = 3
+        decision[ordered[0]] = 6
         pixel = (rect[:, 2] - rect[:, 0] == 1) & (rect[:, 3] - rect[:, 1] == 1)
         decision[(decision < 0) & pixel] = 4
         decision[decision < 0] = 5
@@ -485,8 +488,6 @@ class LayerSubdivision(Subdivision):
         sink.key = 0
         for d, winners in ((1, only), (3, front_tri)):
             chosen = decision == d
-            if d == 3:
-                chosen &= front
             fill_areas(sink, self.width, rect[chosen], winners[chosen])
         d2 = np.flatnonzero(decision == 2)
         raster_in_areas(self.screen, self.edges, self.width, sink, rect[d2], only[d2])
