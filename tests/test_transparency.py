@@ -132,7 +132,7 @@ def test_an_opaque_scene_builds_no_layers(tmp_path, monkeypatch):
 
 @pytest.fixture
 def with_oracle(monkeypatch):
-    monkeypatch.setitem(hsr_registry.ALGORITHMS, "oracle", "transparency_oracle")
+    monkeypatch.setitem(hsr_registry.REGISTRY, "oracle", "transparency_oracle")
 
 
 def translucent_copy(tmp_path, name: str, opacity: float) -> str:

@@ -23,7 +23,7 @@ class State:
         self.kt = kt[screen.face] if len(screen) else np.zeros(0)
 
 
-def prepare_layers(screen, bands, stats, kt, pool=None, workers=1):
+def prepare_layers(screen, bands, context, kt):
     return State(screen, kt)
 
 
@@ -31,7 +31,7 @@ def layer_rows(state, band):
     return [band]
 
 
-def resolve_layers(state, band, rows, perspective, stats):
+def resolve_layers(state, band, rows, context):
     frags = rasterize_band(state.screen, state.edges, np.arange(len(state.screen)), rows)
     lists = defaultdict(list)
     for p, t, q in zip(frags.pixel.tolist(), frags.tri.tolist(), frags.q.tolist()):
@@ -44,4 +44,4 @@ def resolve_layers(state, band, rows, perspective, stats):
             if state.kt[t] == 0:
                 break
     return layers_of(state.screen, rows, np.array(pixel, np.int64), np.array(tri, np.int64),
-                     perspective)
+                     context.perspective)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.layers import Layers, layers_of, order_by_depth, up_to_first_opaque
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.hsr.zbuffer import Prepared, layer_rows, prepare, prepare_layers  # noqa: F401
@@ -28,16 +29,17 @@ def sorted_fragments(prepared: Prepared, band: Band, rows: Band, stats):
     return frags.pixel[order], frags.tri[order]
 
 
-def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
+def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
     """Opaque surfaces: the head of each pixel's sorted list is seen."""
-    pixel, tri = sorted_fragments(prepared, band, band, stats)
+    pixel, tri = sorted_fragments(prepared, band, band, context.stats)
     head = np.r_[True, pixel[1:] != pixel[:-1]] if len(pixel) else np.zeros(0, bool)
-    return visibility_at_pixels(prepared.screen, pixel[head], tri[head], band, perspective)
+    return visibility_at_pixels(prepared.screen, pixel[head], tri[head], band,
+                                context.perspective)
 
 
-def resolve_layers(prepared: Prepared, band: Band, rows: Band, perspective: bool,
-                   stats) -> Layers:
+def resolve_layers(prepared: Prepared, band: Band, rows: Band,
+                   context: HsrContext) -> Layers:
     """Each pixel's sorted list, up to and including its first opaque fragment."""
-    pixel, tri = sorted_fragments(prepared, band, rows, stats)
+    pixel, tri = sorted_fragments(prepared, band, rows, context.stats)
     seen = up_to_first_opaque(pixel, np.take(prepared.kt, tri) == 0)
-    return layers_of(prepared.screen, rows, pixel[seen], tri[seen], perspective)
+    return layers_of(prepared.screen, rows, pixel[seen], tri[seen], context.perspective)

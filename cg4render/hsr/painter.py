@@ -22,12 +22,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.layers import Layers, from_last_opaque, layer_rows_of, layers_of, tri_kt
 from cg4render.hsr.planes import DepthPlanes, depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import bin_to_bands
-from cg4render.pipeline.raster import (Band, ScreenTriangles, edge_table, expand_runs, rasterize_band,
-                              spans)
+from cg4render.pipeline.raster import (
+    Band,
+    ScreenTriangles,
+    edge_table,
+    expand_runs,
+    rasterize_band,
+    spans,
+)
 
 # grid cells used to find candidate pairs: MIN..MAX pixels on a side
 MIN_CELL, MAX_CELL = 2.0, 512.0
@@ -705,13 +712,13 @@ def _test_pairs(s: Surfaces, planes: DepthPlanes, a: np.ndarray, b: np.ndarray, 
     return p[keep], q[keep], verdict.p_first[keep], verdict.q_first[keep]
 
 
-def prepare(screen: ScreenTriangles, bands, stats) -> Prepared:
+def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
     """Depth sort, pair tests, reordering and splitting: the paint order of the image."""
     width, height = bands[0].width, bands[-1].y1
     tally = PainterStats()
     edges = edge_table(screen)
     seen, s, order = depth_sort_order(screen, width, height, tally, edges)
-    tally.report(stats, len(screen), len(order))
+    tally.report(context.stats, len(screen), len(order))
     orig = seen[s.orig[order]]                            # (r,) triangle at each rank
     pieces = np.bincount(orig, minlength=len(screen))
     # a triangle covering no centre has no rank; it is not even scan-converted
@@ -781,26 +788,26 @@ def paint_ranks(prepared: Prepared, band: Band, rows: Band, stats):
     return frags, rank
 
 
-def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
+def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
     """Paint back to front: per pixel, the fragment with the highest paint rank is seen.
 
     The winner's original triangle goes to the VisibilityBuffer, so depth and
     barycentrics come from exactly the arithmetic the z-buffer uses.
     """
-    frags, rank = paint_ranks(prepared, band, band, stats)
+    frags, rank = paint_ranks(prepared, band, band, context.stats)
     last = np.full(band.shape[0] * band.shape[1], -1, np.int64)
     np.maximum.at(last, frags.pixel, rank)                # the last painted wins
     winner = prepared.orig_of_rank[last]        # rank -1 (nothing painted) -> the -1 sentinel
-    return visibility_from_winners(prepared.screen, winner, band, perspective)
+    return visibility_from_winners(prepared.screen, winner, band, context.perspective)
 
 
 # ---------------------------------------------------------------------------------------
 # Transmitting surfaces (the contract in hsr.layers): painted back to front, blended
 
-def prepare_layers(screen: ScreenTriangles, bands, stats, kt: np.ndarray, pool=None,
-                   workers: int = 1) -> Prepared:
+def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
+                   kt: np.ndarray) -> Prepared:
     """`prepare` (the paint order, with its splits), and every triangle's kt."""
-    prepared = prepare(screen, bands, stats)
+    prepared = prepare(screen, bands, context)
     prepared.kt = tri_kt(screen, kt)
     return prepared
 
@@ -809,13 +816,13 @@ def layer_rows(prepared: Prepared, band: Band) -> list:
     return layer_rows_of(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
 
 
-def resolve_layers(prepared: Prepared, band: Band, rows: Band, perspective: bool,
-                   stats) -> Layers:
+def resolve_layers(prepared: Prepared, band: Band, rows: Band,
+                   context: HsrContext) -> Layers:
     """Per pixel, the fragments in paint order (back to front) from the last opaque one
     painted on: what blending each surface over the painted image leaves visible."""
-    frags, rank = paint_ranks(prepared, band, rows, stats)
+    frags, rank = paint_ranks(prepared, band, rows, context.stats)
     order = np.lexsort((rank, frags.pixel))
     pixel, tri = frags.pixel[order], frags.tri[order]
     seen = from_last_opaque(pixel, np.take(prepared.kt, tri) == 0)
-    return layers_of(prepared.screen, rows, pixel[seen], tri[seen], perspective,
+    return layers_of(prepared.screen, rows, pixel[seen], tri[seen], context.perspective,
                      front_first=False)

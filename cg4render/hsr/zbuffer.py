@@ -11,15 +11,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.layers import Layers, layer_rows_of, layers_of, order_by_depth, tri_kt
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
-from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, rasterize_band
+from cg4render.pipeline.raster import (
+    Band,
+    ScreenTriangles,
+    bands_of_rows,
+    edge_table,
+    rasterize_band,
+)
 
 
 class Prepared:
     """The whole-image state of the z-buffer: the triangles, their edges, bins per band."""
 
-    def __init__(self, screen: ScreenTriangles, bands, stats, pool=None, workers: int = 1):
+    def __init__(self, screen: ScreenTriangles, bands, pool=None, workers: int = 1):
         self.screen = screen
         self.edges = edge_table(screen, pool, workers)
         self.bins = bands_of_rows(self.edges, bands) if len(screen) else \
@@ -49,9 +56,9 @@ def bin_to_bands(screen: ScreenTriangles, bands) -> dict:
     return {b.y0: tri[cuts[i]:cuts[i + 1]] for i, b in enumerate(bands)}
 
 
-def prepare(screen: ScreenTriangles, bands, stats, pool=None, workers: int = 1) -> Prepared:
-    """The edge table, the bins and the triangle setup (in row chunks over `pool`)."""
-    return Prepared(screen, bands, stats, pool, workers)
+def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
+    """The edge table, the bins and the triangle setup (in row chunks over the pool)."""
+    return Prepared(screen, bands, context.pool, context.threads)
 
 
 def nearest_per_pixel(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray,
@@ -78,22 +85,23 @@ def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixel
     return covered, winner[covered]
 
 
-def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
+def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
+    """Rasterise the band's triangles; per pixel the largest q wins."""
     frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
-    if stats is not None:
-        stats.add("fragments", len(frags.tri))
+    if context.stats is not None:
+        context.stats.add("fragments", len(frags.tri))
     pixels, winner = nearest_at_pixels(frags.pixel, frags.tri, frags.q,
                                        band.shape[0] * band.shape[1])
-    return visibility_at_pixels(prepared.screen, pixels, winner, band, perspective)
+    return visibility_at_pixels(prepared.screen, pixels, winner, band, context.perspective)
 
 
 # ---------------------------------------------------------------------------------------
 # Transmitting surfaces (the contract in hsr.layers)
 
-def prepare_layers(screen: ScreenTriangles, bands, stats, kt: np.ndarray, pool=None,
-                   workers: int = 1) -> Prepared:
+def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
+                   kt: np.ndarray) -> Prepared:
     """`prepare`, and the transmission coefficient of every triangle (kt : (f,) per face)."""
-    prepared = Prepared(screen, bands, stats, pool, workers)
+    prepared = Prepared(screen, bands, context.pool, context.threads)
     prepared.kt = tri_kt(screen, kt)
     return prepared
 
@@ -102,13 +110,13 @@ def layer_rows(prepared: Prepared, band: Band) -> list:
     return layer_rows_of(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
 
 
-def resolve_layers(prepared: Prepared, band: Band, rows: Band, perspective: bool,
-                   stats) -> Layers:
+def resolve_layers(prepared: Prepared, band: Band, rows: Band,
+                   context: HsrContext) -> Layers:
     """The opaque surfaces by the depth buffer, then the transmitting fragments in front of
     each pixel's opaque depth, sorted per pixel nearest first, the opaque one last."""
     frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], rows)
-    if stats is not None:
-        stats.add("fragments", len(frags.tri))
+    if context.stats is not None:
+        context.stats.add("fragments", len(frags.tri))
     n_pixels = rows.shape[0] * rows.shape[1]
     opaque = np.take(prepared.kt, frags.tri) == 0
     keep = ~opaque
@@ -128,4 +136,5 @@ def resolve_layers(prepared: Prepared, band: Band, rows: Band, perspective: bool
     kept = np.flatnonzero(keep)               # still in ascending triangle order
     pixel, tri = frags.pixel[kept], frags.tri[kept]
     order = order_by_depth(pixel, frags.q[kept])
-    return layers_of(prepared.screen, rows, pixel[order], tri[order], perspective)
+    return layers_of(prepared.screen, rows, pixel[order], tri[order],
+                     context.perspective)

@@ -29,24 +29,15 @@ import time
 import uuid
 from dataclasses import dataclass, field
 
-import click
 import numpy as np
 
+from cg4render import stages
 from cg4render.errors import UserError
 from cg4render.io.image import write_bytes
 
 SHADES = ("flat", "gouraud", "phong")
 PRECISIONS = ("float64", "float32")
-# stage names of cg4render.render.Stats, grouped into the report's columns
-STAGE_GROUPS = (
-    ("load", ("load scene", "load meshes")),
-    ("geometry", ("geometry", "subdivide")),
-    ("transform and clip", ("cull", "transform and clip", "project and bin")),
-    ("visibility", ("hsr prepare", "visibility")),
-    ("shading", ("shade setup", "shading", "halftone")),
-    ("write", ("write",)),
-)
-STAGES = tuple(name for name, _ in STAGE_GROUPS) + ("other",)
+STAGES = tuple(name for name, _ in stages.GROUPS) + (stages.OTHER,)
 SORT_KEYS = ("rmse", "time", "psnr", "flip", "name")
 
 
@@ -240,11 +231,12 @@ def fixed_camera(scene, meshes, width, height):
     so that every sweep level and the supersampled reference see the same view."""
     if scene.camera is not None:
         return scene
-    from cg4render.pipeline.camera import frame_bounding_sphere
-    from cg4render.render import build_geometry
+    from cg4render.geometry.world import geometry_without_normals
+    from cg4render.pipeline.screen import camera_matrices
 
-    g = build_geometry(scene, meshes, need_vertex_normals=False, dtype=np.float64)
-    return dataclasses.replace(scene, camera=frame_bounding_sphere(g.positions, width, height))
+    g, _ = geometry_without_normals(scene, meshes, False, np.float64)
+    camera, _, _ = camera_matrices(scene, g.positions, width, height)
+    return dataclasses.replace(scene, camera=camera)
 
 
 def box_downsample(rgb: np.ndarray, n: int) -> np.ndarray:
@@ -254,15 +246,6 @@ def box_downsample(rgb: np.ndarray, n: int) -> np.ndarray:
     hh, ww, c = rgb.shape
     blocks = rgb.astype(np.float64).reshape(hh // n, n, ww // n, n, c)   # (h, n, w, n, c)
     return blocks.mean(axis=(1, 3))
-
-
-def stage_group(name: str) -> str:
-    """'visibility (zbuffer)' -> 'visibility'; unknown stages -> 'other'."""
-    base = name.split(" (")[0]
-    for group, names in STAGE_GROUPS:
-        if base in names:
-            return group
-    return "other"
 
 
 def run_job(job: Job) -> dict:
@@ -290,23 +273,23 @@ def _warm_imports(job: Job) -> None:
 
 def _run_job(job: Job) -> dict:
     _warm_imports(job)
-    from cg4render.io.image import write_png
     from cg4render.geometry.mesh import load_object_mesh
-    from cg4render.render import RenderOptions, Stats, image_size, render_scene
+    from cg4render.io.image import write_png
+    from cg4render.render import RenderOptions, Stats, image_size, post_process, render_scene
     from cg4render.scene import load_scene
 
     repeats, png, result, rgb = [], None, None, None
     for _ in range(job.repeat if job.kind == "case" else 1):
         stats = Stats()
         t0 = time.perf_counter()
-        with stats.stage("load scene"):
+        with stats.stage(stages.LOAD_SCENE):
             scene = load_scene(job.scene)
-        with stats.stage("load meshes"):
+        with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
         base = RenderOptions(width=job.width, height=job.height)
         width, height = image_size(scene, base)
         if job.subdivide is not None:
-            with stats.stage("subdivide"):
+            with stats.stage(stages.SUBDIVIDE):
                 scene = fixed_camera(scene, meshes, width, height)
                 scene, meshes = subdivided(scene, meshes, job.subdivide)
         options = RenderOptions(
@@ -314,12 +297,13 @@ def _run_job(job: Job) -> dict:
             precision=job.precision, halftone=job.halftone, keep_size=True,
             threads=job.threads, keep_buffers=job.ssaa == 1)  # ids only at 1 sample/pixel
         result = render_scene(scene, options, stats, meshes=meshes)
+        post_process(result, options)
         rgb = result.rgb
         if job.ssaa > 1:
-            with stats.stage("downsample"):
+            with stats.stage(stages.DOWNSAMPLE):
                 rgb = box_downsample(rgb, job.ssaa).astype(np.float32)
         if job.kind == "case":
-            with stats.stage("write"), tempfile.TemporaryDirectory() as tmp:
+            with stats.stage(stages.WRITE), tempfile.TemporaryDirectory() as tmp:
                 path = os.path.join(tmp, "case.png")
                 write_png(path, rgb)
                 with open(path, "rb") as fh:
@@ -327,7 +311,7 @@ def _run_job(job: Job) -> dict:
         total = time.perf_counter() - t0
         grouped = dict.fromkeys(STAGES, 0.0)
         for name, seconds in stats.seconds.items():
-            grouped[stage_group(name)] += seconds
+            grouped[stages.group_of(name)] += seconds
         repeats.append({"total": total, "stages": grouped, "raw": dict(stats.seconds)})
     return {
         "key": job.key, "status": "ok", "error": "",
@@ -1066,77 +1050,3 @@ def _read_reference(path: str) -> np.ndarray:
         # sRGB decode (IEC 61966-2-1), the inverse of the PNG encoding
         rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
     return rgb.astype(np.float32)
-
-
-@click.command("compare", context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("scenes", nargs=-1, type=click.Path(dir_okay=False))
-@click.option("--hsr", default="all", show_default=True,
-              help="Comma list of HSR algorithms, or all (those this build has).")
-@click.option("--shade", default="all", show_default=True,
-              help="Comma list of flat, gouraud, phong, or all.")
-@click.option("--precision", default="float64", show_default=True,
-              help="Comma list of float64, float32, or all.")
-@click.option("--halftone", default="none", show_default=True,
-              help="Comma list of halftone methods (none = no halftone), or all; "
-                   "cell patterns keep the image size.")
-@click.option("--repeat", type=click.IntRange(min=1), default=3, show_default=True,
-              help="Render each case this many times (median, min, max times).")
-@click.option("--reference", default="ssaa:4", show_default=True,
-              help="ssaa:N (z-buffer, Phong, float64, N x N supersampling) or an image file "
-                   "(EXR linear; PNG decoded from sRGB).")
-@click.option("--sweep", default=None, metavar="subdivide=LO..HI",
-              help="Convergence sweep: re-tessellate every mesh (Loop subdivision; a "
-                   "primitive's own subdivisions) at each level; the reference is the finest.")
-@click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Render cases in this many local processes.")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="Send cases to a Dask distributed scheduler (tcp://host:8786).")
-@click.option("-o", "--output", default="report", show_default=True,
-              help="Report folder: results.csv, results.json, error_vs_time.png, index.html.")
-@click.option("--width", type=click.IntRange(min=1), default=None,
-              help="Image width (overrides the scenes).")
-@click.option("--height", type=click.IntRange(min=1), default=None,
-              help="Image height (overrides the scenes).")
-@click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Renderer threads per case (1: stage times add up to the total).")
-@click.option("--sort", type=click.Choice(SORT_KEYS), default="rmse", show_default=True,
-              help="Order of the table within each scene.")
-@click.option("--quiet", is_flag=True, help="Print only the report folder.")
-@click.option("--debug", is_flag=True, help="Show tracebacks.")
-def compare_cmd(scenes, hsr, shade, precision, halftone, repeat, reference, sweep, jobs,
-                scheduler, output, width, height, threads, sort, quiet, debug):
-    """Render every SCENES x --hsr x --shade case, time it, and score it against a reference.
-
-    \b
-    cg4render compare scenes/*.yaml --hsr all --shade all -o report/
-    cg4render compare scene.yaml --hsr zbuffer --shade gouraud,phong --repeat 7 -j 2
-    cg4render compare scene.yaml --shade gouraud,phong --sweep subdivide=0..4
-
-    Per case: median / min / max seconds per stage and in all, triangle and fragment
-    counts, and against the reference RMSE, PSNR, max error (linear RGB in [0, 1]),
-    mean FLIP, and the share of pixels whose visible primitive differs from the
-    z-buffer's. A failing case is reported as failed; the others go on.
-    """
-    from cg4render.cli import run_guarded
-
-    report = run_guarded(
-        debug, run_compare, list(scenes), hsr=hsr, shade=shade, precision=precision,
-        halftone=halftone, repeat=repeat, reference=reference, sweep=sweep, jobs=jobs,
-        scheduler=scheduler, output=output, width=width, height=height, threads=threads,
-        sort=sort, progress=(not quiet) and sys.stderr.isatty())
-    failed = [r for r in report.rows if r["status"] != "ok"]
-    failed_refs = [r for r in report.references if r["status"] != "ok"]
-    if not quiet:
-        click.echo(report.meta["reference_description"])
-        click.echo(format_table(report.rows))
-        for ref in report.references:
-            if ref["status"] != "ok":
-                click.echo(f"reference {ref['key']} FAILED: {ref['error']}")
-        click.echo(f"{len(report.rows) - len(failed)} of {len(report.rows)} cases ok in "
-                   f"{report.meta['wall_seconds']:.1f} s; report in {output}/ "
-                   f"({', '.join(os.path.basename(f) for f in report.files)})")
-        if "error_vs_time.png" not in report.meta.get("plots", []):
-            click.echo("(no error_vs_time.png: matplotlib could not be imported)")
-    else:
-        click.echo(output)
-    raise SystemExit(1 if failed or failed_refs else 0)
