@@ -55,9 +55,10 @@ SCENES = {"bunny 0.3": bunny_text, "50 spheres": spheres_text}
 
 def child(path: str, hsr: str, shade: str, out: str) -> None:
     """One render in this process; prints its numbers as JSON."""
+    from bench_core import peak_resident_bytes
+
     from cg4render.render import RenderOptions, render_scene
     from cg4render.scene import load_scene
-    from bench_core import peak_resident_bytes
 
     scene = load_scene(path)
     t0 = time.perf_counter()

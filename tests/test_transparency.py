@@ -12,11 +12,11 @@ import os
 
 import numpy as np
 import pytest
+from conftest import MESHES, SCENES, render_text, write_scene
 
 from cg4render import hsr as hsr_registry
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
-from conftest import MESHES, SCENES, render_text, write_scene
 
 ALGORITHMS = ("zbuffer", "abuffer", "painter", "warnock")
 BG = np.array([0.2, 0.4, 0.6])

@@ -462,7 +462,7 @@ class LayerSubdivision(Subdivision):
     sorted by depth (largest q first, then the lowest index).
     """
 
-    def __init__(self, prepared: "LayeredPrepared", rows: Band):
+    def __init__(self, prepared: LayeredPrepared, rows: Band):
         self.screen, self.table, self.edges = prepared.screen, prepared.table, prepared.edges
         self.planes, self.eps, self.kt = prepared.planes, prepared.eps, prepared.kt
         self.width, self.rows = rows.width, rows
