@@ -199,6 +199,9 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         context = HsrContext(pool=pool, threads=workers, stats=stats,
                              perspective=options.interp == "perspective")
         if seen.kt is not None:
+            if not hasattr(algorithm, "prepare_layers"):
+                raise UserError(f"HSR algorithm '{options.hsr}' renders opaque surfaces "
+                                "only; this scene has opacity < 1", scene.path)
             stats.note("transmission", f"{int(np.count_nonzero(seen.kt > 0))} "
                        "transmitting faces")
         with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):

@@ -12,6 +12,14 @@ and may share its work over `context.pool` with at most `context.threads` thread
 `resolve_band` runs on the pool's threads, several bands at once, so it must only read
 `state`. A module with these two functions is an algorithm, as is any object with
 them as methods.
+
+A scene with transmitting surfaces (some material's opacity < 1) needs, per pixel, the
+ordered list of surfaces up to the first opaque one, not one surface; for it an
+algorithm also implements (`LayeredHsrAlgorithm`, see hsr.layers):
+
+    state = algorithm.prepare_layers(screen, bands, context, kt)   # kt (f,) per face
+    for rows in algorithm.layer_rows(state, band):                 # row slices of a band
+        layers = algorithm.resolve_layers(state, band, rows, context)
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 if TYPE_CHECKING:  # the registry (and the CLI's choices) load without numpy
+    from cg4render.hsr.layers import Layers
     from cg4render.hsr.visibility import VisibilityBuffer
     from cg4render.pipeline.raster import Band, ScreenTriangles
 
@@ -58,3 +67,19 @@ class HsrAlgorithm(Protocol):
 
     def resolve_band(self, state: Any, band: Band, context: HsrContext) -> VisibilityBuffer:
         """The VisibilityBuffer of one band of the image."""
+
+
+@runtime_checkable
+class LayeredHsrAlgorithm(HsrAlgorithm, Protocol):
+    """An algorithm that also resolves transmitting surfaces (see the module docstring)."""
+
+    def prepare_layers(self, screen: ScreenTriangles, bands: list, context: HsrContext,
+                       kt: Any) -> Any:
+        """Whole-image state; kt : (f,) transmission coefficient 1 - opacity per face."""
+
+    def layer_rows(self, state: Any, band: Band) -> list:
+        """The row slices (Bands) of `band` to resolve one at a time (bounded memory)."""
+
+    def resolve_layers(self, state: Any, band: Band, rows: Band,
+                       context: HsrContext) -> Layers:
+        """Per pixel of `rows`, the surfaces seen, in order, up to the first opaque one."""

@@ -9,10 +9,10 @@ into colour with the over operator. The lists of a band grow with its depth comp
 so a band is resolved in row slices of about LAYER_FRAGMENTS fragments (`layer_rows`):
 memory is bounded by that, not by the image or by the number of layers.
 
-The transmitting contract of an HSR module, beside `prepare` / `resolve_band`:
-`prepare_layers(screen, bands, stats, kt, pool=None, workers=1) -> state`,
-`layer_rows(state, band) -> [Band]` and
-`resolve_layers(state, band, rows, perspective, stats) -> Layers`.
+The transmitting contract of an HSR algorithm, beside `prepare` / `resolve_band`
+(`hsr.contract.LayeredHsrAlgorithm`): `prepare_layers(screen, bands, context, kt) ->
+state`, `layer_rows(state, band) -> [Band]` and
+`resolve_layers(state, band, rows, context) -> Layers`.
 """
 
 from __future__ import annotations
