@@ -164,12 +164,13 @@ def row_slices(band: Band, per_row: np.ndarray, limit: int | None = None) -> lis
     return [Band(band.y0 + a, band.y0 + b, band.width) for a, b in zip(cuts[:-1], cuts[1:])]
 
 
-def layer_rows_of(screen: ScreenTriangles, edges: EdgeTable, tris: np.ndarray,
-                  band: Band) -> list:
-    """The row slices of `band` to resolve at a time (see LAYER_FRAGMENTS)."""
+def layer_rows(state, band: Band) -> list:
+    """The row slices of `band` to resolve at a time (see LAYER_FRAGMENTS), for a state
+    holding the triangles (`screen`), their `edges` and their `bins` per band."""
+    tris = state.bins[band.y0]
     if not len(tris):
         return [band]
-    return row_slices(band, estimated_row_fragments(edges, tris, screen.xy, band))
+    return row_slices(band, estimated_row_fragments(state.edges, tris, state.screen.xy, band))
 
 
 def report(stats, layers: Layers) -> None:

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.hsr.contract import HsrContext
-from cg4render.hsr.layers import Layers, from_last_opaque, layer_rows_of, layers_of, tri_kt
+from cg4render.hsr.layers import Layers, from_last_opaque, layers_of, tri_kt
+from cg4render.hsr.layers import layer_rows as layer_rows  # the layered contract
 from cg4render.hsr.planes import DepthPlanes, depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import bin_to_bands
@@ -810,10 +811,6 @@ def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
     prepared = prepare(screen, bands, context)
     prepared.kt = tri_kt(screen, kt)
     return prepared
-
-
-def layer_rows(prepared: Prepared, band: Band) -> list:
-    return layer_rows_of(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
 
 
 def resolve_layers(prepared: Prepared, band: Band, rows: Band,

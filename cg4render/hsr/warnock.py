@@ -25,13 +25,13 @@ import numpy as np
 from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.layers import (
     Layers,
-    layer_rows_of,
     layers_of,
     order_nearest_first,
     segment_starts,
     tri_kt,
     up_to_first_opaque,
 )
+from cg4render.hsr.layers import layer_rows as layer_rows  # the layered contract
 from cg4render.hsr.planes import depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import nearest_per_pixel
@@ -581,10 +581,6 @@ def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
         {b.y0: np.zeros(0, np.int64) for b in bands}
     return LayeredPrepared(screen, triangle_table(screen), edges, depth_planes(screen),
                            depth_tolerance(screen), tri_kt(screen, kt), bins)
-
-
-def layer_rows(prepared: LayeredPrepared, band: Band) -> list:
-    return layer_rows_of(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
 
 
 def resolve_layers(prepared: LayeredPrepared, band: Band, rows: Band,

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from cg4render.hsr.contract import HsrContext
-from cg4render.hsr.layers import Layers, layer_rows_of, layers_of, order_by_depth, tri_kt
+from cg4render.hsr.layers import Layers, layers_of, order_by_depth, tri_kt
+from cg4render.hsr.layers import layer_rows as layer_rows  # the layered contract
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.pipeline.raster import (
     Band,
@@ -104,10 +105,6 @@ def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
     prepared = Prepared(screen, bands, context.pool, context.threads)
     prepared.kt = tri_kt(screen, kt)
     return prepared
-
-
-def layer_rows(prepared: Prepared, band: Band) -> list:
-    return layer_rows_of(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
 
 
 def resolve_layers(prepared: Prepared, band: Band, rows: Band,
