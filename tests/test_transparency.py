@@ -249,3 +249,15 @@ def test_two_translucent_planes_crossing_over_the_whole_image(tmp_path, with_ora
             transform: {{rotate: [90, -30, 0], translate: [0.3, 0, 0]}}
         """
     assert_agrees_with_oracle(write_scene(tmp_path, text), hsr, "phong")
+
+
+@pytest.mark.parametrize("name", ["teapot", "pierce", "cyclic"])
+def test_abuffer_is_the_zbuffer_on_opaque_scenes(name):
+    """With opaque surfaces only, the head of each sorted list is the depth buffer's
+    winner (largest q, then the lowest index): the same ids and the same bytes."""
+    scene = load_scene(os.path.join(SCENES, f"{name}.yaml"))
+    z = render_scene(scene, RenderOptions(hsr="zbuffer", width=160, height=120))
+    a = render_scene(scene, RenderOptions(hsr="abuffer", width=160, height=120))
+    assert (z.face >= 0).sum() > 1000
+    assert np.array_equal(a.face, z.face)
+    assert a.rgb.tobytes() == z.rgb.tobytes() and a.alpha.tobytes() == z.alpha.tobytes()
