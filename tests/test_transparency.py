@@ -261,3 +261,19 @@ def test_abuffer_is_the_zbuffer_on_opaque_scenes(name):
     assert (z.face >= 0).sum() > 1000
     assert np.array_equal(a.face, z.face)
     assert a.rgb.tobytes() == z.rgb.tobytes() and a.alpha.tobytes() == z.alpha.tobytes()
+
+
+@pytest.mark.parametrize("hsr", ALGORITHMS)
+def test_stats_count_the_layers(tmp_path, hsr):
+    """--stats: the longest list is 3 where three quads overlap, and the fragments
+    composited are the quads' pixels summed (each quad rendered alone, opaque)."""
+    from cg4render.render import Stats
+
+    quads = [(0.0, 2, GREEN, 0.25), (-0.5, 3, BLUE, 0.8), (0.5, 1, RED, 0.5)]
+    alone = sum(int(render_text(tmp_path, quads_scene([(z, s, c, 1)])).alpha.sum())
+                for z, s, c, _ in quads)
+    stats = Stats()
+    render_scene(load_scene(write_scene(tmp_path, quads_scene(quads))),
+                 RenderOptions(hsr=hsr), stats)
+    assert stats.counts["max layers"] == 3
+    assert stats.counts["layer fragments"] == alone
