@@ -41,7 +41,7 @@ class Composite:
 
 
 def rank_major(layers: Layers):
-    """Fragments grouped by list position: (perm (k,), live (R,)).
+    """Fragments grouped by list position: (by_length (m,), perm (k,), live (R,)).
 
     Pixels are ranked by list length, longest first (by_length (m,)); then
     perm = [the r-th fragment of pixels by_length[:live[r]] for r = 0, 1, ...], where
@@ -55,9 +55,24 @@ def rank_major(layers: Layers):
     live = len(counts) - np.searchsorted(np.sort(counts), np.arange(depth), side="right")
     first = layers.start[:-1][by_length]
     rank = np.repeat(np.arange(depth), live)                             # (k,)
-    perm = expand_runs(np.zeros(depth, np.int64), live)       # pixel position in by_length
-    perm = first[perm] + rank
-    return by_length, perm, live
+    position = expand_runs(np.zeros(depth, np.int64), live)   # the pixel's place in by_length
+    return by_length, first[position] + rank, live
+
+
+def shaded_fragments(layers: Layers, index: np.ndarray, shader, dtype):
+    """(face (j,), linear RGB (j, 3)) of fragments `index` of the lists. Flat shading
+    lights each seen face once (its colour is the face's) and needs no barycentrics."""
+    if shader.model != "flat":
+        vb = layers.surfaces(index)
+        return vb.pixel_face, shader.shade_points(vb.pixel_face, vb.pixel_bary)
+    face = layers.faces(index)
+    if not len(face):
+        return face, np.zeros((0, 3), dtype)
+    seen = np.zeros(len(shader.g.faces), bool)
+    seen[face] = True
+    visible = np.flatnonzero(seen)                         # ascending, each face once
+    lit = shader.shade_points(visible, np.zeros((len(visible), 3), dtype))
+    return face, lit[(np.cumsum(seen) - 1)[face]]
 
 
 def composite(layers: Layers, shader, kt: np.ndarray, background) -> Composite:
@@ -68,20 +83,8 @@ def composite(layers: Layers, shader, kt: np.ndarray, background) -> Composite:
     """
     by_length, perm, live = rank_major(layers)
     nearest = layers.nearest()
-    dtype = nearest.dtype
     m = len(by_length)
-    if shader.model == "flat":   # one colour per face: each seen face is lit once
-        face = layers.faces(perm)
-        seen = np.zeros(len(shader.g.faces), bool)
-        seen[face] = True
-        visible = np.flatnonzero(seen)
-        index = np.cumsum(seen) - 1
-        shaded = shader.shade_points(visible, np.zeros((len(visible), 3), dtype))[
-            index[face]] if len(face) else np.zeros((0, 3), dtype)
-    else:
-        vb = layers.surfaces(perm)
-        face = vb.pixel_face
-        shaded = shader.shade_points(face, vb.pixel_bary)                # (k, 3)
+    face, shaded = shaded_fragments(layers, perm, shader, nearest.dtype)
     kt_frag = np.take(kt, face).astype(shaded.dtype)                    # (k,)
     bg = np.asarray(background, shaded.dtype)
     offset = np.r_[0, np.cumsum(live)]
