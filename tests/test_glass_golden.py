@@ -3,6 +3,7 @@ front of an opaque torus) for every HSR algorithm x shading. Regenerate with `ma
 
 import os
 
+import numpy as np
 import pytest
 
 from cg4render.render import RenderOptions, render_scene
@@ -16,3 +17,18 @@ SCENE = os.path.join(os.path.dirname(__file__), os.pardir, "scenes", "glass.yaml
 def test_glass_matches_golden(golden, hsr, shade):
     result = render_scene(load_scene(SCENE), RenderOptions(hsr=hsr, shade=shade))
     golden.check(result.rgb, f"glass/{hsr}_{shade}")
+
+
+@pytest.mark.parametrize("hsr", ["zbuffer", "abuffer", "painter", "warnock"])
+def test_glass_same_bytes_on_one_and_two_threads_and_small_slices(monkeypatch, hsr):
+    """Bands on two threads, and row slices of at most 4096 fragments, give the bytes of
+    one thread with the default slices: the lists do not depend on how they are cut."""
+    import cg4render.hsr.layers as layers
+
+    scene = load_scene(SCENE)
+    one = render_scene(scene, RenderOptions(hsr=hsr, threads=1))
+    monkeypatch.setattr(layers, "LAYER_FRAGMENTS", 4096)
+    two = render_scene(scene, RenderOptions(hsr=hsr, threads=2))
+    assert one.rgb.tobytes() == two.rgb.tobytes()
+    assert one.alpha.tobytes() == two.alpha.tobytes()
+    assert np.array_equal(one.face, two.face)
