@@ -40,7 +40,7 @@ class HsrContext:
 
     pool : the render's thread pool (None: work on the calling thread only)
     threads : how many threads the algorithm may keep busy (`--threads`)
-    stats : the render's Stats (`add`, `add_time`, `note`), or None
+    stats : the render's Stats (`add`, `add_time`, `peak`, `note`), or None
     perspective : perspective-correct barycentrics (False: screen-space, the textbook rule)
     samples : samples per pixel side (1: one sample at the pixel centre)
     """
