@@ -391,7 +391,8 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
                 meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
                                 options.bit_depth, np.dtype(options.precision),
-                                np.cumsum([0] + [len(m.faces) for m in meshes]))
+                                np.cumsum([0] + [len(m.faces) for m in meshes]),
+                                layers=any(o.material.opacity < 1 for o in scene.objects))
         with writer:
             result = render_scene(scene, options, stats, meshes, sink=writer)
     stats.finish()

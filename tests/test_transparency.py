@@ -277,3 +277,24 @@ def test_stats_count_the_layers(tmp_path, hsr):
                  RenderOptions(hsr=hsr), stats)
     assert stats.counts["max layers"] == 3
     assert stats.counts["layer fragments"] == alone
+
+
+def test_exr_layers_channel(tmp_path):
+    """Through glass the EXR holds `layers`: 2 where both quads are seen, 1 where one is,
+    0 on the background; an opaque scene's EXR has no such channel."""
+    import OpenImageIO as oiio
+
+    from cg4render.render import RenderOptions as Options
+    from cg4render.render import render_to_file
+
+    glass = write_scene(tmp_path, quads_scene(TWO), "glass.yaml")
+    opaque = write_scene(tmp_path, quads_scene([(z, s, c, 1) for z, s, c, _ in TWO]),
+                         "opaque.yaml")
+    for path, name in ((glass, "glass.exr"), (opaque, "opaque.exr")):
+        render_to_file(path, str(tmp_path / name), Options(hsr="painter", shade="flat"))
+    spec = oiio.ImageBuf(str(tmp_path / "glass.exr")).spec()
+    pixels = oiio.ImageBuf(str(tmp_path / "glass.exr")).get_pixels(oiio.FLOAT)
+    layers = pixels[..., list(spec.channelnames).index("layers")]
+    assert (layers[24, 32], layers[24, 21], layers[0, 0]) == (2, 1, 0)
+    names = oiio.ImageBuf(str(tmp_path / "opaque.exr")).spec().channelnames
+    assert names == ("R", "G", "B", "A", "Z", "objectid", "primid")

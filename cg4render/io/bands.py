@@ -55,6 +55,14 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     return rgb.reshape(h, w, 3)
 
 
+def dense_layers(bp: BandPixels) -> np.ndarray:
+    """(h, w) float32 surfaces composited per pixel: 0 where empty, 1 where opaque."""
+    h, w = bp.band.shape
+    layers = np.zeros(h * w, np.float32)
+    layers[bp.pixels] = 1 if bp.layers is None else bp.layers
+    return layers.reshape(h, w)
+
+
 def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
@@ -124,17 +132,19 @@ class ScanlineWriter:
 
     The file is written to a temporary name and renamed into place on success only.
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
+    layers : an EXR also gets the `layers` channel (scenes with transmitting surfaces).
     """
 
     STAGE = stages.WRITE  # the Stats stage that `commit` times
 
     def __init__(self, path: str, width: int, height: int, background, linear: bool,
-                 bit_depth: int, depth_dtype, object_face_start):
+                 bit_depth: int, depth_dtype, object_face_start, layers: bool = False):
         self.path, self.width, self.height = path, width, height
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
         self.exr = path.lower().endswith(".exr")
+        self.layers = layers and self.exr
         self.next_row = 0
         self._atomic = self._out = None
         self._background_code = None
@@ -143,8 +153,9 @@ class ScanlineWriter:
         from cg4render.io import image
 
         if self.exr:
-            spec = image.pixel_spec(self.width, self.height, len(image.EXR_CHANNELS),
-                                    np.float32, image.EXR_CHANNELS, image.EXR_EXTRA)
+            channels = image.exr_channels(self.layers)
+            spec = image.pixel_spec(self.width, self.height, len(channels), np.float32,
+                                    channels, image.EXR_EXTRA)
         else:
             spec = image.pixel_spec(self.width, self.height, 3,
                                     np.uint8 if self.bit_depth == 8 else np.uint16)
@@ -172,7 +183,8 @@ class ScanlineWriter:
             return band.reshape(h, w, 3)
         rgb = dense_rgb(bp, self.background)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
-        return image.exr_pixels(rgb, alpha, depth, face, obj)
+        return image.exr_pixels(rgb, alpha, depth, face, obj,
+                                dense_layers(bp) if self.layers else None)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:
         from cg4render.errors import UserError

@@ -159,13 +159,23 @@ def write_exr(path: str, rgb: np.ndarray, alpha: np.ndarray, depth: np.ndarray,
 
 
 EXR_CHANNELS = ("R", "G", "B", "A", "Z", "primid", "objectid")
+# scenes with transmitting surfaces add a channel: how many surfaces each pixel composited
+EXR_LAYERS = "layers"
 EXR_EXTRA = {"compression": "zip"}
 
 
-def exr_pixels(rgb, alpha, depth, face, obj) -> np.ndarray:
-    """(h, w, 7) float32 R, G, B, A, Z, primid, objectid (ids exact below 2^24)."""
-    return np.concatenate([rgb, alpha[..., None], depth[..., None], face[..., None],
-                           obj[..., None]], axis=2).astype(np.float32)
+def exr_channels(layers: bool) -> tuple:
+    """The EXR channel names, with the `layers` channel or without it."""
+    return EXR_CHANNELS + ((EXR_LAYERS,) if layers else ())
+
+
+def exr_pixels(rgb, alpha, depth, face, obj, layers=None) -> np.ndarray:
+    """(h, w, 7) float32 R, G, B, A, Z, primid, objectid (ids exact below 2^24), then
+    layers (h, w) as an eighth channel if given."""
+    planes = [rgb, alpha[..., None], depth[..., None], face[..., None], obj[..., None]]
+    if layers is not None:
+        planes.append(layers[..., None])
+    return np.concatenate(planes, axis=2).astype(np.float32)
 
 
 def read_image(path: str) -> np.ndarray:
