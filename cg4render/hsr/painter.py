@@ -768,25 +768,31 @@ def piece_ranks(prepared: Prepared, tri: np.ndarray, x: np.ndarray, y: np.ndarra
     return prepared.piece_rank[piece[first]]
 
 
-def paint_ranks(prepared: Prepared, band: Band, rows: Band, stats):
-    """The fragments of `rows` (triangles binned to `band`) and each one's paint rank.
+def fragment_ranks(prepared: Prepared, frags, band: Band) -> np.ndarray:
+    """(m,) paint rank of each fragment of `band`: its triangle's, or for a split
+    triangle the rank of the piece holding the pixel centre.
 
     The original triangles are scan-converted (their coverage is the z-buffer's, with no
-    seams along cuts); a fragment of a split triangle takes the rank of the piece that
+    seams along cuts), so a fragment of a split triangle takes the rank of the piece that
     holds its pixel centre.
     """
-    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], rows)
-    if stats is not None:
-        stats.add("fragments", len(frags.tri))
     rank = prepared.tri_rank[frags.tri]
     split = np.flatnonzero(rank == SPLIT)
     if len(split):
         pixel = frags.pixel[split]
         dtype = prepared.screen.xy.dtype
-        x = (pixel % rows.width).astype(dtype) + 0.5
-        y = (pixel // rows.width + rows.y0).astype(dtype) + 0.5
+        x = (pixel % band.width).astype(dtype) + 0.5
+        y = (pixel // band.width + band.y0).astype(dtype) + 0.5
         rank[split] = piece_ranks(prepared, frags.tri[split], x, y)
-    return frags, rank
+    return rank
+
+
+def painted_fragments(prepared: Prepared, band: Band, rows: Band, stats):
+    """The fragments of `rows` (triangles binned to `band`) and their paint ranks."""
+    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], rows)
+    if stats is not None:
+        stats.add("fragments", len(frags.tri))
+    return frags, fragment_ranks(prepared, frags, rows)
 
 
 def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
@@ -795,7 +801,7 @@ def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> Visibil
     The winner's original triangle goes to the VisibilityBuffer, so depth and
     barycentrics come from exactly the arithmetic the z-buffer uses.
     """
-    frags, rank = paint_ranks(prepared, band, band, context.stats)
+    frags, rank = painted_fragments(prepared, band, band, context.stats)
     last = np.full(band.shape[0] * band.shape[1], -1, np.int64)
     np.maximum.at(last, frags.pixel, rank)                # the last painted wins
     winner = prepared.orig_of_rank[last]        # rank -1 (nothing painted) -> the -1 sentinel
@@ -817,7 +823,7 @@ def resolve_layers(prepared: Prepared, band: Band, rows: Band,
                    context: HsrContext) -> Layers:
     """Per pixel, the fragments in paint order (back to front) from the last opaque one
     painted on: what blending each surface over the painted image leaves visible."""
-    frags, rank = paint_ranks(prepared, band, rows, context.stats)
+    frags, rank = painted_fragments(prepared, band, rows, context.stats)
     order = np.lexsort((rank, frags.pixel))
     pixel, tri = frags.pixel[order], frags.tri[order]
     seen = from_last_opaque(pixel, np.take(prepared.kt, tri) == 0)
