@@ -517,8 +517,8 @@ class LayerSubdivision(Subdivision):
                                                     tri[at_pixel])
             order = order_nearest_first(p_area, p_tri, p_q)
             p_area, p_tri = p_area[order], p_tri[order]
-            key = np.arange(len(p_area)) - np.repeat(segment_starts(p_area)[:-1],
-                                                     np.diff(segment_starts(p_area)))
+            starts = segment_starts(p_area)
+            key = np.arange(len(p_area)) - np.repeat(starts[:-1], np.diff(starts))
             sink.parts.append((one[p_area, 1] * self.width + one[p_area, 0], p_tri, key))
         split = decision == 5
         if not split.any():
@@ -576,6 +576,7 @@ class LayeredPrepared:
 
 def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
                    kt: np.ndarray) -> LayeredPrepared:
+    """The triangles' tables and bins, and every triangle's kt (no subdivision yet)."""
     edges = edge_table(screen)
     bins = bands_of_rows(edges, bands) if len(screen) else \
         {b.y0: np.zeros(0, np.int64) for b in bands}
