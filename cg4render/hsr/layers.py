@@ -83,6 +83,12 @@ def segment_starts(pixel: np.ndarray) -> np.ndarray:
     return np.r_[np.flatnonzero(np.r_[True, pixel[1:] != pixel[:-1]]), len(pixel)]
 
 
+def list_positions(pixel: np.ndarray) -> np.ndarray:
+    """(k,) each element's position in its run of equal values (pixel : (k,) sorted)."""
+    start = segment_starts(pixel)
+    return np.arange(len(pixel)) - np.repeat(start[:-1], np.diff(start))
+
+
 def exclusive_segment_sum(values: np.ndarray, start: np.ndarray) -> np.ndarray:
     """(k,) per element, the sum of the earlier elements of its segment (a segmented
     exclusive cumsum). values : (k,) int; start : (m + 1,) segment offsets."""

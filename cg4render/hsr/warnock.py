@@ -26,8 +26,8 @@ from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.layers import (
     Layers,
     layers_of,
+    list_positions,
     order_nearest_first,
-    segment_starts,
     tri_kt,
     up_to_first_opaque,
 )
@@ -517,9 +517,8 @@ class LayerSubdivision(Subdivision):
                                                     tri[at_pixel])
             order = order_nearest_first(p_area, p_tri, p_q)
             p_area, p_tri = p_area[order], p_tri[order]
-            starts = segment_starts(p_area)
-            key = np.arange(len(p_area)) - np.repeat(starts[:-1], np.diff(starts))
-            sink.parts.append((one[p_area, 1] * self.width + one[p_area, 0], p_tri, key))
+            sink.parts.append((one[p_area, 1] * self.width + one[p_area, 0], p_tri,
+                               list_positions(p_area)))
         split = decision == 5
         if not split.any():
             return None
@@ -545,8 +544,7 @@ class LayerSubdivision(Subdivision):
         ordered = candidate & (np.bincount(s_area[~ok], minlength=len(areas)) == 0)
         keep = ordered[s_area]
         s_area, s_tri = s_area[keep], s_tri[keep]
-        starts = segment_starts(s_area)
-        position = np.arange(len(s_area)) - np.repeat(starts[:-1], np.diff(starts))
+        position = list_positions(s_area)
         seen = up_to_first_opaque(s_area, self.kt[s_tri] == 0)
         return ordered, s_area[seen], s_tri[seen], position[seen]
 
