@@ -63,6 +63,13 @@ def dense_layers(bp: BandPixels) -> np.ndarray:
     return layers.reshape(h, w)
 
 
+def mesh_local_rows(face: np.ndarray, obj: np.ndarray, object_face_start: np.ndarray):
+    """The face's row in its own mesh (EXR primid): scene-wide face index minus the first
+    face of its object. face, obj : (...) int64, -1 where empty -> (...) int64, -1 empty."""
+    start = np.asarray(object_face_start, np.int64)
+    return np.where(face >= 0, face - start[np.maximum(obj, 0)], -1)
+
+
 def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
@@ -128,7 +135,7 @@ def silenced_stderr():
 
 
 class ScanlineWriter:
-    """Streams bands, in order, into a PNG or EXR file through OpenImageIO scanlines.
+    """Streams bands, in order, into an image file (any OUTPUT_FORMATS) through scanlines.
 
     The file is written to a temporary name and renamed into place on success only.
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
@@ -143,8 +150,10 @@ class ScanlineWriter:
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
-        self.exr = path.lower().endswith(".exr")
-        self.layers = layers and self.exr
+        from cg4render.io.image import format_of
+
+        self.format = format_of(path)
+        self.layers = layers and self.format.aovs
         self.next_row = 0
         self._atomic = self._out = None
         self._background_code = None
@@ -152,10 +161,12 @@ class ScanlineWriter:
     def __enter__(self):
         from cg4render.io import image
 
-        if self.exr:
+        if self.format.aovs:
             channels = image.exr_channels(self.layers)
             spec = image.pixel_spec(self.width, self.height, len(channels), np.float32,
                                     channels, image.EXR_EXTRA)
+        elif self.format.linear:
+            spec = image.pixel_spec(self.width, self.height, 3, np.float32)
         else:
             spec = image.pixel_spec(self.width, self.height, 3,
                                     np.uint8 if self.bit_depth == 8 else np.uint16)
@@ -171,7 +182,7 @@ class ScanlineWriter:
     def put(self, bp: BandPixels) -> np.ndarray:
         from cg4render.io import image
 
-        if not self.exr:  # encode the covered pixels; the background is one colour
+        if not self.format.linear:  # encode the covered pixels; the background is one colour
             h, w = bp.band.shape
             if self._background_code is None:
                 tile = np.broadcast_to(self.background, (1, 64, 3))
@@ -182,8 +193,11 @@ class ScanlineWriter:
             band[bp.pixels] = image.png_pixels(bp.rgb[None], self.linear, self.bit_depth)[0]
             return band.reshape(h, w, 3)
         rgb = dense_rgb(bp, self.background)
+        if not self.format.aovs:
+            return np.ascontiguousarray(rgb, np.float32)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
-        return image.exr_pixels(rgb, alpha, depth, face, obj,
+        return image.exr_pixels(rgb, alpha, depth,
+                                mesh_local_rows(face, obj, self.object_face_start), obj,
                                 dense_layers(bp) if self.layers else None)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:

@@ -42,7 +42,8 @@ class Light:
     """One light. `direction` is the way the light travels (directional) or points (spot).
 
     flaps : dict axis -> (lo, hi), Warn's flaps in the light's frame (z along the spot
-    direction); no light outside them.
+    direction, y along `up` made perpendicular to it, x = y cross z); no light outside them.
+    up : a spot's up vector, which fixes its frame (as a camera's up does).
     """
 
     type: str
@@ -53,6 +54,7 @@ class Light:
     cutoff: float = 180.0
     exponent: float = 0.0
     flaps: dict = field(default_factory=dict)
+    up: tuple = (0.0, 1.0, 0.0)
 
 
 @dataclass(frozen=True)

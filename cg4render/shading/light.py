@@ -50,9 +50,9 @@ def illuminate(s: Surface, lights, eye: np.ndarray, stats=None) -> np.ndarray:
         return intensity
     view = unit(eye.astype(dtype)[None, :] - s.position)                  # V, (m, 3)
     specular_rows = np.flatnonzero(s.ks > 0)                               # no R.V where ks = 0
-    if stats is not None:
-        stats.note("specular", f"{len(specular_rows)} of {len(s.ks)} points"
-                   if len(specular_rows) else "skipped (ks = 0)")
+    if stats is not None:   # summed over every batch of the render
+        stats.add("lit points", len(s.ks))
+        stats.add("specular points", len(specular_rows))
     for light in direct:
         to_light, gain = light_direction_and_gain(light, s.position)      # L (m, 3), (m,)
         n_dot_l = np.einsum("mi,mi->m", s.normal, to_light)
@@ -144,15 +144,17 @@ def warn_spot_factor(light: Light, to_light: np.ndarray) -> np.ndarray:
 
 
 def light_frame(light: Light) -> np.ndarray:
-    """(3, 3) rows = the light's x, y, z axes in world space; z along its direction.
+    """(3, 3) rows = the light's x, y, z axes in world space, a right-handed orthonormal frame.
 
-    A point light without a direction uses the world axes.
+    For a spot, z is its direction, y is its `up` made perpendicular to z (Gram-Schmidt:
+    y = (u - (u.z) z) / |u - (u.z) z|) and x = y cross z = (u cross z) / |u cross z|, so
+    the frame turns continuously with the direction and exactly as `up` says; `up` must
+    not be parallel to z (the loader refuses it). A point light uses the world axes.
     """
     if light.type != "spot":
         return np.eye(3)
     z = unit_direction(light.direction)
-    helper = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    x = unit(np.cross(helper, z))
+    x = unit(np.cross(unit_direction(light.up), z))
     return np.stack([x, np.cross(z, x), z])
 
 

@@ -203,10 +203,13 @@ def _load_actual(image_or_path, linear):
     """Image or file -> (codes (h, w, c) uint8, description)."""
     import numpy as np
 
-    from cg4render.tools.imgdiff import read_image
+    from cg4render.tools.imgdiff import is_data_channel, read_image
 
     if isinstance(image_or_path, (str, os.PathLike)):
         pixels, spec = read_image(image_or_path)
+        # a reference PNG holds colour: an EXR's Z and id channels are not part of it
+        colour = [k for k, n in enumerate(spec.channelnames) if not is_data_channel(n)]
+        pixels = pixels[..., colour[:4]]
         if linear is None:  # float files (EXR) hold linear light, integer files display codes
             linear = spec.format.basetype in _float_basetypes()
         return encode_golden(pixels, linear=linear), os.fspath(image_or_path)
@@ -281,7 +284,7 @@ class GoldenChecker:
 
         if not reference.is_file():
             if s.update:
-                self._write_reference(reference, codes)
+                self._write_reference(name, reference, codes)
                 return None
             self._fail(name, reference, codes, None,
                        f"golden reference {_show(reference, s.invocation_dir)} is missing")
@@ -291,7 +294,7 @@ class GoldenChecker:
             result = compare_arrays(expected, actual, thresholds)
         except UserError as exc:
             if s.update:
-                self._write_reference(reference, codes)
+                self._write_reference(name, reference, codes)
                 return None
             self._fail(name, reference, codes, None,
                        f"golden {name!r} cannot be compared with "
@@ -300,7 +303,7 @@ class GoldenChecker:
             self._remove_stale_results(name)
             return result
         if s.update:
-            self._write_reference(reference, codes)
+            self._write_reference(name, reference, codes)
             return None
         self._fail(name, reference, codes, (expected, actual, result),
                    f"golden {name!r} differs from {_show(reference, s.invocation_dir)}")
@@ -317,9 +320,11 @@ class GoldenChecker:
             if path.is_file():
                 path.unlink()
 
-    def _write_reference(self, reference: Path, codes) -> None:
+    def _write_reference(self, name: str, reference: Path, codes) -> None:
+        """Write the reference; an earlier failed run's images of `name` go with it."""
         from cg4render.tools.imgdiff import write_image_atomic
 
+        self._remove_stale_results(name)
         write_image_atomic(reference, codes.astype("float32") / 255.0, dtype="uint8")
         self._settings.written.append(reference)
 
