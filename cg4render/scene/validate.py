@@ -15,6 +15,7 @@ import numpy as np
 from cg4render.errors import UserError
 from cg4render.scene.loader import LineDict, LineList
 from cg4render.scene.model import (
+    DEFAULT_CREASE_ANGLE,
     PRIMITIVES,
     Camera,
     ImageSpec,
@@ -34,7 +35,7 @@ LIGHT_KEYS = {
     "spot": {"type", "color", "position", "direction", "attenuation", "cutoff", "exponent",
              "flaps", "up"},
 }
-TOP_KEYS = {"image", "camera", "lights", "materials", "objects"}
+TOP_KEYS = {"image", "camera", "lights", "materials", "objects", "crease_angle"}
 IMAGE_KEYS = yaml_keys(ImageSpec)
 CAMERA_KEYS = yaml_keys(Camera)
 MATERIAL_KEYS = yaml_keys(Material)
@@ -202,7 +203,9 @@ def scene_from_document(doc, path: str) -> Scene:
     camera = _read_camera(r, doc)
     lights = _read_lights(r, doc)
     materials = _read_materials(r, doc)
-    objects = _read_objects(r, doc, materials, base)
+    # the scene-wide default of the objects' crease_angle
+    crease = r.number(doc, "crease_angle", DEFAULT_CREASE_ANGLE, "the scene", lo=0, hi=180)
+    objects = _read_objects(r, doc, materials, base, crease)
     return Scene(path=path, image=image, camera=camera, lights=tuple(lights),
                  objects=tuple(objects), default_lights="lights" not in doc)
 
@@ -347,7 +350,8 @@ def _read_materials(r: _Reader, doc) -> dict:
     return out
 
 
-def _read_objects(r: _Reader, doc, materials: dict, base: str) -> list:
+def _read_objects(r: _Reader, doc, materials: dict, base: str,
+                  crease_angle: float = DEFAULT_CREASE_ANGLE) -> list:
     if "objects" not in doc or not doc["objects"]:
         r.fail("the scene has no objects: add `objects: [{mesh: file.obj}]`",
                r.line_of(doc, "objects") if "objects" in doc else None)
@@ -393,9 +397,10 @@ def _read_objects(r: _Reader, doc, materials: dict, base: str) -> list:
         flip = m.get("flip_winding", False)
         if not isinstance(flip, bool):
             r.fail(f"{what}.flip_winding must be true or false", r.line_of(m, "flip_winding"))
+        crease = r.number(m, "crease_angle", crease_angle, what, lo=0, hi=180)
         objects.append(SceneObject(mesh=mesh_path, primitive=prim, params=params,
                                    material=material, transform=transform,
-                                   line=line or 0, flip_winding=flip))
+                                   line=line or 0, flip_winding=flip, crease_angle=crease))
     return objects
 
 

@@ -40,13 +40,15 @@ class Shader:
         self.vertex_colors = self.vertex_colors_behind = None
         if model == "gouraud":
             g = geometry
-            # lit once per vertex, clamped to [0, 1] per vertex (Gouraud 1971)
-            lit = illuminate(surface(g, g.positions, g.vertex_normals, g.vertex_object),
+            # lit once per vertex (a vertex split along a crease: once per side), clamped
+            # to [0, 1] per vertex (Gouraud 1971)
+            at = slice(None) if g.normal_vertex is None else g.normal_vertex
+            lit = illuminate(surface(g, g.positions[at], g.vertex_normals, g.vertex_object[at]),
                              lights, eye, stats)
             self.vertex_colors = np.clip(lit, 0.0, 1.0)
             if self.lit_behind is not None:   # the same, with every normal flipped
-                lit = illuminate(surface(g, g.positions, -g.vertex_normals, g.vertex_object),
-                                 lights, eye, stats)
+                lit = illuminate(surface(g, g.positions[at], -g.vertex_normals,
+                                         g.vertex_object[at]), lights, eye, stats)
                 self.vertex_colors_behind = np.clip(lit, 0.0, 1.0)
 
     def shade_points(self, face: np.ndarray, bary: np.ndarray) -> np.ndarray:
@@ -72,7 +74,7 @@ class Shader:
         return color[index.reshape(-1)]
 
     def _gouraud(self, face, bary):
-        corners = self.g.faces[face]                                       # (m, 3)
+        corners = self.g.shading_corners(face)                             # (m, 3)
         rgb = np.einsum("mk,mkc->mc", bary, self.vertex_colors[corners])
         if self.lit_behind is not None:
             behind = np.flatnonzero(self.lit_behind[face])
@@ -84,6 +86,6 @@ class Shader:
         g = self.g
         corners = g.faces[face]                                            # (m, 3)
         position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
-        normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[corners]))
+        normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[g.shading_corners(face)]))
         return illuminate(surface(g, position, self.toward_eye(normal, face),
                                   g.face_object[face]), self.lights, self.eye, self.stats)
