@@ -125,6 +125,11 @@ class Stats:
         with self._lock:
             self.counts[name] = self.counts.get(name, 0) + int(count)
 
+    def peak(self, name: str, count: int):
+        """Keep the largest count seen under `name`."""
+        with self._lock:
+            self.counts[name] = max(self.counts.get(name, 0), int(count))
+
     def note(self, name: str, text: str):
         with self._lock:
             self.notes.setdefault(name, text)
@@ -250,8 +255,17 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             algorithm = hsr_registry.algorithm(options.hsr)
         context = HsrContext(pool=pool, threads=workers, stats=stats,
                              perspective=options.interp == "perspective")
+        if seen.kt is not None:
+            if not hasattr(algorithm, "prepare_layers"):
+                raise UserError(f"HSR algorithm '{options.hsr}' renders opaque surfaces "
+                                "only; this scene has opacity < 1", scene.path)
+            stats.note("transmission", f"{int(np.count_nonzero(seen.kt > 0))} "
+                       "transmitting faces")
         with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
-            state = algorithm.prepare(screen, bands, context)
+            if seen.kt is None:
+                state = algorithm.prepare(screen, bands, context)
+            else:
+                state = algorithm.prepare_layers(screen, bands, context, seen.kt)
         with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
             (face_n, shading), seconds = \
                 normals_done[0].result() if normals_done else timed(seen.normals)
@@ -259,11 +273,13 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
         with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
-            shader = Shader(model, g, lights, eye, stats)
+            shader = Shader(model, g, lights, eye, stats, seen.lit_behind)
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
-        _render_bands(algorithm, state, context, shader, bands, options, sink)
+        layered = None if seen.kt is None else layered_band(
+            algorithm, state, context, shader, seen.kt, scene.image.background)
+        _render_bands(algorithm, state, context, shader, bands, options, sink, layered)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
                               object_face_start=g.object_face_start)
@@ -308,32 +324,67 @@ def timed(fn, *args):
     return fn(*args), time.perf_counter() - t0
 
 
-def _render_bands(algorithm, state, context, shader, bands, options, sink) -> None:
+def layered_band(algorithm, state, context, shader, kt, background):
+    """band -> (BandPixels, visibility seconds, shading seconds) for scenes with
+    transmitting surfaces: the band's per-pixel lists, resolved a row slice at a time
+    (`hsr.layers`), shaded and composited with the over operator."""
+    from cg4render.hsr.layers import report
+    from cg4render.shading.composite import composite
+
+    def resolve(band):
+        parts, t_vis, t_shade = [], 0.0, 0.0
+        for rows in algorithm.layer_rows(state, band):
+            t0 = time.perf_counter()
+            layers = algorithm.resolve_layers(state, band, rows, context)
+            t1 = time.perf_counter()
+            c = composite(layers, shader, kt, background)
+            t_vis, t_shade = t_vis + t1 - t0, t_shade + time.perf_counter() - t1
+            report(context.stats, layers)
+            c.pixels = c.pixels + (rows.y0 - band.y0) * band.width
+            parts.append(c)
+        join = lambda name: np.concatenate([getattr(c, name) for c in parts])  # noqa: E731
+        return BandPixels(band, join("pixels"), join("rgb").astype(np.float32), join("face"),
+                          join("depth"), join("alpha").astype(np.float32),
+                          join("layers")), t_vis, t_shade
+
+    return resolve
+
+
+def _render_bands(algorithm, state, context, shader, bands, options, sink,
+                  layered=None) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
 
     Each band is resolved, shaded at its covered pixels only, and handed to
     `sink.put` on its worker thread; `sink.commit` then takes the bands in order on
     this thread. At most 2 bands per worker are in flight, so memory stays bounded by
-    the band size whatever the image size.
+    the band size whatever the image size. layered : see `layered_band` (scenes with
+    transmitting surfaces), None for the opaque path.
     """
     stats, pool = context.stats, context.pool
     repaired = []
 
     def one_band(band):
         t0 = time.perf_counter()
-        vb = algorithm.resolve_band(state, band, context)
-        t1 = time.perf_counter()
-        rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
-        t2 = time.perf_counter()
-        finite = np.isfinite(rgb)
+        if layered is None:
+            vb = algorithm.resolve_band(state, band, context)
+            t1 = time.perf_counter()
+            rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
+            t2 = time.perf_counter()
+            bp = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
+        else:
+            bp, seconds_vis, seconds_shade = layered(band)
+            t1 = t0 + seconds_vis
+            t2 = t1 + seconds_shade
+        finite = np.isfinite(bp.rgb)
         if not finite.all():  # the last guard: no NaN or Inf reaches an image
             repaired.append(int(np.count_nonzero(~finite)))
-            rgb = np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max, neginf=0.0)
-        payload = sink.put(BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth))
+            bp.rgb = np.nan_to_num(bp.rgb, nan=0.0, posinf=np.finfo(np.float32).max,
+                                   neginf=0.0)
+        payload = sink.put(bp)
         stats.add_time(stages.detailed(stages.VISIBILITY, options.hsr), t1 - t0)
         stats.add_time(stages.detailed(stages.SHADING, shader.model), t2 - t1)
         stats.add_time(stages.BAND_OUTPUT, time.perf_counter() - t2)
-        stats.add("visible pixels", len(vb.pixels))
+        stats.add("visible pixels", len(bp.pixels))
         return payload
 
     committed = itertools.count(1)
@@ -426,7 +477,8 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
                                 separations)
     else:  # bands stream into the file as they finish
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
-                                options.bit_depth, np.dtype(options.precision), face_start)
+                                options.bit_depth, np.dtype(options.precision), face_start,
+                                layers=any(o.material.opacity < 1 for o in scene.objects))
     with writer:
         result = render_scene(scene, options, stats, meshes, sink=writer)
     stats.finish()

@@ -16,6 +16,7 @@ REGISTRY: dict = {
     "zbuffer": "cg4render.hsr.zbuffer",
     "painter": "cg4render.hsr.painter",
     "warnock": "cg4render.hsr.warnock",
+    "abuffer": "cg4render.hsr.abuffer",
 }
 
 __all__ = ["REGISTRY", "HsrAlgorithm", "HsrContext", "algorithm", "available", "names",

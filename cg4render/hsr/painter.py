@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.hsr.contract import HsrContext
+from cg4render.hsr.layers import Layers, from_last_opaque, layers_of, tri_kt
+from cg4render.hsr.layers import layer_rows as layer_rows  # the layered contract
 from cg4render.hsr.planes import DepthPlanes, depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.pipeline.raster import (
@@ -542,6 +544,7 @@ class Prepared:
     piece_xy: np.ndarray
     piece_rank: np.ndarray
     orig_of_rank: np.ndarray
+    kt: np.ndarray | None = None      # (n,) kt of each triangle (transmitting scenes)
 
 
 SPLIT = -2
@@ -765,17 +768,14 @@ def piece_ranks(prepared: Prepared, tri: np.ndarray, x: np.ndarray, y: np.ndarra
     return prepared.piece_rank[piece[first]]
 
 
-def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
-    """Paint back to front: per pixel, the fragment with the highest paint rank is seen.
+def fragment_ranks(prepared: Prepared, frags, band: Band) -> np.ndarray:
+    """(m,) paint rank of each fragment of `band`: its triangle's, or for a split
+    triangle the rank of the piece holding the pixel centre.
 
     The original triangles are scan-converted (their coverage is the z-buffer's, with no
-    seams along cuts); a fragment of a split triangle takes the rank of the piece that
-    holds its pixel centre. The winner's original triangle goes to the VisibilityBuffer,
-    so depth and barycentrics come from exactly the arithmetic the z-buffer uses.
+    seams along cuts), so a fragment of a split triangle takes the rank of the piece that
+    holds its pixel centre.
     """
-    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
-    if context.stats is not None:
-        context.stats.add("fragments", len(frags.tri))
     rank = prepared.tri_rank[frags.tri]
     split = np.flatnonzero(rank == SPLIT)
     if len(split):
@@ -784,7 +784,48 @@ def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> Visibil
         x = (pixel % band.width).astype(dtype) + 0.5
         y = (pixel // band.width + band.y0).astype(dtype) + 0.5
         rank[split] = piece_ranks(prepared, frags.tri[split], x, y)
+    return rank
+
+
+def painted_fragments(prepared: Prepared, band: Band, rows: Band, stats):
+    """The fragments of `rows` (triangles binned to `band`) and their paint ranks."""
+    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], rows)
+    if stats is not None:
+        stats.add("fragments", len(frags.tri))
+    return frags, fragment_ranks(prepared, frags, rows)
+
+
+def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
+    """Paint back to front: per pixel, the fragment with the highest paint rank is seen.
+
+    The winner's original triangle goes to the VisibilityBuffer, so depth and
+    barycentrics come from exactly the arithmetic the z-buffer uses.
+    """
+    frags, rank = painted_fragments(prepared, band, band, context.stats)
     last = np.full(band.shape[0] * band.shape[1], -1, np.int64)
     np.maximum.at(last, frags.pixel, rank)                # the last painted wins
     winner = prepared.orig_of_rank[last]        # rank -1 (nothing painted) -> the -1 sentinel
     return visibility_from_winners(prepared.screen, winner, band, context.perspective)
+
+
+# ---------------------------------------------------------------------------------------
+# Transmitting surfaces (the contract in hsr.layers): painted back to front, blended
+
+def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
+                   kt: np.ndarray) -> Prepared:
+    """`prepare` (the paint order, with its splits), and every triangle's kt."""
+    prepared = prepare(screen, bands, context)
+    prepared.kt = tri_kt(screen, kt)
+    return prepared
+
+
+def resolve_layers(prepared: Prepared, band: Band, rows: Band,
+                   context: HsrContext) -> Layers:
+    """Per pixel, the fragments in paint order (back to front) from the last opaque one
+    painted on: what blending each surface over the painted image leaves visible."""
+    frags, rank = painted_fragments(prepared, band, rows, context.stats)
+    order = np.lexsort((rank, frags.pixel))
+    pixel, tri = frags.pixel[order], frags.tri[order]
+    seen = from_last_opaque(pixel, np.take(prepared.kt, tri) == 0)
+    return layers_of(prepared.screen, rows, pixel[seen], tri[seen], context.perspective,
+                     front_first=False)

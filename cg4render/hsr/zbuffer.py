@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from cg4render.hsr.contract import HsrContext
+from cg4render.hsr.layers import Layers, layers_of, order_by_depth, tri_kt
+from cg4render.hsr.layers import layer_rows as layer_rows  # the layered contract
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.pipeline.raster import (
     Band,
@@ -31,6 +33,7 @@ class Prepared:
         self.bins = bands_of_rows(self.edges, bands) if len(screen) else \
             {b.y0: np.zeros(0, np.int64) for b in bands}
         screen.setup(pool, workers)  # once here, not raced for by the first bands
+        self.kt = None               # (n,) kt of each triangle (transmitting scenes)
 
 
 def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
@@ -70,3 +73,44 @@ def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> Visibil
     pixels, winner = nearest_at_pixels(frags.pixel, frags.tri, frags.q,
                                        band.shape[0] * band.shape[1])
     return visibility_at_pixels(prepared.screen, pixels, winner, band, context.perspective)
+
+
+# ---------------------------------------------------------------------------------------
+# Transmitting surfaces (the contract in hsr.layers)
+
+def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
+                   kt: np.ndarray) -> Prepared:
+    """`prepare`, and the transmission coefficient of every triangle (kt : (f,) per face)."""
+    prepared = Prepared(screen, bands, context.pool, context.threads)
+    prepared.kt = tri_kt(screen, kt)
+    return prepared
+
+
+def resolve_layers(prepared: Prepared, band: Band, rows: Band,
+                   context: HsrContext) -> Layers:
+    """The opaque surfaces by the depth buffer, then the transmitting fragments in front of
+    each pixel's opaque depth, sorted per pixel nearest first, the opaque one last."""
+    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], rows)
+    if context.stats is not None:
+        context.stats.add("fragments", len(frags.tri))
+    n_pixels = rows.shape[0] * rows.shape[1]
+    opaque = np.take(prepared.kt, frags.tri) == 0
+    keep = ~opaque
+    if opaque.any():
+        o = np.flatnonzero(opaque)
+        covered, winner = nearest_at_pixels(frags.pixel[o], frags.tri[o], frags.q[o],
+                                            n_pixels)
+        depth_q = np.full(n_pixels, -np.inf, frags.q.dtype)      # the opaque depth buffer
+        np.maximum.at(depth_q, frags.pixel[o], frags.q[o])
+        winner_of = np.full(n_pixels, np.iinfo(np.int64).max, np.int64)
+        winner_of[covered] = winner
+        front_q, front_tri = depth_q[frags.pixel], winner_of[frags.pixel]
+        # transmitting fragments in front of the opaque depth (at it: lower index first,
+        # the z-buffer's tie rule), and the opaque winner itself
+        keep &= (frags.q > front_q) | ((frags.q == front_q) & (frags.tri < front_tri))
+        keep |= frags.tri == front_tri
+    kept = np.flatnonzero(keep)               # still in ascending triangle order
+    pixel, tri = frags.pixel[kept], frags.tri[kept]
+    order = order_by_depth(pixel, frags.q[kept])
+    return layers_of(prepared.screen, rows, pixel[order], tri[order],
+                     context.perspective)

@@ -26,6 +26,8 @@ class BandPixels:
 
     pixels : (m,) int64 ascending row-major index in the band
     rgb : (m, 3) float32 linear colour; face : (m,) int64; depth : (m,) float (w)
+    alpha : (m,) float32 coverage (1 - prod kt with transmitting surfaces), None: all 1
+    layers : (m,) int64 surfaces composited at each pixel, None: one each
     """
 
     band: Band
@@ -33,6 +35,12 @@ class BandPixels:
     rgb: np.ndarray
     face: np.ndarray
     depth: np.ndarray
+    alpha: np.ndarray | None = None
+    layers: np.ndarray | None = None
+
+    def covered_alpha(self):
+        """(m,) or scalar alpha of the covered pixels."""
+        return 1.0 if self.alpha is None else self.alpha
 
 
 def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
@@ -42,6 +50,14 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     rgb[:] = background
     rgb[bp.pixels] = bp.rgb
     return rgb.reshape(h, w, 3)
+
+
+def dense_layers(bp: BandPixels) -> np.ndarray:
+    """(h, w) float32 surfaces composited per pixel: 0 where empty, 1 where opaque."""
+    h, w = bp.band.shape
+    layers = np.zeros(h * w, np.float32)
+    layers[bp.pixels] = 1 if bp.layers is None else bp.layers
+    return layers.reshape(h, w)
 
 
 def mesh_local_rows(face: np.ndarray, obj: np.ndarray, object_face_start: np.ndarray):
@@ -55,7 +71,7 @@ def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
     alpha = np.zeros(h * w, np.float32)
-    alpha[bp.pixels] = 1.0
+    alpha[bp.pixels] = bp.covered_alpha()
     depth = np.full(h * w, np.inf, depth_dtype)
     depth[bp.pixels] = bp.depth
     face = np.full(h * w, -1, np.int64)
@@ -91,7 +107,7 @@ class ImageAssembler:
         rgb[bp.pixels] = bp.rgb
         alpha = self.alpha[rows].reshape(-1)
         alpha[:] = 0.0
-        alpha[bp.pixels] = 1.0
+        alpha[bp.pixels] = bp.covered_alpha()
         if self.keep:
             _, self.depth[rows], self.face[rows], self.obj[rows] = dense_buffers(
                 bp, self.depth_dtype, self.object_face_start)
@@ -163,14 +179,16 @@ class RowWriter:
         return False
 
 
-def output_spec(width: int, height: int, fmt, bit_depth: int = 8):
-    """The ImageSpec of a render's file in OutputFormat `fmt`: EXR_CHANNELS float with
-    the AOVs, float RGB for other linear formats, else 8/16-bit RGB codes."""
+def output_spec(width: int, height: int, fmt, bit_depth: int = 8, layers: bool = False):
+    """The ImageSpec of a render's file in OutputFormat `fmt`: the EXR channels float with
+    the AOVs (and `layers` if asked), float RGB for other linear formats, else 8/16-bit
+    RGB codes."""
     from cg4render.io import image
 
     if fmt.aovs:
-        return image.pixel_spec(width, height, len(image.EXR_CHANNELS), np.float32,
-                                image.EXR_CHANNELS, image.EXR_EXTRA)
+        channels = image.exr_channels(layers)
+        return image.pixel_spec(width, height, len(channels), np.float32, channels,
+                                image.EXR_EXTRA)
     if fmt.linear:
         return image.pixel_spec(width, height, 3, np.float32)
     return image.pixel_spec(width, height, 3, np.uint8 if bit_depth == 8 else np.uint16,
@@ -181,12 +199,13 @@ class ScanlineWriter:
     """Streams bands, in order, into an image file (any OUTPUT_FORMATS) through a RowWriter.
 
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
+    layers : an EXR also gets the `layers` channel (scenes with transmitting surfaces).
     """
 
     STAGE = stages.WRITE  # the Stats stage that `commit` times
 
     def __init__(self, path: str, width: int, height: int, background, linear: bool,
-                 bit_depth: int, depth_dtype, object_face_start):
+                 bit_depth: int, depth_dtype, object_face_start, layers: bool = False):
         self.path, self.width, self.height = path, width, height
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
@@ -194,7 +213,9 @@ class ScanlineWriter:
         from cg4render.io.image import format_of
 
         self.format = format_of(path)
-        self._rows = RowWriter(path, output_spec(width, height, self.format, bit_depth))
+        self.layers = layers and self.format.aovs
+        self._rows = RowWriter(path, output_spec(width, height, self.format, bit_depth,
+                                                 self.layers))
         self._background_code = None
 
     def __enter__(self):
@@ -219,7 +240,8 @@ class ScanlineWriter:
             return np.ascontiguousarray(rgb, np.float32)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
         return image.exr_pixels(rgb, alpha, depth,
-                                mesh_local_rows(face, obj, self.object_face_start), obj)
+                                mesh_local_rows(face, obj, self.object_face_start), obj,
+                                dense_layers(bp) if self.layers else None)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:
         self._rows.write(band.y0, payload)

@@ -48,7 +48,10 @@ class ScreenScene:
     camera : the scene's Camera, or the one framing the objects' bounding sphere
     camera_from_world, clip_from_world : (4, 4) float64
     eye : (3,) the eye in the core's precision
-    screen : ScreenTriangles (n,), the front-facing (unless cull=False) clipped triangles
+    screen : ScreenTriangles (n,), the front-facing (unless cull=False) clipped triangles;
+        transmitting faces are kept whichever way they face
+    kt : (f,) transmission coefficient kt = 1 - opacity per face, None if all are opaque
+    lit_behind : (f,) bool, transmitting faces seen from behind (lit two-sided), or None
     """
 
     geometry: Geometry
@@ -58,6 +61,8 @@ class ScreenScene:
     clip_from_world: np.ndarray
     eye: np.ndarray
     screen: ScreenTriangles
+    kt: np.ndarray | None = None
+    lit_behind: np.ndarray | None = None
 
 
 def scene_to_screen(scene: Scene, meshes, width: int, height: int, dtype, cull: bool = True,
@@ -78,13 +83,18 @@ def scene_to_screen(scene: Scene, meshes, width: int, height: int, dtype, cull: 
     camera, camera_from_world, clip_from_world = camera_matrices(scene, g.positions,
                                                                  width, height)
     eye = np.asarray(camera.eye, dtype)
-    front = None
-    if cull:
+    kt = g.face_kt()                    # None: every surface opaque
+    front = lit_behind = None
+    if cull or kt is not None:
         with stats.stage(stages.CULL):
             front = front_faces(g, eye, pool, workers)
+    if kt is not None:  # transmitting faces: never culled, lit two-sided from behind
+        lit_behind = ~front & (kt > 0)
+        front |= kt > 0
     screen = visible_screen_triangles(g, clip_from_world, eye, camera, width, height, cull,
                                       stats, front, pool, workers)
-    return ScreenScene(g, normals, camera, camera_from_world, clip_from_world, eye, screen)
+    return ScreenScene(g, normals, camera, camera_from_world, clip_from_world, eye, screen,
+                       kt, lit_behind)
 
 
 def camera_matrices(scene: Scene, positions: np.ndarray, width: int, height: int):

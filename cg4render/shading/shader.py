@@ -40,13 +40,17 @@ class Shader:
     """Shades bands of a VisibilityBuffer with one shading model.
 
     Work that does not depend on the pixel (Gouraud's vertex colours) is done once here.
+    lit_behind : (f,) bool, faces lit two-sided from behind (transmitting faces seen from
+    their back: their normals are flipped toward the eye), or None (no such faces).
     """
 
-    def __init__(self, model: str, geometry: Geometry, lights, eye: np.ndarray, stats=None):
+    def __init__(self, model: str, geometry: Geometry, lights, eye: np.ndarray, stats=None,
+                 lit_behind: np.ndarray | None = None):
         if model not in SHADINGS:
             raise ValueError(f"unknown shading {model!r}")
         self.model, self.g, self.lights, self.eye, self.stats = model, geometry, lights, eye, stats
-        self.vertex_colors = None
+        self.lit_behind = lit_behind if lit_behind is not None and lit_behind.any() else None
+        self.vertex_colors = self.vertex_colors_behind = None
         if model == "phong":   # coordinate rows (3, n): each gather is one contiguous take
             self.corner_rows = np.ascontiguousarray(geometry.faces.T)
             # a vertex split along a crease has one normal per side: its own corner rows
@@ -62,6 +66,10 @@ class Shader:
             lit = illuminate(surface(g, g.positions[at], g.vertex_normals, g.vertex_object[at]),
                              lights, eye, stats)
             self.vertex_colors = np.clip(lit, 0.0, 1.0)
+            if self.lit_behind is not None:   # the same, with every normal flipped
+                lit = illuminate(surface(g, g.positions[at], -g.vertex_normals,
+                                         g.vertex_object[at]), lights, eye, stats)
+                self.vertex_colors_behind = np.clip(lit, 0.0, 1.0)
 
     def shade_points(self, face: np.ndarray, bary: np.ndarray) -> np.ndarray:
         """(m, 3) linear RGB of m visible points: face (m,) ids, bary (m, 3) in the face."""
@@ -69,18 +77,30 @@ class Shader:
             return np.zeros((0, 3), dtype=bary.dtype)
         return getattr(self, "_" + self.model)(face, bary)
 
+    def toward_eye(self, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
+        """(m, 3) normals of faces `face` (m,), flipped where the face is lit from behind."""
+        if self.lit_behind is None:
+            return normal
+        return np.where(self.lit_behind[face][:, None], -normal, normal)
+
     def _flat(self, face, bary):
         g = self.g
         visible, index = np.unique(face, return_inverse=True)
         centroid = np.take(g.positions, np.take(g.faces, visible, axis=0), axis=0).mean(axis=1)
         obj = g.face_object[visible]
-        color = illuminate(surface(g, centroid, g.face_normals[visible], obj),
-                           self.lights, self.eye, self.stats)
+        normal = self.toward_eye(g.face_normals[visible], visible)
+        color = illuminate(surface(g, centroid, normal, obj), self.lights, self.eye,
+                           self.stats)
         return color[index.reshape(-1)]
 
     def _gouraud(self, face, bary):
         corners = self.g.shading_corners(face)                             # (m, 3)
-        return np.einsum("mk,mkc->mc", bary, np.take(self.vertex_colors, corners, axis=0))
+        rgb = np.einsum("mk,mkc->mc", bary, np.take(self.vertex_colors, corners, axis=0))
+        if self.lit_behind is not None:
+            behind = np.flatnonzero(self.lit_behind[face])
+            rgb[behind] = np.einsum("mk,mkc->mc", bary[behind],
+                                    self.vertex_colors_behind[corners[behind]])
+        return rgb
 
     def _phong(self, face, bary):
         out = np.empty((len(face), 3), dtype=bary.dtype)
@@ -97,6 +117,8 @@ class Shader:
         weights = np.ascontiguousarray(bary.T)                             # (3, m)
         position = interpolate_rows(self.position_rows, corners, weights)  # (3, m)
         normal = unit_rows(interpolate_rows(self.normal_rows, normal_corners, weights))
+        if self.lit_behind is not None:   # transmitting faces seen from behind
+            np.negative(normal, out=normal, where=self.lit_behind[face][None, :])
         illuminate_rows(position, normal, material_of(self.g, face), self.lights, self.eye,
                         self.stats, out)
 
