@@ -34,6 +34,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
+from cg4render.color.models import srgb_decode  # noqa: E402
 from cg4render.post import halftone as H  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -82,7 +83,7 @@ def read_linear(path: str) -> np.ndarray:
         raise SystemExit(f"cannot read {path}: {buf.geterror()}")
     rgb = buf.get_pixels(oiio.FLOAT)[..., :3].astype(np.float64)
     if buf.spec().format.basetype not in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE):
-        rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+        rgb = srgb_decode(rgb)
     return rgb
 
 

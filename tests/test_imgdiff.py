@@ -20,7 +20,6 @@ from cg4render.tools.imgdiff import (
     compare_arrays,
     compare_files,
     read_image,
-    srgb_encode,
     write_image_atomic,
 )
 
@@ -113,12 +112,6 @@ def test_bad_inputs_are_user_errors():
         Thresholds(failpercent=150)
     with pytest.raises(UserError, match="fail"):
         Thresholds(fail=-1)
-
-
-def test_srgb_encode_known_values():
-    # IEC 61966-2-1: 0.5 -> 1.055 * 0.5^(1/2.4) - 0.055 = 0.735357; 0.002 -> 12.92 * 0.002
-    assert srgb_encode(np.array([0.0, 0.002, 0.5, 1.0, 2.0])) == pytest.approx(
-        [0.0, 0.02584, 0.7353570, 1.0, 1.0], abs=1e-6)
 
 
 def test_png_round_trip_is_exact(tmp_path):

@@ -33,6 +33,7 @@ def linear_rgb_bands(path: str, linear_input: bool, band_pixels: int = HALFTONE_
     """
     import OpenImageIO as oiio
 
+    from cg4render.color.models import srgb_decode
     from cg4render.errors import UserError
     from cg4render.io.image import native_stderr_silenced
     from cg4render.pipeline.raster import image_bands
@@ -61,8 +62,7 @@ def linear_rgb_bands(path: str, linear_input: bool, band_pixels: int = HALFTONE_
                                 f"x={x}, y={band.y0 + y}); a halftone needs finite values",
                                 path)
             if not is_float and not linear_input:
-                # IEC 61966-2-1 decoding: c / 12.92 up to 0.04045, else ((c + 0.055) / 1.055)^2.4
-                rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+                rgb = srgb_decode(rgb)
             yield band, rgb
 
     try:

@@ -1,7 +1,8 @@
 """Colour models as closed-form numpy maps over (..., 3) arrays: exact round trips, no gamut policing.
 
 Every function takes and returns float64 arrays whose last axis holds the components
-(3, or 4 for CMYK) and broadcasts over any leading shape. Nothing is clipped: values a
+(3, or 4 for CMYK) and broadcasts over any leading shape; the sRGB transfer pair works
+elementwise and keeps float32 as float32. Nothing is clipped: values a
 little outside [0, 1] go through and come back (where the model can represent them), so
 callers decide what to do with out-of-gamut colours.
 
@@ -69,39 +70,56 @@ def _safe_divide(num: np.ndarray, den: np.ndarray, fill: float = 0.0) -> np.ndar
 # sRGB transfer function
 # --------------------------------------------------------------------------------------
 
-def srgb_encode(linear) -> np.ndarray:
+def _transfer_input(values, clamp: bool) -> np.ndarray:
+    """`values` as float32 if they are float32, else float64; clipped to [0, 1] if `clamp`."""
+    arr = np.asarray(values)
+    arr = arr if arr.dtype == np.float32 else arr.astype(np.float64, copy=False)
+    return np.clip(arr, 0.0, 1.0) if clamp else arr
+
+
+def srgb_encode(linear, clamp: bool = False) -> np.ndarray:
     """Linear light -> sRGB-encoded values (IEC 61966-2-1 transfer function).
 
     Below 0 the curve is continued as an odd function, so values just outside [0, 1]
-    round-trip (as extended-range sRGB does).
+    round-trip (as extended-range sRGB does). With `clamp` the input is clipped to
+    [0, 1] first: the curve an 8/16-bit image file stores.
+
+    The arithmetic keeps the input's precision: float32 in, float32 computed and out
+    (the image writer's bytes depend on it); anything else in float64.
 
     Parameters
     ----------
     linear : (...) float
+    clamp : bool
 
     Returns
     -------
-    (...) float
+    (...) float32 or float64
     """
-    lin = np.asarray(linear, dtype=np.float64)
+    lin = _transfer_input(linear, clamp)
     mag = np.abs(lin)
     # E = 12.92 L for L <= 0.0031308, else 1.055 L^(1/2.4) - 0.055
     enc = np.where(mag <= _SRGB_LINEAR_LIMIT, 12.92 * mag, 1.055 * mag ** (1.0 / 2.4) - 0.055)
     return np.copysign(enc, lin)
 
 
-def srgb_decode(encoded) -> np.ndarray:
+def srgb_decode(encoded, clamp: bool = False) -> np.ndarray:
     """sRGB-encoded values -> linear light (inverse of `srgb_encode`).
+
+    The knee is 12.92 x 0.0031308 = 0.0404499 (the encoder's, so a value decodes on the
+    branch that encoded it); the standard's rounded 0.04045 lies less than 1e-7 above,
+    with no 8- or 16-bit code between the two. Precision and `clamp` as `srgb_encode`.
 
     Parameters
     ----------
     encoded : (...) float
+    clamp : bool
 
     Returns
     -------
-    (...) float
+    (...) float32 or float64
     """
-    enc = np.asarray(encoded, dtype=np.float64)
+    enc = _transfer_input(encoded, clamp)
     mag = np.abs(enc)
     # L = E / 12.92 for E <= 12.92 * 0.0031308, else ((E + 0.055) / 1.055)^2.4
     lin = np.where(mag <= _SRGB_ENCODED_LIMIT, mag / 12.92, ((mag + 0.055) / 1.055) ** 2.4)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cg4render.color import models
 from cg4render.errors import UserError
 from cg4render.io.signals import raise_if_ended
 
@@ -106,9 +107,11 @@ def check_distinct(outputs, inputs=None) -> None:
 
 
 def srgb_encode(linear: np.ndarray) -> np.ndarray:
-    """IEC 61966-2-1 sRGB transfer function of values clamped to [0, 1]."""
-    c = np.clip(linear, 0.0, 1.0)
-    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+    """The curve an 8/16-bit file stores: `cg4render.color.srgb_encode` clamped to [0, 1].
+
+    float32 in, float32 arithmetic and out; anything else in float64.
+    """
+    return models.srgb_encode(linear, clamp=True)
 
 
 def quantize(values: np.ndarray, bit_depth: int) -> np.ndarray:

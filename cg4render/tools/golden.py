@@ -179,7 +179,7 @@ def encode_golden(image, linear: bool = True):
     """
     import numpy as np
 
-    from cg4render.tools.imgdiff import srgb_encode
+    from cg4render.color.models import srgb_encode
 
     pixels = np.asarray(image)
     if pixels.ndim == 2:

@@ -414,15 +414,6 @@ def codes_to_float(codes: np.ndarray) -> np.ndarray:
     return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(h, w, c)
 
 
-def srgb_encode(linear: np.ndarray) -> np.ndarray:
-    """Linear [0, 1] -> sRGB-encoded [0, 1] (IEC 61966-2-1 piecewise curve).
-
-    V = 12.92 L for L <= 0.0031308, else 1.055 L^(1/2.4) - 0.055. Input is clamped first.
-    """
-    x = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055)
-
-
 def write_image_atomic(path, pixels: np.ndarray, dtype: str = "uint8") -> None:
     """Write `pixels` ((h, w, c) float in [0, 1] for integer files) via a temp file + rename.
 

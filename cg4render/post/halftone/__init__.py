@@ -49,7 +49,6 @@ from cg4render.post.halftone.intensity import (
     REC709_LUMA,
     clamp_rgb,
     intensity_of,
-    srgb_encode,
 )
 from cg4render.post.halftone.ordered import (
     PATTERN_2X2,
@@ -68,7 +67,7 @@ CELL_METHODS = ("2x2", "3x3")
 
 __all__ = [
     "METHODS", "CELL_METHODS", "apply_halftone", "output_shape", "check_method", "bilevel_rgb",
-    "DOMAINS", "REC709_LUMA", "clamp_rgb", "intensity_of", "srgb_encode",
+    "DOMAINS", "REC709_LUMA", "clamp_rgb", "intensity_of",
     "PATTERN_2X2", "PATTERN_3X3", "bayer_matrix", "grow_patterns", "nearest_level",
     "order_matrix", "pattern_cell", "tile_patterns", "floyd_steinberg", "BandHalftone",
     "floyd_steinberg_band",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cg4render.color.models import srgb_encode
 from cg4render.errors import UserError
 
 DOMAINS = ("linear", "srgb")
@@ -30,13 +31,6 @@ def clamp_rgb(rgb) -> np.ndarray:
     return np.fmin(np.fmax(rgb, 0.0), 1.0)
 
 
-def srgb_encode(linear: np.ndarray) -> np.ndarray:
-    """sRGB transfer function (IEC 61966-2-1): 12.92 x below 0.0031308, else 1.055 x^(1/2.4) - 0.055."""
-    linear = np.clip(linear, 0.0, 1.0)
-    return np.where(linear <= 0.0031308, 12.92 * linear,
-                    1.055 * np.power(linear, 1.0 / 2.4) - 0.055)
-
-
 def intensity_of(rgb, domain: str = "linear") -> np.ndarray:
     """The intensity a black-and-white method halftones.
 
@@ -59,4 +53,4 @@ def intensity_of(rgb, domain: str = "linear") -> np.ndarray:
     # has Y equal to its value exactly (the three float weights do not sum to 1.0)
     y = g + REC709_LUMA[0] * (r - g) + REC709_LUMA[2] * (b - g)   # (h, w)
     y = np.clip(y, 0.0, 1.0)
-    return srgb_encode(y) if domain == "srgb" else y
+    return srgb_encode(y, clamp=True) if domain == "srgb" else y
