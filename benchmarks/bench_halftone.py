@@ -35,6 +35,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
 from cg4render.color.models import srgb_decode  # noqa: E402
+from cg4render.io.image import read_pixels  # noqa: E402
 from cg4render.post import halftone as H  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,11 +79,9 @@ def read_linear(path: str) -> np.ndarray:
     """Read an image as linear RGB float64 (PNG/JPEG: sRGB-decoded; EXR: as stored)."""
     import OpenImageIO as oiio
 
-    buf = oiio.ImageBuf(path)
-    if buf.has_error:
-        raise SystemExit(f"cannot read {path}: {buf.geterror()}")
-    rgb = buf.get_pixels(oiio.FLOAT)[..., :3].astype(np.float64)
-    if buf.spec().format.basetype not in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE):
+    pixels, spec = read_pixels(path)
+    rgb = pixels[..., :3].astype(np.float64)
+    if spec.format.basetype not in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE):
         rgb = srgb_decode(rgb)
     return rgb
 

@@ -11,9 +11,9 @@ import yaml
 from conftest import MESHES, write_scene
 
 import cg4render
+from cg4render.io.image import read_pixels
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
-from cg4render.tools.imgdiff import read_image
 
 SCENE = """
 image: {width: 48, height: 36, background: [0.1, 0.2, 0.3]}
@@ -29,7 +29,7 @@ def scene(tmp_path):
 
 
 def exr_channels(path):
-    pixels, spec = read_image(path)
+    pixels, spec = read_pixels(path)
     return {name: pixels[..., k] for k, name in enumerate(spec.channelnames)}
 
 
@@ -89,7 +89,7 @@ def test_save_writes_what_the_cli_writes(scene, tmp_path):
         cli = tmp_path / f"cli{ext}"
         subprocess.run([sys.executable, "-m", "cg4render", scene, "-o", str(cli), "-q"],
                        check=True)
-        np.testing.assert_array_equal(read_image(saved)[0], read_image(cli)[0])
+        np.testing.assert_array_equal(read_pixels(saved)[0], read_pixels(cli)[0])
     with pytest.raises(cg4render.UserError, match="unsupported output format"):
         image.save(tmp_path / "x.gif")
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("api")) == \
@@ -102,7 +102,7 @@ def test_repr_png_is_the_8_bit_srgb_image(scene, tmp_path):
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     shown = tmp_path / "shown.png"
     shown.write_bytes(data)
-    np.testing.assert_array_equal(read_image(shown)[0], read_image(image.save(tmp_path / "s.png"))[0])
+    np.testing.assert_array_equal(read_pixels(shown)[0], read_pixels(image.save(tmp_path / "s.png"))[0])
 
 
 def test_errors_carry_the_clis_one_line_message(tmp_path):

@@ -223,7 +223,7 @@ def test_exr_primid_is_the_faces_row_in_its_own_mesh(tmp_path, band_pixels):
     options = RenderOptions() if band_pixels is None else RenderOptions(band_pixels=band_pixels)
     out = str(tmp_path / "ids.exr")
     render_to_file(scene, out, options)
-    from cg4render.tools.imgdiff import read_image as read_with_names
+    from cg4render.io.image import read_pixels as read_with_names
 
     exr, spec = read_with_names(out)
     names = list(spec.channelnames)

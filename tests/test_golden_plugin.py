@@ -8,8 +8,9 @@ import numpy as np
 import OpenImageIO  # noqa: F401  imported before pytester's in-process runs: its
 import pytest  # sys.modules snapshot would drop it and a re-import aborts
 
+from cg4render.io.image import read_pixels
 from cg4render.tools.golden import encode_golden
-from cg4render.tools.imgdiff import read_image, write_image_atomic
+from cg4render.tools.imgdiff import write_image_atomic
 
 pytest_plugins = ["pytester"]
 
@@ -32,7 +33,7 @@ def test_plain():
 
 
 def codes_of(path):
-    pixels, _ = read_image(path)
+    pixels, _ = read_pixels(path)
     return np.rint(pixels * 255).astype(np.uint8)
 
 

@@ -15,11 +15,11 @@ from click.testing import CliRunner
 
 from cg4render.cli.diff import diff_cmd
 from cg4render.errors import UserError
+from cg4render.io.image import read_pixels
 from cg4render.tools.imgdiff import (
     Thresholds,
     compare_arrays,
     compare_files,
-    read_image,
     write_image_atomic,
 )
 
@@ -118,7 +118,7 @@ def test_png_round_trip_is_exact(tmp_path):
     rng = np.random.default_rng(3)
     codes = rng.integers(0, 256, size=(5, 7, 3), dtype=np.uint8)
     write_png(tmp_path / "a.png", codes)
-    pixels, spec = read_image(tmp_path / "a.png")
+    pixels, spec = read_pixels(tmp_path / "a.png")
     assert spec.format.basetype.name == "UCHAR"
     assert np.array_equal(np.rint(pixels * 255).astype(np.uint8), codes)
     write_png(tmp_path / "b.png", codes)  # same input, same bytes
@@ -265,7 +265,7 @@ def test_diff_command_writes_amplified_difference(tmp_path):
     out = tmp_path / "d.png"
     r = invoke(a, b, "-o", out)
     assert r.exit_code == 1 and out.exists()
-    diff, _ = read_image(out)
+    diff, _ = read_pixels(out)
     expect = np.zeros((4, 6, 3))
     expect[2, 3, 1] = 1.0                         # the worst value is white
     expect[0, 0, 0] = 0.5                         # 20 / 40, stored as code 128

@@ -31,44 +31,30 @@ def linear_rgb_bands(path: str, linear_input: bool, band_pixels: int = HALFTONE_
     NaN or infinite values are refused (they have no intensity to reproduce);
     values below 0 or above 1 are clamped by the halftone.
     """
-    import OpenImageIO as oiio
-
     from cg4render.color.models import srgb_decode
     from cg4render.errors import UserError
-    from cg4render.io.image import native_stderr_silenced
+    from cg4render.io.image import scanline_reader
     from cg4render.pipeline.raster import image_bands
 
-    with native_stderr_silenced():
-        inp = oiio.ImageInput.open(path)
-    if inp is None:
-        raise UserError(f"cannot read image: {oiio.geterror()}", path)
-    spec = inp.spec()
-    is_float = str(spec.format) in FLOAT_FORMATS
+    with scanline_reader(path) as (spec, read_rows):
+        is_float = str(spec.format) in FLOAT_FORMATS
 
-    def bands():
-        for band in image_bands(spec.width, spec.height, band_pixels):
-            with native_stderr_silenced():
-                pixels = inp.read_scanlines(band.y0, band.y1, 0, 0, spec.nchannels,
-                                            oiio.FLOAT)
-            if pixels is None or not isinstance(pixels, np.ndarray):
-                raise UserError(f"cannot read image pixels: {inp.geterror()}", path)
-            pixels = np.asarray(pixels, np.float64).reshape(band.y1 - band.y0, spec.width, -1)
-            rgb = np.repeat(pixels[..., :1], 3, axis=2) if pixels.shape[2] < 3 \
-                else pixels[..., :3]
-            bad = ~np.isfinite(rgb)
-            if bad.any():
-                y, x = (int(i[0]) for i in np.nonzero(bad.any(axis=2)))
-                raise UserError(f"the image holds NaN or infinite values (first at pixel "
-                                f"x={x}, y={band.y0 + y}); a halftone needs finite values",
-                                path)
-            if not is_float and not linear_input:
-                rgb = srgb_decode(rgb)
-            yield band, rgb
+        def bands():
+            for band in image_bands(spec.width, spec.height, band_pixels):
+                pixels = read_rows(band.y0, band.y1)
+                rgb = np.repeat(pixels[..., :1], 3, axis=2) if pixels.shape[2] < 3 \
+                    else pixels[..., :3]
+                bad = ~np.isfinite(rgb)
+                if bad.any():
+                    y, x = (int(i[0]) for i in np.nonzero(bad.any(axis=2)))
+                    raise UserError(f"the image holds NaN or infinite values (first at pixel "
+                                    f"x={x}, y={band.y0 + y}); a halftone needs finite values",
+                                    path)
+                if not is_float and not linear_input:
+                    rgb = srgb_decode(rgb)
+                yield band, rgb
 
-    try:
         yield spec.width, spec.height, bands()
-    finally:
-        inp.close()
 
 
 def halftone_file(image, output, method, keep_size, separations, linear_input, domain,

@@ -407,17 +407,75 @@ def exr_pixels(rgb, alpha, depth, face, obj, layers=None) -> np.ndarray:
     return np.concatenate(planes, axis=2).astype(np.float32)
 
 
-def read_image(path: str) -> np.ndarray:
-    """(h, w, c) float32 pixels of any image OpenImageIO reads (8/16-bit scaled to [0, 1])."""
+#: The largest image read whole: the render command's --max-pixels default.
+MAX_IMAGE_PIXELS = 16384 * 16384
+
+
+def read_pixels(path) -> tuple[np.ndarray, object]:
+    """Read an image file as stored values, no colour conversion.
+
+    Returns
+    -------
+    pixels : (h, w, c) float32
+        An 8-bit file gives code / 255, a 16-bit one code / 65535, float files as stored;
+        colour is not multiplied by alpha.
+    spec : OpenImageIO.ImageSpec
+    """
     import OpenImageIO as oiio
 
-    inp = oiio.ImageInput.open(path)
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise UserError("no such image file", path=path)
+    # the stored values: a PNG's colour where alpha is 0 too (OpenImageIO would
+    # premultiply by alpha on reading, and lose it, unless asked not to)
+    config = oiio.ImageSpec()
+    config.attribute("oiio:UnassociatedAlpha", 1)
+    buf = oiio.ImageBuf(path, 0, 0, config)
+    spec = buf.spec()                      # the header only: pixels are read below
+    if not buf.has_error and spec.width * spec.height * max(1, spec.depth) > MAX_IMAGE_PIXELS:
+        raise UserError(f"image too large to read ({spec.width}x{spec.height}; at most "
+                        f"{MAX_IMAGE_PIXELS} pixels)", path=path)
+    pixels = buf.get_pixels(oiio.FLOAT) if not buf.has_error else None
+    if buf.has_error or pixels is None:
+        message = buf.geterror().strip().splitlines()
+        raise UserError(f"cannot read image: {message[-1] if message else 'unknown format'}",
+                        path=path)
+    pixels = np.asarray(pixels, dtype=np.float32)
+    if pixels.ndim == 4:  # (d, h, w, c) volumes: only flat images are read
+        if pixels.shape[0] != 1:
+            raise UserError("volume images are not supported", path=path)
+        pixels = pixels[0]
+    return pixels, buf.spec()
+
+
+def read_image(path) -> np.ndarray:
+    """(h, w, c) float32 stored values of any image OpenImageIO reads (`read_pixels`)."""
+    return read_pixels(path)[0]
+
+
+@contextlib.contextmanager
+def scanline_reader(path: str):
+    """Open an image file to read rows by band; yield (spec, read_rows).
+
+    read_rows(y0, y1) -> (y1 - y0, width, channels) float64 stored values (8/16-bit
+    files scaled to [0, 1]). The file is closed when the block ends.
+    """
+    import OpenImageIO as oiio
+
+    with native_stderr_silenced():
+        inp = oiio.ImageInput.open(path)
     if inp is None:
         raise UserError(f"cannot read image: {oiio.geterror()}", path)
+    spec = inp.spec()
+
+    def read_rows(y0: int, y1: int) -> np.ndarray:
+        with native_stderr_silenced():
+            pixels = inp.read_scanlines(y0, y1, 0, 0, spec.nchannels, oiio.FLOAT)
+        if pixels is None or not isinstance(pixels, np.ndarray):
+            raise UserError(f"cannot read image pixels: {inp.geterror()}", path)
+        return np.asarray(pixels, np.float64).reshape(y1 - y0, spec.width, -1)
+
     try:
-        pixels = inp.read_image(format=oiio.FLOAT)
+        yield spec, read_rows
     finally:
         inp.close()
-    if pixels is None:
-        raise UserError("cannot read image pixels", path)
-    return np.asarray(pixels, dtype=np.float32)

@@ -203,10 +203,11 @@ def _load_actual(image_or_path, linear):
     """Image or file -> (codes (h, w, c) uint8, description)."""
     import numpy as np
 
-    from cg4render.tools.imgdiff import is_data_channel, read_image
+    from cg4render.io.image import read_pixels
+    from cg4render.tools.imgdiff import is_data_channel
 
     if isinstance(image_or_path, (str, os.PathLike)):
-        pixels, spec = read_image(image_or_path)
+        pixels, spec = read_pixels(image_or_path)
         # a reference PNG holds colour: an EXR's Z and id channels are not part of it
         colour = [k for k, n in enumerate(spec.channelnames) if not is_data_channel(n)]
         pixels = pixels[..., colour[:4]]
@@ -269,7 +270,8 @@ class GoldenChecker:
             actual / expected / diff PNGs into the results folder.
         """
         from cg4render.errors import UserError
-        from cg4render.tools.imgdiff import Thresholds, codes_to_float, compare_arrays, read_image
+        from cg4render.io.image import read_pixels
+        from cg4render.tools.imgdiff import Thresholds, codes_to_float, compare_arrays
 
         s = self._settings
         thresholds = Thresholds(s.fail if fail is None else fail,
@@ -290,7 +292,7 @@ class GoldenChecker:
                        f"golden reference {_show(reference, s.invocation_dir)} is missing")
 
         try:
-            expected, _ = read_image(reference)
+            expected, _ = read_pixels(reference)
             result = compare_arrays(expected, actual, thresholds)
         except UserError as exc:
             if s.update:

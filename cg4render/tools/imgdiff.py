@@ -25,7 +25,10 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from cg4render.errors import UserError
-from cg4render.io.image import check_distinct, quantize, write_pixels
+from cg4render.io.image import check_distinct, quantize, read_pixels, write_pixels
+
+#: The name the compare tool reads images by.
+read_image = read_pixels
 
 # The OpenImageIO test suite's thresholds (testsuite/runtest.py), our defaults: one
 # 8-bit code (1/255 = 0.0039) is tolerated everywhere, up to 0.02 % of the pixels may
@@ -251,46 +254,6 @@ def compare_arrays(expected, actual, thresholds: Thresholds | None = None,
         hardfail=float(thresholds.hardfail), passed=bool(passed))
 
 
-# the largest image read for a comparison: the render command's --max-pixels default
-MAX_IMAGE_PIXELS = 16384 * 16384
-
-
-def read_image(path) -> tuple[np.ndarray, object]:
-    """Read an image file as stored values, no colour conversion.
-
-    Returns
-    -------
-    pixels : (h, w, c) float32
-        An 8-bit file gives code / 255, a 16-bit one code / 65535, float files as stored.
-    spec : OpenImageIO.ImageSpec
-    """
-    import OpenImageIO as oiio
-
-    path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise UserError("no such image file", path=path)
-    # the stored values: a PNG's colour where alpha is 0 too (OpenImageIO would
-    # premultiply by alpha on reading, and lose it, unless asked not to)
-    config = oiio.ImageSpec()
-    config.attribute("oiio:UnassociatedAlpha", 1)
-    buf = oiio.ImageBuf(path, 0, 0, config)
-    spec = buf.spec()                      # the header only: pixels are read below
-    if not buf.has_error and spec.width * spec.height * max(1, spec.depth) > MAX_IMAGE_PIXELS:
-        raise UserError(f"image too large to compare ({spec.width}x{spec.height}; at most "
-                        f"{MAX_IMAGE_PIXELS} pixels)", path=path)
-    pixels = buf.get_pixels(oiio.FLOAT) if not buf.has_error else None
-    if buf.has_error or pixels is None:
-        message = buf.geterror().strip().splitlines()
-        raise UserError(f"cannot read image: {message[-1] if message else 'unknown format'}",
-                        path=path)
-    pixels = np.asarray(pixels, dtype=np.float32)
-    if pixels.ndim == 4:  # (d, h, w, c) volumes: only flat images are compared
-        if pixels.shape[0] != 1:
-            raise UserError("volume images are not supported", path=path)
-        pixels = pixels[0]
-    return pixels, buf.spec()
-
-
 def is_data_channel(name: str) -> bool:
     """Whether a channel holds depth or identifiers (compared by value, not as colour)."""
     return name in DEPTH_CHANNELS or name in ID_CHANNELS or name.lower().endswith("id")
@@ -333,8 +296,8 @@ def compare_files(expected_path, actual_path, thresholds: Thresholds | None = No
         Only these channels, by name (``["R", "G", "B"]``); default all.
     """
     thresholds = thresholds or Thresholds()
-    expected, spec = read_image(expected_path)
-    actual, actual_spec = read_image(actual_path)
+    expected, spec = read_pixels(expected_path)
+    actual, actual_spec = read_pixels(actual_path)
     expected, names = select_channels(expected, spec.channelnames, channels, expected_path)
     actual, actual_names = select_channels(actual, actual_spec.channelnames, channels,
                                            actual_path)
@@ -452,8 +415,8 @@ def run_diff(expected_path, actual_path, thresholds: Thresholds, output=None,
                                   "actual image": actual_path})
     result = compare_files(expected_path, actual_path, thresholds, channels)
     if output:
-        expected, spec = read_image(expected_path)
-        actual, actual_spec = read_image(actual_path)
+        expected, spec = read_pixels(expected_path)
+        actual, actual_spec = read_pixels(actual_path)
         expected, _ = select_channels(expected, spec.channelnames, channels, expected_path)
         actual, _ = select_channels(actual, actual_spec.channelnames, channels, actual_path)
         write_difference(output, expected, actual, scale)
