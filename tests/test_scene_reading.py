@@ -59,7 +59,7 @@ def test_device_is_refused_without_reading_it(tmp_path, device):
 
 def test_alias_bomb_is_refused_in_bounded_memory(tmp_path):
     """Nine levels of nine aliases: refused from the composed nodes, before anything
-    walks the 10^9-node tree (the loader used to take 5.7-7.5 GB here)."""
+    walks the 10^9-node tree (an unbounded loader takes 5.7-7.5 GB here)."""
     scene = os.path.join(REPO, "tests", "bad", "yaml_alias_bomb.yaml")
     proc = run_limited([scene, "-o", str(tmp_path / "out.png")], tmp_path, megabytes=700)
     assert_one_line_exit_2(proc, "aliases expand to more than", tmp_path)
