@@ -1,0 +1,76 @@
+"""The sample grid: k x k stratified samples per pixel, and the box filter that resolves them.
+
+Sample (i, j) of pixel (x, y) sits at the centre of its stratum, the pixel square cut
+into k x k equal squares: (x + (i + 0.5) / k, y + (j + 0.5) / k). There is no jitter:
+with k a power of two (N = 1, 4, 16, 64) that position, times k, is exactly the pixel
+centre (k x + i + 0.5, k y + j + 0.5) of the k-times finer "sample image", so the
+scanline core's exact rules (top-left, canonical edge order) hold at every sample with
+no new arithmetic, the same input gives the same bytes, and a straight edge's coverage
+is a known count of grid points. (A jittered grid trades that exactness for noise in
+place of aliasing; a regular grid's error on a straight edge is already at most 1/k.)
+
+Sample images are laid out row-major, (k h, k w); a pixel's samples are a k x k block.
+This module is a leaf: numpy only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# samples per pixel the renderer accepts: k * k with k a power of two (exact scaling)
+SAMPLE_COUNTS = (1, 4, 16, 64)
+
+
+def grid_side(samples: int) -> int:
+    """k, the side of the k x k grid of `samples` = k * k samples per pixel."""
+    if samples not in SAMPLE_COUNTS:
+        raise ValueError(f"samples per pixel must be one of {SAMPLE_COUNTS}, not {samples}")
+    return int(round(samples ** 0.5))
+
+
+def sample_offsets(samples: int) -> np.ndarray:
+    """(N, 2) float64 (dx, dy) offsets inside the pixel square [0, 1)^2, row-major (j, i).
+
+    Offset of sample s = j k + i: ((i + 0.5) / k, (j + 0.5) / k).
+    """
+    k = grid_side(samples)
+    centres = (np.arange(k) + 0.5) / k
+    dy, dx = np.meshgrid(centres, centres, indexing="ij")
+    return np.stack([dx.reshape(-1), dy.reshape(-1)], axis=1)
+
+
+def central_sample(samples: int) -> int:
+    """Index s of the sample whose id and depth stand for the whole pixel.
+
+    The sample nearest the pixel centre; for even k four tie, and the one below and
+    to the right of the centre, at offset (0.5 + 0.5 / k, 0.5 + 0.5 / k), is taken.
+    For k = 1 it is the pixel centre itself.
+    """
+    k = grid_side(samples)
+    return (k // 2) * k + k // 2
+
+
+def pixel_of_sample(index: np.ndarray, width: int, k: int):
+    """(pixel, slot) of samples at row-major `index` in a (k h, k w) sample image.
+
+    pixel : (m,) int64 row-major in the (h, w) pixel image; slot : (m,) int64 j k + i.
+    """
+    row, col = np.divmod(index, k * width)
+    pixel = (row // k) * width + col // k
+    slot = (row % k) * k + col % k
+    return pixel, slot
+
+
+def box_resolve(values: np.ndarray, k: int) -> np.ndarray:
+    """(h, w, c) mean over each pixel's k x k block of a (k h, k w, c) sample image.
+
+    The box filter over the pixel square. Summed as a pairwise tree (k is a power of
+    two), so a block of N equal values resolves to that value exactly: c + c = 2c,
+    2c + 2c = 4c, ..., and the division by N = k * k is exact.
+    """
+    kh, kw, c = values.shape
+    blocks = values.reshape(kh // k, k, kw // k, k, c).transpose(0, 2, 1, 3, 4)
+    blocks = blocks.reshape(kh // k, kw // k, k * k, c)
+    while blocks.shape[2] > 1:
+        blocks = blocks[:, :, 0::2] + blocks[:, :, 1::2]
+    return blocks[:, :, 0] / (k * k)
