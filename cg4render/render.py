@@ -28,8 +28,9 @@ from cg4render.shading.light import default_lights
 from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
     recentred, unit, vertex_normals, world_from_object
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
-from cg4render.pipeline.raster import BAND_PIXELS, ScreenTriangles, image_bands, project_vertices, \
-    screen_from_vertices, to_screen
+from cg4render.pipeline.raster import BAND_PIXELS, Band, ScreenTriangles, image_bands, \
+    project_vertices, screen_from_vertices, to_screen
+from cg4render.pipeline.samples import grid_side, resolve_samples
 from cg4render.scene import Scene, load_scene
 from cg4render.shading.shader import Geometry, Shader
 
@@ -53,6 +54,8 @@ class RenderOptions:
     band_pixels: int = BAND_PIXELS
     threads: int = 2
     keep_buffers: bool = True     # depth / primid / objectid images (EXR, compare)
+    samples: int | None = None    # samples per pixel (1, 4, 16, 64); None: the scene's
+    aa: str = "msaa"              # with samples > 1: "msaa" or "ssaa"
 
     @property
     def shading_model(self) -> str:
@@ -331,14 +334,21 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         screen = visible_screen_triangles(g, clip_from_world, eye, camera, width, height,
                                           options.cull, stats, front, pool, workers)
         del front
+        samples = sample_count(scene, options)
+        k = grid_side(samples)
+        if k > 1:
+            stats.note("samples", f"{samples} per pixel ({options.aa})")
+            screen = sample_screen(screen, k)
         with stats.stage("bands"):
-            bands = image_bands(width, height, options.band_pixels)
+            bands = image_bands(width, height, max(1, options.band_pixels // samples))
+            hsr_bands = [sample_band(b, k) for b in bands]
             algorithm = hsr_registry.algorithm(options.hsr)
         with stats.stage(f"hsr prepare ({options.hsr})"):
             if "pool" in inspect.signature(algorithm.prepare).parameters:
-                state = algorithm.prepare(screen, bands, stats, pool=pool, workers=workers)
+                state = algorithm.prepare(screen, hsr_bands, stats, pool=pool,
+                                          workers=workers)
             else:
-                state = algorithm.prepare(screen, bands, stats)
+                state = algorithm.prepare(screen, hsr_bands, stats)
         with stats.stage("normals" if normals_done is None else "normals (wait)"):
             (g.face_normals, g.vertex_normals), seconds = \
                 normals_done.result() if normals_done else timed(normals)
@@ -351,7 +361,8 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
                                   options.keep_buffers, dtype, g.object_face_start)
         elif options.halftone_method:
             raise ValueError("halftoning needs the whole image: render without a sink")
-        _render_bands(algorithm, state, shader, bands, options, stats, sink, pool)
+        _render_bands(algorithm, state, shader, bands, options, stats, sink, pool,
+                      screen, k)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats)
     else:
@@ -371,16 +382,42 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     return result
 
 
+def sample_count(scene: Scene, options: RenderOptions) -> int:
+    """Samples per pixel: the option, else the scene's `image.samples`."""
+    samples = options.samples if options.samples is not None else scene.image.samples
+    grid_side(samples)                                        # one of SAMPLE_COUNTS
+    if options.aa not in ("msaa", "ssaa"):
+        raise ValueError(f"unknown anti-aliasing {options.aa!r}")
+    return samples
+
+
+def sample_screen(screen: ScreenTriangles, k: int) -> ScreenTriangles:
+    """The triangles in sample-image coordinates: pixel xy times k (exact, k = 2^m).
+
+    Sample (i, j) of pixel (x, y) is then the pixel centre (k x + i, k y + j) of the
+    sample image, and the scanline core's exact rules hold at every sample.
+    """
+    return ScreenTriangles(screen.xy * k, screen.q, screen.z, screen.face, screen.bary,
+                           screen.bary_kind)
+
+
+def sample_band(band: Band, k: int) -> Band:
+    """The rows of the sample image that hold the samples of pixel band `band`."""
+    return band if k == 1 else Band(k * band.y0, k * band.y1, k * band.width)
+
+
 def timed(fn, *args):
     """(fn(*args), seconds it took)."""
     t0 = time.perf_counter()
     return fn(*args), time.perf_counter() - t0
 
 
-def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -> None:
+def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool, screen,
+                  k: int) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
 
-    Each band is resolved, shaded at its covered pixels only, and handed to
+    Each band is resolved, shaded at its covered pixels only (with k x k samples per
+    pixel: at its covered samples, then box-filtered to pixels), and handed to
     `sink.put` on its worker thread; `sink.commit` then takes the bands in order on
     this thread. At most 2 bands per worker are in flight, so memory stays bounded by
     the band size whatever the image size.
@@ -390,19 +427,35 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool) -
 
     def one_band(band):
         t0 = time.perf_counter()
-        vb = algorithm.resolve_band(state, band, perspective_interp, stats)
+        hsr_band = sample_band(band, k)
+        vb = algorithm.resolve_band(state, hsr_band, perspective_interp, stats)
         t1 = time.perf_counter()
-        rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
+        if k == 1:
+            rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary)
+        else:
+            rgb = shader.shade_samples(vb, screen, hsr_band, k, options.aa,
+                                       perspective_interp)
+        rgb = rgb.astype(np.float32)
         t2 = time.perf_counter()
         finite = np.isfinite(rgb)
         if not finite.all():  # the last guard: no NaN or Inf reaches an image
             repaired.append(int(np.count_nonzero(~finite)))
             rgb = np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max, neginf=0.0)
-        payload = sink.put(BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth))
+        if k == 1:
+            finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
+        else:
+            pixels, rgb, coverage, face, depth = resolve_samples(
+                band.width, band.y1 - band.y0, k, vb.pixels, rgb, vb.pixel_face,
+                vb.pixel_depth)
+            finished = BandPixels(band, pixels, rgb, face, depth, coverage)
+        t3 = time.perf_counter()
+        payload = sink.put(finished)
+        if k > 1:
+            stats.add_time("resolve (box)", t3 - t2)
         stats.add_time(f"visibility ({options.hsr})", t1 - t0)
         stats.add_time(f"shading ({shader.model})", t2 - t1)
-        stats.add_time("band output", time.perf_counter() - t2)
-        stats.add("visible pixels", len(vb.pixels))
+        stats.add_time("band output", time.perf_counter() - t3)
+        stats.add("visible pixels", len(finished.pixels))
         return payload
 
     def commit(band, payload):

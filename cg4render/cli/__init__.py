@@ -107,6 +107,12 @@ def main():
               help="Attribute interpolation: perspective-correct, or the textbook screen-space one.")
 @click.option("--precision", type=click.Choice(("float64", "float32")), default="float64",
               show_default=True, help="Floating-point precision of the core.")
+@click.option("--samples", type=click.Choice(("1", "4", "16", "64")), default=None,
+              help="Samples per pixel on a stratified k x k grid, box-filtered "
+                   "[default: the scene's image.samples, else 1].")
+@click.option("--aa", type=click.Choice(("msaa", "ssaa")), default="msaa", show_default=True,
+              help="With samples > 1: shade once per pixel and primitive (msaa) or at "
+                   "every sample (ssaa).")
 @click.option("--halftone", "halftone_method", default=None, metavar="METHOD",
               help="Halftone the shaded image: 2x2, 3x3, bayer2, bayer4, bayer8, "
                    "floyd-steinberg, cmyk. (--shade halftone defaults to 3x3.)")
@@ -126,7 +132,7 @@ def main():
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
 def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precision,
-               halftone_method, keep_size, linear, bit_depth, max_pixels, stats, quiet, debug,
+               samples, aa, halftone_method, keep_size, linear, bit_depth, max_pixels, stats, quiet, debug,
                separations):
     """Render SCENE (a YAML file) to an image."""
     from cg4render.render import RenderOptions, render_to_file
@@ -134,7 +140,8 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
     options = RenderOptions(
         hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
         precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
-        bit_depth=int(bit_depth), max_pixels=max_pixels)
+        bit_depth=int(bit_depth), max_pixels=max_pixels,
+        samples=None if samples is None else int(samples), aa=aa)
     if separations:  # the cmyk plates as well: cg4render/cli/halftone.py
         from cg4render.cli.halftone import render_to_file_with_separations
         result = run_guarded(debug, render_to_file_with_separations, scene, output, options,

@@ -21,7 +21,13 @@ class VisibilityBuffer:
     The same, compact over the m covered pixels:
     pixels : (m,) int64, ascending row-major indices in the band
     pixel_face : (m,) int64; pixel_depth : (m,) float; pixel_bary : (m, 3) float
+    pixel_tri : (m,) int64 index into the band's ScreenTriangles, or None (not known)
+
+    With N samples per pixel the "pixels" are the samples of the band's sample image
+    (see cg4render.pipeline.samples): every HSR algorithm answers per sample.
     """
+
+    pixel_tri = None
 
     def __init__(self, face: np.ndarray, depth: np.ndarray, bary: np.ndarray):
         self.shape = face.shape
@@ -34,9 +40,10 @@ class VisibilityBuffer:
 
     @classmethod
     def from_pixels(cls, shape, pixels: np.ndarray, face: np.ndarray, depth: np.ndarray,
-                    bary: np.ndarray) -> "VisibilityBuffer":
+                    bary: np.ndarray, tri: np.ndarray | None = None) -> "VisibilityBuffer":
         """A buffer from its covered pixels only (pixels ascending)."""
         vb = cls.__new__(cls)
+        vb.pixel_tri = tri
         vb.shape = tuple(shape)
         vb._face = vb._depth = vb._bary = None
         vb.pixels, vb.pixel_face, vb.pixel_depth, vb.pixel_bary = pixels, face, depth, bary
@@ -96,6 +103,18 @@ def visibility_at_pixels(screen: ScreenTriangles, pixels: np.ndarray, tri: np.nd
     dtype = screen.xy.dtype
     x = (pixels % w).astype(dtype) + 0.5
     y = (pixels // w + band.y0).astype(dtype) + 0.5
+    b_face, q = face_barycentrics(screen, tri, x, y, perspective)
+    return VisibilityBuffer.from_pixels((h, w), pixels, screen.face[tri], 1.0 / q, b_face,
+                                        tri)
+
+
+def face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, x: np.ndarray,
+                      y: np.ndarray, perspective: bool = True):
+    """Barycentrics in the original face of points (x, y) of triangles `tri`, and 1/w.
+
+    tri : (m,) int64 index into `screen`; x, y : (m,) screen positions.
+    Returns ((m, 3) barycentrics in the face, (m,) q).
+    """
     b_tri, q = barycentrics_at(screen, tri, x, y, perspective)
     # barycentrics in the clipped triangle -> in the original face: b_face = b_tri @ B.
     # B is the identity for unclipped triangles (the product is b_tri exactly) or the
@@ -111,4 +130,4 @@ def visibility_at_pixels(screen: ScreenTriangles, pixels: np.ndarray, tri: np.nd
     general = np.flatnonzero(kind == GENERAL)
     if len(general):
         b_tri[general] = np.einsum("mk,mkj->mj", b_tri[general], screen.bary[tri[general]])
-    return VisibilityBuffer.from_pixels((h, w), pixels, screen.face[tri], 1.0 / q, b_tri)
+    return b_tri, q

@@ -22,6 +22,10 @@ class BandPixels:
 
     pixels : (m,) int64 ascending row-major index in the band
     rgb : (m, 3) float32 linear colour; face : (m,) int64; depth : (m,) float (w)
+    coverage : (m,) float32 covered fraction of each pixel's samples, None: all covered
+        (one sample per pixel). With coverage, rgb is premultiplied (colour times
+        coverage, the box filter's sum over covered samples) and face/depth are the
+        central sample's (-1 / +inf where it is not covered).
     """
 
     band: Band
@@ -29,13 +33,28 @@ class BandPixels:
     rgb: np.ndarray
     face: np.ndarray
     depth: np.ndarray
+    coverage: np.ndarray | None = None
+
+    def over(self, background: np.ndarray) -> np.ndarray:
+        """(m, 3) float32 colour over the background: rgb + (1 - coverage) background."""
+        if self.coverage is None:
+            return self.rgb
+        return self.rgb + (1.0 - self.coverage)[:, None] * background
+
+    def alpha(self) -> np.ndarray:
+        """(m,) float32 alpha of the covered pixels: 1, or the coverage."""
+        return np.float32(1.0) if self.coverage is None else self.coverage
 
 
 def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
-    """(h, w, 3) float32 band: the background, and the shaded colour where covered."""
+    """(h, w, 3) float32 band for EXR: the background, and the shaded colour where covered.
+
+    With coverage (samples > 1) the band is premultiplied: empty pixels 0, partly
+    covered ones the covered samples' share (OpenEXR's convention, A = coverage).
+    """
     h, w = bp.band.shape
     rgb = np.empty((h * w, 3), np.float32)
-    rgb[:] = background
+    rgb[:] = background if bp.coverage is None else 0.0
     rgb[bp.pixels] = bp.rgb
     return rgb.reshape(h, w, 3)
 
@@ -44,7 +63,7 @@ def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
     alpha = np.zeros(h * w, np.float32)
-    alpha[bp.pixels] = 1.0
+    alpha[bp.pixels] = bp.alpha()
     depth = np.full(h * w, np.inf, depth_dtype)
     depth[bp.pixels] = bp.depth
     face = np.full(h * w, -1, np.int64)
@@ -77,10 +96,10 @@ class ImageAssembler:
         rows = slice(bp.band.y0, bp.band.y1)
         rgb = self.rgb[rows].reshape(-1, 3)        # views of the band's rows
         rgb[:] = self.background
-        rgb[bp.pixels] = bp.rgb
+        rgb[bp.pixels] = bp.over(self.background)
         alpha = self.alpha[rows].reshape(-1)
         alpha[:] = 0.0
-        alpha[bp.pixels] = 1.0
+        alpha[bp.pixels] = bp.alpha()
         if self.keep:
             _, self.depth[rows], self.face[rows], self.obj[rows] = dense_buffers(
                 bp, self.depth_dtype, self.object_face_start)
@@ -139,7 +158,8 @@ class ScanlineWriter:
                                                          self.bit_depth)[0, 0]
             band = np.empty((h * w, 3), self._background_code.dtype)
             band[:] = self._background_code
-            band[bp.pixels] = image.png_pixels(bp.rgb[None], self.linear, self.bit_depth)[0]
+            band[bp.pixels] = image.png_pixels(bp.over(self.background)[None], self.linear,
+                                               self.bit_depth)[0]
             return band.reshape(h, w, 3)
         rgb = dense_rgb(bp, self.background)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)

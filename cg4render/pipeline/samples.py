@@ -74,3 +74,31 @@ def box_resolve(values: np.ndarray, k: int) -> np.ndarray:
     while blocks.shape[2] > 1:
         blocks = blocks[:, :, 0::2] + blocks[:, :, 1::2]
     return blocks[:, :, 0] / (k * k)
+
+
+def resolve_samples(width: int, rows: int, k: int, index: np.ndarray, rgb: np.ndarray,
+                    face: np.ndarray, depth: np.ndarray):
+    """Box-resolve the covered samples of a band of `rows` x `width` pixels.
+
+    index : (m,) int64 ascending covered samples, row-major in the (k rows, k width)
+        sample image; rgb : (m, 3) their colours; face : (m,) int64; depth : (m,) float.
+    Returns, over the p pixels with at least one covered sample (ascending):
+    pixels (p,) int64; rgb (p, 3) float32, premultiplied: the sum of the covered
+    samples' colours / N; coverage (p,) float32, covered samples / N; face (p,) and
+    depth (p,) of the central sample (-1 and +inf where it is not covered).
+    """
+    n = k * k
+    pixel, slot = pixel_of_sample(index, width, k)
+    dense = np.zeros((rows * k * width * k, 3), np.float64)
+    dense[index] = rgb
+    resolved = box_resolve(dense.reshape(rows * k, width * k, 3), k).reshape(-1, 3)
+    count = np.bincount(pixel, minlength=rows * width)
+    pixels = np.flatnonzero(count)
+    centre = slot == central_sample(n)
+    centre_face = np.full(rows * width, -1, np.int64)
+    centre_face[pixel[centre]] = face[centre]
+    centre_depth = np.full(rows * width, np.inf, depth.dtype)
+    centre_depth[pixel[centre]] = depth[centre]
+    return (pixels, resolved[pixels].astype(np.float32),
+            (count[pixels] / n).astype(np.float32), centre_face[pixels],
+            centre_depth[pixels])

@@ -105,6 +105,7 @@ class ImageSpec:
     width: int = 640
     height: int = 480
     background: tuple = (0.0, 0.0, 0.0)
+    samples: int = 1                     # samples per pixel, k x k (1, 4, 16, 64)
     line: int | None = field(default=None, compare=False)   # YAML line of the size, for errors
 
 
@@ -199,7 +200,7 @@ LIGHT_KEYS = {
              "flaps"},
 }
 TOP_KEYS = {"image", "camera", "lights", "materials", "objects"}
-IMAGE_KEYS = {"width", "height", "background"}
+IMAGE_KEYS = {"width", "height", "background", "samples"}
 CAMERA_KEYS = {"eye", "look_at", "up", "fov", "near", "far"}
 MATERIAL_KEYS = {"color", "ka", "kd", "ks", "shininess"}
 TRANSFORM_KEYS = {"scale", "rotate", "translate"}
@@ -417,7 +418,18 @@ def _read_image(r: _Reader, doc) -> ImageSpec:
         width=r.number(m, "width", d.width, "image", lo=1, integer=True),
         height=r.number(m, "height", d.height, "image", lo=1, integer=True),
         background=r.color(m, "background", d.background, "image"),
+        samples=_read_samples(r, m, d.samples),
         line=r.line_of(m, size_keys[0]) if size_keys else None)
+
+
+def _read_samples(r: _Reader, m, default: int) -> int:
+    from cg4render.pipeline.samples import SAMPLE_COUNTS
+
+    samples = r.number(m, "samples", default, "image", lo=1, integer=True)
+    if samples not in SAMPLE_COUNTS:
+        r.fail(f"image.samples must be one of {', '.join(map(str, SAMPLE_COUNTS))} "
+               f"(k x k, k a power of two), not {samples}", r.line_of(m, "samples"))
+    return samples
 
 
 def _read_camera(r: _Reader, doc) -> Camera | None:

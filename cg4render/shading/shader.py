@@ -12,11 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.hsr.visibility import VisibilityBuffer
+from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
+from cg4render.pipeline.samples import pixel_of_sample
 from cg4render.shading.light import Surface, illuminate
 from cg4render.geometry.mesh import unit
 
 SHADINGS = ("flat", "gouraud", "phong")
+# anti-aliasing: shade every sample, or once per (pixel, primitive)
+AA_MODES = ("msaa", "ssaa")
 
 
 @dataclass
@@ -84,6 +87,44 @@ class Shader:
         if len(face) == 0:
             return np.zeros((0, 3), dtype=bary.dtype)
         return getattr(self, "_" + self.model)(face, bary)
+
+    def shade_samples(self, vb: VisibilityBuffer, screen, band, k: int, aa: str,
+                      perspective: bool = True) -> np.ndarray:
+        """(m, 3) linear RGB of the m covered samples of a band's sample image.
+
+        vb : the band's per-sample VisibilityBuffer (with pixel_tri); screen : the
+        ScreenTriangles it indexes, in sample-image coordinates; band : the band of the
+        sample image; k : samples per pixel side.
+
+        ssaa shades every sample. msaa shades once per (pixel, primitive), at the
+        centroid of the primitive's covered samples in that pixel, and gives every one
+        of those samples that colour: the centroid of points of a convex face lies in
+        the face, so it never shades outside the surface, as the pixel centre can
+        (for a face that only grazes the pixel).
+        """
+        if aa == "ssaa":
+            return self.shade_points(vb.pixel_face, vb.pixel_bary)
+        if aa != "msaa":
+            raise ValueError(f"unknown anti-aliasing {aa!r}")
+        if len(vb.pixels) == 0:
+            return np.zeros((0, 3), dtype=vb.dtype)
+        pixel, _ = pixel_of_sample(vb.pixels, band.width // k, k)
+        # one group per (pixel, face); samples are listed ascending, so each group's
+        # first sample (return_index) is its first in row-major order
+        key = pixel * len(self.g.faces) + vb.pixel_face
+        _, first, group = np.unique(key, return_index=True, return_inverse=True)
+        group = group.reshape(-1)
+        count = np.bincount(group)
+        dtype = vb.dtype
+        x = (vb.pixels % band.width).astype(dtype) + 0.5
+        y = (vb.pixels // band.width + band.y0).astype(dtype) + 0.5
+        centroid_x = np.bincount(group, x) / count
+        centroid_y = np.bincount(group, y) / count
+        # barycentrics at the centroid, in the screen triangle of the group's first
+        # sample (for a face cut by clipping, clamped to that piece: still on the face)
+        bary, _ = face_barycentrics(screen, vb.pixel_tri[first], centroid_x.astype(dtype),
+                                    centroid_y.astype(dtype), perspective)
+        return self.shade_points(vb.pixel_face[first], bary)[group]
 
     def _flat(self, face, bary):
         g = self.g
