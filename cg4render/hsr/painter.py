@@ -25,8 +25,8 @@ import numpy as np
 from cg4render.hsr.planes import DepthPlanes, depth_planes, depth_tolerance, pixel_tolerance
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_from_winners
 from cg4render.hsr.zbuffer import bin_to_bands
-from cg4render.pipeline.raster import (Band, ScreenTriangles, edge_table, expand_runs, rasterize_band,
-                              spans)
+from cg4render.pipeline.raster import (Band, ScreenTriangles, edge_table, expand_runs,
+                                      fragment_chunks, rasterize_band, spans)
 
 # grid cells used to find candidate pairs: MIN..MAX pixels on a side
 MIN_CELL, MAX_CELL = 2.0, 512.0
@@ -766,7 +766,16 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
     holds its pixel centre. The winner's original triangle goes to the VisibilityBuffer,
     so depth and barycentrics come from exactly the arithmetic the z-buffer uses.
     """
-    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
+    last = np.full(band.shape[0] * band.shape[1], -1, np.int64)
+    for tris in fragment_chunks(prepared.edges, prepared.bins[band.y0], band):
+        paint_ranks(prepared, rasterize_band(prepared.screen, prepared.edges, tris, band),
+                    band, last, stats)
+    winner = prepared.orig_of_rank[last]        # rank -1 (nothing painted) -> the -1 sentinel
+    return visibility_from_winners(prepared.screen, winner, band, perspective)
+
+
+def paint_ranks(prepared: Prepared, frags, band: Band, last: np.ndarray, stats) -> None:
+    """Paint fragments into `last`, (h * w,) the highest paint rank per pixel so far."""
     if stats is not None:
         stats.add("fragments", len(frags.tri))
     rank = prepared.tri_rank[frags.tri]
@@ -777,7 +786,4 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
         x = (pixel % band.width).astype(dtype) + 0.5
         y = (pixel // band.width + band.y0).astype(dtype) + 0.5
         rank[split] = piece_ranks(prepared, frags.tri[split], x, y)
-    last = np.full(band.shape[0] * band.shape[1], -1, np.int64)
     np.maximum.at(last, frags.pixel, rank)                # the last painted wins
-    winner = prepared.orig_of_rank[last]        # rank -1 (nothing painted) -> the -1 sentinel
-    return visibility_from_winners(prepared.screen, winner, band, perspective)

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
-from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, rasterize_band
+from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, \
+    fragment_chunks, rasterize_band
 
 
 class Prepared:
@@ -55,10 +56,7 @@ def prepare(screen: ScreenTriangles, bands, stats, pool=None, workers: int = 1) 
 def nearest_per_pixel(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray,
                       n_pixels: int) -> np.ndarray:
     """(n_pixels,) winning triangle per pixel (-1: none): largest q, then lowest index."""
-    covered, winner = nearest_at_pixels(pixel, tri, q, n_pixels)
-    out = np.full(n_pixels, -1, dtype=np.int64)
-    out[covered] = winner
-    return out
+    return nearest_dense(pixel, tri, q, n_pixels)[1]
 
 
 def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int):
@@ -66,20 +64,44 @@ def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixel
 
     pixel, tri, q : (m,) fragments. Returns two (k,) int64 arrays.
     """
+    _, winner = nearest_dense(pixel, tri, q, n_pixels)
+    covered = np.flatnonzero(winner >= 0)
+    return covered, winner[covered]
+
+
+def nearest_dense(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int):
+    """(n_pixels,) largest q (-inf: none) and its lowest-index triangle (-1: none)."""
     best_q = np.full(n_pixels, -np.inf, dtype=q.dtype)
     np.maximum.at(best_q, pixel, q)
     nearest = q == best_q[pixel]
     none = np.iinfo(np.int64).max
     winner = np.full(n_pixels, none, dtype=np.int64)
     np.minimum.at(winner, pixel[nearest], tri[nearest])
-    covered = np.flatnonzero(winner != none)
-    return covered, winner[covered]
+    winner[winner == none] = -1
+    return best_q, winner
 
 
 def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
-    frags = rasterize_band(prepared.screen, prepared.edges, prepared.bins[band.y0], band)
-    if stats is not None:
-        stats.add("fragments", len(frags.tri))
-    pixels, winner = nearest_at_pixels(frags.pixel, frags.tri, frags.q,
-                                       band.shape[0] * band.shape[1])
-    return visibility_at_pixels(prepared.screen, pixels, winner, band, perspective)
+    """Nearest fragment per pixel, the band's triangles rasterised in chunks of bounded
+    fragment count (see raster.fragment_chunks); each chunk's nearest is merged into the
+    running one, so the answer is the one all fragments at once would give."""
+    n_pixels = band.shape[0] * band.shape[1]
+    chunks = fragment_chunks(prepared.edges, prepared.bins[band.y0], band)
+    best_q = winner = None
+    for tris in chunks:
+        frags = rasterize_band(prepared.screen, prepared.edges, tris, band)
+        if stats is not None:
+            stats.add("fragments", len(frags.tri))
+        if len(chunks) == 1:
+            pixels, won = nearest_at_pixels(frags.pixel, frags.tri, frags.q, n_pixels)
+            return visibility_at_pixels(prepared.screen, pixels, won, band, perspective)
+        chunk_q, chunk_winner = nearest_dense(frags.pixel, frags.tri, frags.q, n_pixels)
+        if best_q is None:
+            best_q, winner = chunk_q, chunk_winner
+            continue
+        # nearer wins; on a tie the earlier chunk's triangle, whose index is lower
+        nearer = chunk_q > best_q
+        best_q[nearer], winner[nearer] = chunk_q[nearer], chunk_winner[nearer]
+    pixels = np.flatnonzero(winner >= 0)
+    return visibility_at_pixels(prepared.screen, pixels, winner[pixels], band, perspective)
+

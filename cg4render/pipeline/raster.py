@@ -19,6 +19,11 @@ from cg4render.pipeline.clip import ClipTriangles
 
 # pixels per band: bands bound the memory of fragments and of the visibility buffer
 BAND_PIXELS = 1 << 17
+# fragments rasterised at once, per sample of the band: a band's triangles go through
+# the scanline core in chunks of at most this many fragments per band sample (plus one
+# triangle, itself at most one per sample), so a band holds at most about
+# (2 * FRAGMENTS_PER_SAMPLE + 1) * band samples fragments whatever the depth complexity
+FRAGMENTS_PER_SAMPLE = 4
 
 
 @dataclass
@@ -449,6 +454,33 @@ def rasterize_band(screen: ScreenTriangles, edges: EdgeTable, tris: np.ndarray,
                                                             np.repeat(x0, counts))
     pixel = column + np.repeat((pair_row - band.y0) * band.width, counts)
     return Fragments(pixel, np.repeat(pair_tri, counts), q)
+
+
+def fragment_bounds(edges: EdgeTable, tris: np.ndarray, band: Band) -> np.ndarray:
+    """(k,) int64 upper bound of each triangle's fragments in `band`: its rows in the
+    band times the columns of its x extent (inside the band's width)."""
+    first = np.clip(np.take(edges.row_top, tris), band.y0, band.y1)
+    end = np.clip(np.take(edges.row_bottom, tris), band.y0, band.y1)
+    x = np.take(edges.edge, tris, axis=0)[..., [PX, QX]]              # (k, 3, 2)
+    lo = np.clip(np.floor(x.min(axis=(1, 2))), 0, band.width)
+    hi = np.clip(np.ceil(x.max(axis=(1, 2))) + 1, 0, band.width)
+    return (end - first) * (hi - lo).astype(np.int64)
+
+
+def fragment_chunks(edges: EdgeTable, tris: np.ndarray, band: Band,
+                    per_sample: int = FRAGMENTS_PER_SAMPLE) -> list:
+    """`tris` cut, in order, into runs of at most per_sample * band samples fragments.
+
+    Each run's bound is under the limit plus one triangle's (a triangle is never cut).
+    Returns a list of (j,) int64 arrays whose concatenation is `tris`.
+    """
+    limit = per_sample * band.shape[0] * band.shape[1]
+    bound = fragment_bounds(edges, tris, band)
+    if len(tris) == 0 or bound.sum() <= limit:
+        return [tris]
+    chunk = (np.cumsum(bound) - bound) // max(limit, 1)       # run of each triangle
+    cuts = np.flatnonzero(np.diff(chunk)) + 1
+    return np.split(tris, cuts)
 
 
 def _affine_q(screen: ScreenTriangles, tri: np.ndarray):
