@@ -1,4 +1,5 @@
-"""Golden images of every HSR algorithm (Phong shading, culling on) on three scenes.
+"""Golden images of every HSR algorithm (Phong shading, culling on) on three scenes, and
+of every HSR x shading with 4 and 16 samples per pixel (MSAA) on the teapot.
 
 The teapot (an open mesh that pierces itself where spout and handle meet the body), and
 the two hand-made cases, cyclic overlap and piercing triangles (scenes/cyclic.yaml,
@@ -25,6 +26,16 @@ def test_hsr_matches_golden(golden, hsr, scene):
     result = render_scene(load_scene(os.path.join(SCENES, f"{scene}.yaml")),
                           RenderOptions(hsr=hsr, shade="phong"))
     golden.check(result.rgb, f"hsr/{hsr}_{scene}")
+
+
+@pytest.mark.parametrize("samples", [4, 16])
+@pytest.mark.parametrize("shade", ["flat", "gouraud", "phong"])
+@pytest.mark.parametrize("hsr", ALGORITHMS)
+def test_antialiased_matches_golden(golden, hsr, shade, samples):
+    result = render_scene(load_scene(os.path.join(SCENES, "teapot.yaml")),
+                          RenderOptions(hsr=hsr, shade=shade, samples=samples, width=160,
+                                        height=120))
+    golden.check(result.rgb, f"aa/{hsr}_{shade}_{samples}")
 
 
 @pytest.mark.parametrize("name", sorted(CASE_SCENES))

@@ -17,14 +17,19 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from cg4render.pipeline.raster import ScreenTriangles, edge_table, image_bands, rasterize_band, to_screen
-from cg4render.render import build_geometry, camera_matrices
+from cg4render.pipeline.samples import grid_side
+from cg4render.render import build_geometry, camera_matrices, sample_screen
 from cg4render.scene import load_scene
 
 from conftest import write_scene
 
 
-def layer_counts(scene_path, width, height):
-    """(front, back) fragment counts per pixel, (h, w) int each, with culling off."""
+def layer_counts(scene_path, width, height, samples=1):
+    """(front, back) fragment counts per pixel, (h, w) int each, with culling off.
+
+    With samples = k * k > 1, per sample: the counts of the (k h, k w) sample image
+    (the triangles scaled by k, as the renderer samples them).
+    """
     scene = load_scene(scene_path)
     meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     g = build_geometry(scene, meshes, False, np.float64)
@@ -34,6 +39,8 @@ def layer_counts(scene_path, width, height):
     ids = np.arange(len(g.faces))
     tris = ClipTriangles(clip_v[g.faces], ids, np.broadcast_to(np.eye(3), (len(ids), 3, 3)).copy())
     screen = to_screen(clip_triangles(tris, camera.near, camera.far, width, height), width, height)
+    k = grid_side(samples)
+    screen, width, height = sample_screen(screen, k), k * width, k * height
     edges = edge_table(screen)
     counts = {True: np.zeros(width * height, np.int64), False: np.zeros(width * height, np.int64)}
     for band in image_bands(width, height, 1 << 14):
@@ -45,30 +52,32 @@ def layer_counts(scene_path, width, height):
     return counts[True].reshape(height, width), counts[False].reshape(height, width)
 
 
+@pytest.mark.parametrize("samples", [1, 16])
 @pytest.mark.parametrize("subdivisions", [1, 3])
-def test_icosphere_each_covered_pixel_once(tmp_path, subdivisions):
+def test_icosphere_each_covered_pixel_once(tmp_path, subdivisions, samples):
     path = write_scene(tmp_path, f"""
         camera: {{eye: [0.3, 0.2, 3], look_at: [0, 0, 0], fov: 45}}
         objects:
           - primitive: icosphere
             subdivisions: {subdivisions}
         """)
-    front, back = layer_counts(path, 160, 120)
+    front, back = layer_counts(path, 160, 120, samples)
     assert front.max() == 1
     assert np.array_equal(front, back)
     # the silhouette is solid: every pixel whose centre is well inside the disc is hit
     assert front.sum() > 0.1 * front.size
 
 
-def test_armadillo_front_equals_back_everywhere(tmp_path):
+@pytest.mark.parametrize("samples", [1, 4])
+def test_armadillo_front_equals_back_everywhere(tmp_path, samples):
     path = write_scene(tmp_path, """
         image: {width: 200, height: 200}
         objects:
           - mesh: {meshes}/armadillo.obj
             transform: {rotate: [10, 150, 0]}
         """)
-    front, back = layer_counts(path, 200, 200)
-    assert front.sum() > 5000
+    front, back = layer_counts(path, 200, 200, samples)
+    assert front.sum() > 5000 * samples
     bad = np.count_nonzero(front != back)
     assert bad == 0, f"{bad} pixels with cracks or double hits"
 
