@@ -185,3 +185,28 @@ def test_bad_halftone_and_oversized_output_fail_before_rendering(tmp_path):
     r = run(scene, "--halftone", "3x3", "--max-pixels", 2000, "-o", tmp_path / "o.png")
     assert r.returncode == 2 and "144x108" in r.stderr
     assert sorted(os.listdir(tmp_path)) == ["scene.yaml"]
+
+
+def test_exr_with_samples_is_premultiplied_with_coverage_alpha(tmp_path):
+    """--samples 16 to EXR: A is the covered fraction (sixteenths), RGB premultiplied
+    (so PNG = RGB + (1 - A) background), Z and primid from the central sample."""
+    scene = write_scene(tmp_path, SMALL.replace("36}", "36, background: [0.2, 0.4, 0.6]}"))
+    exr, png = tmp_path / "out.exr", tmp_path / "out.png"
+    for out in (exr, png):
+        r = run(scene, "--samples", 16, "--linear", "-o", out)
+        assert r.returncode == 0, r.stderr
+    import OpenImageIO as oiio
+    inp = oiio.ImageInput.open(str(exr))
+    names = list(inp.spec().channelnames)
+    pixels = inp.read_image(format=oiio.FLOAT)
+    inp.close()
+    rgb = pixels[..., [names.index(c) for c in "RGB"]]
+    a, z, prim = (pixels[..., names.index(k)] for k in ("A", "Z", "primid"))
+    assert np.array_equal(a * 16, np.round(a * 16)) and ((a > 0) & (a < 1)).any()
+    assert np.all(rgb[a == 0] == 0)                                   # premultiplied
+    assert np.all(rgb <= a[..., None] + 1e-6)                         # colour <= 1 times A
+    # the central sample decides the ids: never an id without coverage
+    assert np.all(prim[a == 0] == -1) and np.all(np.isinf(z[prim == -1]))
+    background = read_image(str(png))[0, 0]
+    over = rgb + (1 - a[..., None]) * background
+    assert np.abs(read_image(str(png)) - over).max() <= 0.5 / 255 + 1e-6

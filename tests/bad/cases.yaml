@@ -207,6 +207,10 @@
   expect: over the limit
   line: 2
   why: 10^10 pixels, beyond --max-pixels
+- file: image_samples_not_a_power.yaml
+  expect: image.samples must be one of 1, 4, 16, 64
+  line: 3
+  why: 3 x 3 samples (the grid scales exactly only for k a power of two)
 - file: image_over_max_pixels_option.yaml
   expect: --max-pixels
   line: null
