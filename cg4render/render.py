@@ -129,6 +129,9 @@ class RenderResult:
     obj: np.ndarray | None
     stats: Stats = field(default_factory=Stats)
     size: tuple | None = None     # (width, height) when the image went straight to a file
+    # (h, w) bool, with samples > 1 and buffers kept: the pixel's samples see more than
+    # one primitive, or one and the background (edge pixels); None otherwise
+    mixed: np.ndarray | None = None
 
     @property
     def width(self):
@@ -364,7 +367,8 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         _render_bands(algorithm, state, shader, bands, options, stats, sink, pool,
                       screen, k)
     if isinstance(sink, ImageAssembler):
-        result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats)
+        result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
+                              mixed=sink.mixed if k > 1 else None)
     else:
         result = RenderResult(None, None, None, None, None, stats, size=(width, height))
     method = options.halftone_method
@@ -444,10 +448,10 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool, s
         if k == 1:
             finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
         else:
-            pixels, rgb, coverage, face, depth = resolve_samples(
-                band.width, band.y1 - band.y0, k, vb.pixels, rgb, vb.pixel_face,
-                vb.pixel_depth)
-            finished = BandPixels(band, pixels, rgb, face, depth, coverage)
+            r = resolve_samples(band.width, band.y1 - band.y0, k, vb.pixels, rgb,
+                                vb.pixel_face, vb.pixel_depth)
+            finished = BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage,
+                                  r.mixed)
         t3 = time.perf_counter()
         payload = sink.put(finished)
         if k > 1:

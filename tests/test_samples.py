@@ -249,3 +249,20 @@ def test_same_bytes_at_any_thread_count_and_band_size(scene_dir, samples):
         assert np.array_equal(runs[0].rgb, other.rgb)
         assert np.array_equal(runs[0].alpha, other.alpha)
         assert np.array_equal(runs[0].face, other.face)
+
+
+def test_mixed_pixels_are_the_footprints_with_two_ids():
+    """One triangle: mixed exactly where it covers part of the pixel. A square of two
+    triangles: also along the shared diagonal, where coverage is full."""
+    corners = [(1.3, 2.1), (14.7, 5.35), (4.1, 14.6)]
+    one = render_pixels(corners, 16)
+    assert np.array_equal(one.mixed, (one.alpha > 0) & (one.alpha < 1))
+    a, b, c, d = (2.2, 2.2), (13.8, 2.2), (13.8, 13.8), (2.2, 13.8)
+    square = np.array([[to_world(p) for p in (a, b, c)], [to_world(p) for p in (a, c, d)]])
+    result, _ = render_soup(square, "zbuffer", SIZE, SIZE, samples=16, shade="flat")
+    diagonal = np.zeros((SIZE, SIZE), bool)
+    for i in range(3, 13):               # pixels the diagonal x = y crosses inside
+        diagonal[i, i] = True
+    assert np.all(result.alpha[diagonal] == 1) and np.all(result.mixed[diagonal])
+    inside = (result.alpha == 1) & ~diagonal
+    assert not result.mixed[inside].any()

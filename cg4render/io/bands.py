@@ -26,6 +26,8 @@ class BandPixels:
         (one sample per pixel). With coverage, rgb is premultiplied (colour times
         coverage, the box filter's sum over covered samples) and face/depth are the
         central sample's (-1 / +inf where it is not covered).
+    mixed : (m,) bool, with coverage: the pixel's samples see more than one primitive,
+        or one and the background
     """
 
     band: Band
@@ -34,6 +36,7 @@ class BandPixels:
     face: np.ndarray
     depth: np.ndarray
     coverage: np.ndarray | None = None
+    mixed: np.ndarray | None = None
 
     def over(self, background: np.ndarray) -> np.ndarray:
         """(m, 3) float32 colour over the background: rgb + (1 - coverage) background."""
@@ -91,6 +94,7 @@ class ImageAssembler:
         self.depth = np.empty((height, width), depth_dtype) if keep_buffers else None
         self.face = np.empty((height, width), np.int64) if keep_buffers else None
         self.obj = np.empty((height, width), np.int64) if keep_buffers else None
+        self.mixed = np.empty((height, width), bool) if keep_buffers else None
 
     def put(self, bp: BandPixels):
         rows = slice(bp.band.y0, bp.band.y1)
@@ -103,6 +107,10 @@ class ImageAssembler:
         if self.keep:
             _, self.depth[rows], self.face[rows], self.obj[rows] = dense_buffers(
                 bp, self.depth_dtype, self.object_face_start)
+            mixed = self.mixed[rows].reshape(-1)
+            mixed[:] = False
+            if bp.mixed is not None:
+                mixed[bp.pixels] = bp.mixed
         return None
 
     def commit(self, band: Band, payload) -> None:

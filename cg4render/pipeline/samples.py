@@ -15,6 +15,8 @@ This module is a leaf: numpy only.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 # samples per pixel the renderer accepts: k * k with k a power of two (exact scaling)
@@ -82,10 +84,7 @@ def resolve_samples(width: int, rows: int, k: int, index: np.ndarray, rgb: np.nd
 
     index : (m,) int64 ascending covered samples, row-major in the (k rows, k width)
         sample image; rgb : (m, 3) their colours; face : (m,) int64; depth : (m,) float.
-    Returns, over the p pixels with at least one covered sample (ascending):
-    pixels (p,) int64; rgb (p, 3) float32, premultiplied: the sum of the covered
-    samples' colours / N; coverage (p,) float32, covered samples / N; face (p,) and
-    depth (p,) of the central sample (-1 and +inf where it is not covered).
+    Returns a ResolvedPixels over the p pixels with at least one covered sample.
     """
     n = k * k
     pixel, slot = pixel_of_sample(index, width, k)
@@ -99,6 +98,32 @@ def resolve_samples(width: int, rows: int, k: int, index: np.ndarray, rgb: np.nd
     centre_face[pixel[centre]] = face[centre]
     centre_depth = np.full(rows * width, np.inf, depth.dtype)
     centre_depth[pixel[centre]] = depth[centre]
-    return (pixels, resolved[pixels].astype(np.float32),
-            (count[pixels] / n).astype(np.float32), centre_face[pixels],
-            centre_depth[pixels])
+    # a footprint is mixed when its samples see two primitives, or one and nothing
+    lo = np.full(rows * width, np.iinfo(np.int64).max, np.int64)
+    hi = np.full(rows * width, -1, np.int64)
+    np.minimum.at(lo, pixel, face)
+    np.maximum.at(hi, pixel, face)
+    mixed = (lo != hi) | (count < n)
+    return ResolvedPixels(pixels, resolved[pixels].astype(np.float32),
+                          (count[pixels] / n).astype(np.float32), centre_face[pixels],
+                          centre_depth[pixels], mixed[pixels])
+
+
+@dataclass
+class ResolvedPixels:
+    """A band's pixels after the box filter, over the p pixels with a covered sample.
+
+    pixels : (p,) int64 ascending row-major in the band
+    rgb : (p, 3) float32 premultiplied: the sum of the covered samples' colours / N
+    coverage : (p,) float32 covered samples / N
+    face, depth : (p,) the central sample's id and depth (-1 / +inf: not covered)
+    mixed : (p,) bool, the pixel's samples see more than one primitive, or a primitive
+        and the background (an edge pixel)
+    """
+
+    pixels: np.ndarray
+    rgb: np.ndarray
+    coverage: np.ndarray
+    face: np.ndarray
+    depth: np.ndarray
+    mixed: np.ndarray
