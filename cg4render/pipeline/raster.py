@@ -20,9 +20,9 @@ from cg4render.pipeline.clip import ClipTriangles
 # pixels per band: bands bound the memory of fragments and of the visibility buffer
 BAND_PIXELS = 1 << 17
 # fragments rasterised at once, per sample of the band: a band's triangles go through
-# the scanline core in chunks of at most this many fragments per band sample (plus one
-# triangle, itself at most one per sample), so a band holds at most about
-# (2 * FRAGMENTS_PER_SAMPLE + 1) * band samples fragments whatever the depth complexity
+# the scanline core in runs whose fragment bound is under this many per band sample
+# plus one triangle's (itself at most one per sample), so a band holds at most
+# (FRAGMENTS_PER_SAMPLE + 1) x band samples fragments, whatever the depth complexity
 FRAGMENTS_PER_SAMPLE = 4
 
 

@@ -63,19 +63,29 @@ def pixel_of_sample(index: np.ndarray, width: int, k: int):
     return pixel, slot
 
 
+def block_reduce(blocks: np.ndarray, op) -> np.ndarray:
+    """(h, w, ...) `op` over each k x k block of (h, k, w, k, ...) blocks, as a pairwise
+    tree of elementwise `op` on half-blocks (k a power of two; faster than a strided
+    reduction over the two block axes)."""
+    for axis in (3, 1):
+        while blocks.shape[axis] > 1:
+            index = [slice(None)] * blocks.ndim
+            even, odd = list(index), list(index)
+            even[axis], odd[axis] = slice(0, None, 2), slice(1, None, 2)
+            blocks = op(blocks[tuple(even)], blocks[tuple(odd)])
+    return blocks[:, 0, :, 0]
+
+
 def box_resolve(values: np.ndarray, k: int) -> np.ndarray:
     """(h, w, c) mean over each pixel's k x k block of a (k h, k w, c) sample image.
 
-    The box filter over the pixel square. Summed as a pairwise tree (k is a power of
-    two), so a block of N equal values resolves to that value exactly: c + c = 2c,
-    2c + 2c = 4c, ..., and the division by N = k * k is exact.
+    The box filter over the pixel square. Summed as a pairwise tree along each block
+    axis (k is a power of two), so a block of N equal values resolves to that value
+    exactly: c + c = 2c, 2c + 2c = 4c, ..., and the division by N = k * k is exact.
     """
     kh, kw, c = values.shape
-    blocks = values.reshape(kh // k, k, kw // k, k, c).transpose(0, 2, 1, 3, 4)
-    blocks = blocks.reshape(kh // k, kw // k, k * k, c)
-    while blocks.shape[2] > 1:
-        blocks = blocks[:, :, 0::2] + blocks[:, :, 1::2]
-    return blocks[:, :, 0] / (k * k)
+    blocks = values.reshape(kh // k, k, kw // k, k, c)          # (h, j, w, i, c)
+    return block_reduce(blocks, np.add) / (k * k)
 
 
 def resolve_samples(width: int, rows: int, k: int, index: np.ndarray, rgb: np.ndarray,
@@ -86,27 +96,26 @@ def resolve_samples(width: int, rows: int, k: int, index: np.ndarray, rgb: np.nd
         sample image; rgb : (m, 3) their colours; face : (m,) int64; depth : (m,) float.
     Returns a ResolvedPixels over the p pixels with at least one covered sample.
     """
-    n = k * k
-    pixel, slot = pixel_of_sample(index, width, k)
-    dense = np.zeros((rows * k * width * k, 3), np.float64)
+    n_samples = rows * k * width * k
+    dense = np.zeros((n_samples, 3), np.float64)
     dense[index] = rgb
     resolved = box_resolve(dense.reshape(rows * k, width * k, 3), k).reshape(-1, 3)
-    count = np.bincount(pixel, minlength=rows * width)
+    face_s = np.full(n_samples, -1, np.int64)
+    face_s[index] = face
+    blocks = face_s.reshape(rows, k, width, k)                  # (h, j, w, i)
+    count = block_reduce((blocks >= 0).astype(np.int16), np.add).reshape(-1)
     pixels = np.flatnonzero(count)
-    centre = slot == central_sample(n)
-    centre_face = np.full(rows * width, -1, np.int64)
-    centre_face[pixel[centre]] = face[centre]
-    centre_depth = np.full(rows * width, np.inf, depth.dtype)
-    centre_depth[pixel[centre]] = depth[centre]
-    # a footprint is mixed when its samples see two primitives, or one and nothing
-    lo = np.full(rows * width, np.iinfo(np.int64).max, np.int64)
-    hi = np.full(rows * width, -1, np.int64)
-    np.minimum.at(lo, pixel, face)
-    np.maximum.at(hi, pixel, face)
-    mixed = (lo != hi) | (count < n)
+    # a footprint is mixed when its samples see two primitives, or one and nothing (-1)
+    mixed = (block_reduce(blocks, np.minimum) != block_reduce(blocks, np.maximum))
+    mixed = mixed.reshape(-1)
+    # the central sample (see central_sample): row j = k // 2, column i = k // 2
+    centre_face = blocks[:, k // 2, :, k // 2].reshape(-1)
+    depth_s = np.full(n_samples, np.inf, depth.dtype)
+    depth_s[index] = depth
+    centre_depth = depth_s.reshape(rows, k, width, k)[:, k // 2, :, k // 2].reshape(-1)
     return ResolvedPixels(pixels, resolved[pixels].astype(np.float32),
-                          (count[pixels] / n).astype(np.float32), centre_face[pixels],
-                          centre_depth[pixels], mixed[pixels])
+                          (count[pixels] / (k * k)).astype(np.float32),
+                          centre_face[pixels], centre_depth[pixels], mixed[pixels])
 
 
 @dataclass
