@@ -129,8 +129,9 @@ class RenderResult:
     obj: np.ndarray | None
     stats: Stats = field(default_factory=Stats)
     size: tuple | None = None     # (width, height) when the image went straight to a file
-    # (h, w) bool, with samples > 1 and buffers kept: the pixel's samples see more than
-    # one primitive, or one and the background (edge pixels); None otherwise
+    # (h, w) bool, with samples > 1 and buffers kept: edge pixels, whose samples see a
+    # surface and the background, two objects, or one object at two depths (see
+    # samples.resolve_samples); None otherwise
     mixed: np.ndarray | None = None
 
     @property
@@ -448,8 +449,9 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool, s
         if k == 1:
             finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
         else:
+            obj = np.searchsorted(shader.g.object_face_start, vb.pixel_face, "right") - 1
             r = resolve_samples(band.width, band.y1 - band.y0, k, vb.pixels, rgb,
-                                vb.pixel_face, vb.pixel_depth)
+                                vb.pixel_face, vb.pixel_depth, obj)
             finished = BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage,
                                   r.mixed)
         t3 = time.perf_counter()

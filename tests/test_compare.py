@@ -18,12 +18,13 @@ import pytest
 from click.testing import CliRunner
 
 from cg4render.tools.compare import (
-    Job, box_downsample, compare_cmd, execute, pareto_front, parse_sweep, primitive_difference,
-    run_compare, subdivided)
+    Job, compare_cmd, execute, pareto_front, parse_sweep, primitive_difference,
+    run_compare, split_errors, subdivided)
 from cg4render.errors import UserError
 from cg4render.tools.imgdiff import read_image, write_image_atomic
 
 W, H = 32, 24
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 SCENE = f"""
 image: {{width: {W}, height: {H}}}
@@ -143,12 +144,15 @@ def test_report_numbers_agree_with_idiff_on_the_written_files(scene, tmp_path):
             assert case[key] == pytest.approx(theirs[key], rel=2e-5), (case["key"], key)
 
 
-def test_box_downsample_and_helpers_by_hand():
-    block = np.arange(16, dtype=np.float64).reshape(4, 4, 1)
-    # 2x2 blocks of [[0,1,4,5], [2,3,6,7], [8,9,12,13], [10,11,14,15]]
-    assert box_downsample(block, 2)[:, :, 0].tolist() == [[2.5, 4.5], [10.5, 12.5]]
-    assert box_downsample(block, 1) is block
+def test_helpers_by_hand():
     assert pareto_front([(1, 5), (2, 3), (3, 4), (4, 1), (0.5, 9)]) == [4, 0, 1, 3]
+    image = np.zeros((2, 2, 3), np.float32)
+    image[0, 0] = 0.3
+    image[1, 1, 0] = 0.6                 # one channel of three: RMSE 0.6 / sqrt(3) per pixel
+    split = split_errors(np.zeros_like(image), image, np.array([[True, False], [False, False]]))
+    assert split["rmse_edge"] == pytest.approx(0.3)
+    assert split["rmse_interior"] == pytest.approx(np.sqrt(0.36 / 9))
+    assert split["edge_share"] == 0.25
     a = np.array([[1, 2], [3, -1]])
     assert primitive_difference(a, np.array([[1, 5], [3, 2]])) == 0.5
     assert primitive_difference(a, None) is None
@@ -391,3 +395,43 @@ def test_png_reference_is_decoded_from_srgb(scene, tmp_path):
     row = report.rows[0]
     assert 0 < row["max_error"] <= 0.5 / 255 * 2.4 + 1e-6
     assert row["rmse"] < 1e-3
+
+
+SWEEP_ICOSPHERE = """
+image: {width: 120, height: 90}
+lights:
+  - {type: ambient, color: [1, 1, 1]}
+  - {type: directional, direction: [-0.4, -1, -0.6], color: [0.8, 0.8, 0.8]}
+objects:
+  - primitive: icosphere
+    material: {color: [0.8, 0.5, 0.3], ka: 0.1, kd: 0.7, ks: 0.4, shininess: 40}
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, levels", [("teapot", "0..2"), ("icosphere", "0..4")])
+def test_sweep_splits_shading_error_from_sampling_error(tmp_path, name, levels):
+    """Against the ssaa:8 reference (64 samples, Phong, the finest level): with 16
+    samples, Phong's interior error is below Gouraud's at every level (interior error
+    is shading error), and at every level and shading the edge error falls from 1 to 16
+    samples per pixel (edge error is sampling error)."""
+    if name == "teapot":
+        scene = os.path.join(REPO, "scenes", "teapot.yaml")
+    else:
+        scene = str(tmp_path / "icosphere.yaml")
+        with open(scene, "w") as f:
+            f.write(SWEEP_ICOSPHERE)
+    report = run_compare([scene], hsr="zbuffer", shade="gouraud,phong", repeat=1,
+                         sweep=f"subdivide={levels}", samples="1,16", width=120, height=90,
+                         output=str(tmp_path / "r"))
+    rows = {(r["shade"], r["subdivide"], r["samples"]): r for r in report.rows}
+    assert all(r["status"] == "ok" for r in report.rows)
+    lo, hi = (int(v) for v in levels.split(".."))
+    for level in range(lo, hi + 1):
+        phong, gouraud = rows["phong", level, 16], rows["gouraud", level, 16]
+        assert phong["rmse_interior"] < gouraud["rmse_interior"], level
+        for shade in ("gouraud", "phong"):
+            assert rows[shade, level, 16]["rmse_edge"] < rows[shade, level, 1]["rmse_edge"]
+    assert report.meta["plots"] == ["error_vs_time.png", "convergence.png"]
+    assert all(rate is not None and rate < 0
+               for rate in report.meta["sampling_rates"].values())

@@ -205,9 +205,9 @@ def per_sample_visibility(monkeypatch, scene, **options):
     seen = {}
     resolve = render_module.resolve_samples
 
-    def spy(width, rows, k, index, rgb, face, depth):
+    def spy(width, rows, k, index, rgb, face, depth, obj):
         seen[len(seen)] = (index.copy(), face.copy(), depth.copy())
-        return resolve(width, rows, k, index, rgb, face, depth)
+        return resolve(width, rows, k, index, rgb, face, depth, obj)
 
     monkeypatch.setattr(render_module, "resolve_samples", spy)
     render_scene(scene, RenderOptions(threads=1, **options))
@@ -251,18 +251,25 @@ def test_same_bytes_at_any_thread_count_and_band_size(scene_dir, samples):
         assert np.array_equal(runs[0].face, other.face)
 
 
-def test_mixed_pixels_are_the_footprints_with_two_ids():
+def test_mixed_pixels_are_the_edges_of_surfaces():
     """One triangle: mixed exactly where it covers part of the pixel. A square of two
-    triangles: also along the shared diagonal, where coverage is full."""
+    triangles (one surface): not along the shared diagonal, where coverage is full; a
+    second square far in front: mixed along its outline, inside the first."""
     corners = [(1.3, 2.1), (14.7, 5.35), (4.1, 14.6)]
     one = render_pixels(corners, 16)
     assert np.array_equal(one.mixed, (one.alpha > 0) & (one.alpha < 1))
-    a, b, c, d = (2.2, 2.2), (13.8, 2.2), (13.8, 13.8), (2.2, 13.8)
-    square = np.array([[to_world(p) for p in (a, b, c)], [to_world(p) for p in (a, c, d)]])
-    result, _ = render_soup(square, "zbuffer", SIZE, SIZE, samples=16, shade="flat")
-    diagonal = np.zeros((SIZE, SIZE), bool)
-    for i in range(3, 13):               # pixels the diagonal x = y crosses inside
-        diagonal[i, i] = True
-    assert np.all(result.alpha[diagonal] == 1) and np.all(result.mixed[diagonal])
-    inside = (result.alpha == 1) & ~diagonal
-    assert not result.mixed[inside].any()
+
+    def square(lo, hi, depth):
+        a, b, c, d = (lo, lo), (hi, lo), (hi, hi), (lo, hi)
+        return [[to_world(p, depth) for p in (a, b, c)], [to_world(p, depth) for p in (a, c, d)]]
+
+    back = np.array(square(2.2, 13.8, 8.0))
+    result, _ = render_soup(back, "zbuffer", SIZE, SIZE, samples=16, shade="flat")
+    inside = result.alpha == 1
+    assert inside.sum() == 10 * 10 and not result.mixed[inside].any()
+    both = np.array(square(2.2, 13.8, 8.0) + square(5.5, 9.5, 4.0))
+    result, _ = render_soup(both, "zbuffer", SIZE, SIZE, samples=16, shade="flat")
+    outline = np.zeros((SIZE, SIZE), bool)
+    outline[5:10, 5:10] = True
+    outline[6:9, 6:9] = False                     # the front square's interior pixels
+    assert np.array_equal(result.mixed & (result.alpha == 1), outline)

@@ -21,6 +21,11 @@ import numpy as np
 
 # samples per pixel the renderer accepts: k * k with k a power of two (exact scaling)
 SAMPLE_COUNTS = (1, 4, 16, 64)
+# a pixel's samples on one object whose eye depths spread by more than this share of
+# the nearest are taken as two surfaces (one occluding the other): an edge pixel. Along
+# a continuous surface the spread is the depth slope across a pixel, far less except
+# at grazing angles, which lie at silhouettes anyway
+EDGE_DEPTH_RTOL = 0.01
 
 
 def grid_side(samples: int) -> int:
@@ -89,11 +94,12 @@ def box_resolve(values: np.ndarray, k: int) -> np.ndarray:
 
 
 def resolve_samples(width: int, rows: int, k: int, index: np.ndarray, rgb: np.ndarray,
-                    face: np.ndarray, depth: np.ndarray):
+                    face: np.ndarray, depth: np.ndarray, obj: np.ndarray):
     """Box-resolve the covered samples of a band of `rows` x `width` pixels.
 
     index : (m,) int64 ascending covered samples, row-major in the (k rows, k width)
-        sample image; rgb : (m, 3) their colours; face : (m,) int64; depth : (m,) float.
+        sample image; rgb : (m, 3) their colours; face : (m,) int64; depth : (m,) float
+        eye depth; obj : (m,) int64 object id.
     Returns a ResolvedPixels over the p pixels with at least one covered sample.
     """
     n_samples = rows * k * width * k
@@ -105,14 +111,23 @@ def resolve_samples(width: int, rows: int, k: int, index: np.ndarray, rgb: np.nd
     blocks = face_s.reshape(rows, k, width, k)                  # (h, j, w, i)
     count = block_reduce((blocks >= 0).astype(np.int16), np.add).reshape(-1)
     pixels = np.flatnonzero(count)
-    # a footprint is mixed when its samples see two primitives, or one and nothing (-1)
-    mixed = (block_reduce(blocks, np.minimum) != block_reduce(blocks, np.maximum))
-    mixed = mixed.reshape(-1)
     # the central sample (see central_sample): row j = k // 2, column i = k // 2
     centre_face = blocks[:, k // 2, :, k // 2].reshape(-1)
     depth_s = np.full(n_samples, np.inf, depth.dtype)
     depth_s[index] = depth
-    centre_depth = depth_s.reshape(rows, k, width, k)[:, k // 2, :, k // 2].reshape(-1)
+    depth_blocks = depth_s.reshape(rows, k, width, k)
+    centre_depth = depth_blocks[:, k // 2, :, k // 2].reshape(-1).copy()
+    # an edge pixel: a sample sees nothing, or two objects, or one object at two depths
+    # (one part of it in front of another)
+    obj_s = np.full(n_samples, -1, np.int64)
+    obj_s[index] = obj
+    obj_blocks = obj_s.reshape(rows, k, width, k)
+    near = block_reduce(depth_blocks, np.minimum)
+    depth_s[depth_s == np.inf] = -np.inf                        # empty samples: -inf
+    far = block_reduce(depth_blocks, np.maximum)
+    mixed = ((count < k * k).reshape(rows, width)
+             | (block_reduce(obj_blocks, np.minimum) != block_reduce(obj_blocks, np.maximum))
+             | (far - near > EDGE_DEPTH_RTOL * near)).reshape(-1)
     return ResolvedPixels(pixels, resolved[pixels].astype(np.float32),
                           (count[pixels] / (k * k)).astype(np.float32),
                           centre_face[pixels], centre_depth[pixels], mixed[pixels])
@@ -126,8 +141,8 @@ class ResolvedPixels:
     rgb : (p, 3) float32 premultiplied: the sum of the covered samples' colours / N
     coverage : (p,) float32 covered samples / N
     face, depth : (p,) the central sample's id and depth (-1 / +inf: not covered)
-    mixed : (p,) bool, the pixel's samples see more than one primitive, or a primitive
-        and the background (an edge pixel)
+    mixed : (p,) bool, an edge pixel: its samples see a surface and the background, two
+        objects, or one object at depths more than EDGE_DEPTH_RTOL apart
     """
 
     pixels: np.ndarray

@@ -1,6 +1,9 @@
 """Batch comparison: time each case, score it against one reference; exact figures first, then FLIP.
 
-A case is one of scene x hsr x shade (x precision, halftone, subdivision level).
+A case is one of scene x hsr x shade (x precision, halftone, subdivision level, samples
+per pixel, anti-aliasing). Each case's error is split into edge error (over the pixels
+whose reference footprint holds more than one primitive, or one and the background: the
+sampling error) and interior error (the rest: the shading error).
 
 A case renders in a worker (this process, `-j N` local processes, or a Dask cluster)
 and returns its image, visibility buffer and per-stage times; the figures are computed
@@ -43,11 +46,15 @@ STAGE_GROUPS = (
     ("geometry", ("geometry", "subdivide")),
     ("transform and clip", ("cull", "transform and clip", "project and bin")),
     ("visibility", ("hsr prepare", "visibility")),
-    ("shading", ("shade setup", "shading", "halftone")),
+    ("shading", ("shade setup", "shading", "resolve", "halftone")),
     ("write", ("write",)),
 )
 STAGES = tuple(name for name, _ in STAGE_GROUPS) + ("other",)
 SORT_KEYS = ("rmse", "time", "psnr", "flip", "name")
+SAMPLE_CHOICES = ("1", "4", "16", "64")
+AA_CHOICES = ("msaa", "ssaa")
+# --reference ssaa:N: N x N samples per pixel (k must be a power of two)
+REFERENCE_GRIDS = (1, 2, 4, 8)
 
 
 # ---------------------------------------------------------------------------------------
@@ -57,10 +64,12 @@ SORT_KEYS = ("rmse", "time", "psnr", "flip", "name")
 class Job:
     """One render to run in a worker: a case of the matrix, a reference, or a visibility pass.
 
-    kind : "case" (timed `repeat` times, PNG written), "reference" (supersampled
-    `ssaa` x `ssaa`, box-filtered) or "visibility" (the z-buffer's primitive ids).
+    kind : "case" (timed `repeat` times, PNG written), "reference" (`ssaa` x `ssaa`
+    samples per pixel, every one shaded, box-filtered) or "visibility" (the z-buffer's
+    primitive ids).
     subdivide : None, or the level of the convergence sweep (see `subdivided`).
     width, height : the image size (None: the scene's).
+    samples, aa : a case's samples per pixel and anti-aliasing (msaa or ssaa).
     """
 
     kind: str
@@ -76,6 +85,8 @@ class Job:
     ssaa: int = 1
     repeat: int = 1
     threads: int = 1
+    samples: int = 1
+    aa: str = "msaa"
 
     @property
     def key(self) -> str:
@@ -89,6 +100,8 @@ class Job:
             parts.append(self.precision)
         if self.halftone:
             parts.append(self.halftone)
+        if self.samples > 1:
+            parts.append(f"{self.aa}{self.samples}")
         return "-".join(parts) + level
 
 
@@ -145,8 +158,9 @@ def parse_reference(value: str):
     m = re.fullmatch(r"ssaa:(\d+)", value.strip())
     if m:
         n = int(m.group(1))
-        if not 1 <= n <= 16:
-            raise UserError(f"--reference {value}: N must be 1..16")
+        if n not in REFERENCE_GRIDS:
+            raise UserError(f"--reference {value}: N must be one of "
+                            f"{', '.join(map(str, REFERENCE_GRIDS))} (N x N samples per pixel)")
         return "ssaa", n
     if not os.path.isfile(value):
         raise UserError("--reference: no such image (or use ssaa:N)", path=value)
@@ -154,8 +168,10 @@ def parse_reference(value: str):
 
 
 def build_cases(scenes, labels, hsrs, shades, precisions, halftones, levels, width, height,
-                repeat, threads) -> list:
-    """The matrix in report order: scene, subdivision, hsr, shade, precision, halftone."""
+                repeat, threads, samples=(1,), aas=("msaa",)) -> list:
+    """The matrix in report order: scene, subdivision, hsr, shade, precision, halftone,
+    samples, anti-aliasing (one sample per pixel is one case whatever `aas`)."""
+    sampling = [(n, aa) for n in samples for aa in (aas if n > 1 else aas[:1])]
     cases = []
     for scene, label in zip(scenes, labels):
         for level in (levels or [None]):
@@ -163,8 +179,10 @@ def build_cases(scenes, labels, hsrs, shades, precisions, halftones, levels, wid
                 for shade in shades:
                     for precision in precisions:
                         for tone in halftones:
-                            cases.append(Job("case", scene, label, hsr, shade, precision,
-                                             tone, level, width, height, 1, repeat, threads))
+                            for n, aa in sampling:
+                                cases.append(Job("case", scene, label, hsr, shade, precision,
+                                                 tone, level, width, height, 1, repeat,
+                                                 threads, n, aa))
     return cases
 
 
@@ -179,7 +197,7 @@ def support_jobs(cases, reference_kind, ssaa, levels, threads) -> list:
             jobs.append(Job("reference", c.scene, c.label, "zbuffer", "phong", "float64", None,
                             finest, c.width, c.height, ssaa, 1, threads))
     have_ids = {(c.label, c.subdivide) for c in cases
-                if c.hsr == "zbuffer" and c.precision == "float64"}
+                if c.hsr == "zbuffer" and c.precision == "float64" and c.samples == 1}
     for c in cases:
         if (c.label, c.subdivide) not in have_ids and (c.label, c.subdivide, "ids") not in seen:
             seen.add((c.label, c.subdivide, "ids"))
@@ -247,15 +265,6 @@ def fixed_camera(scene, meshes, width, height):
     return dataclasses.replace(scene, camera=frame_bounding_sphere(g.positions, width, height))
 
 
-def box_downsample(rgb: np.ndarray, n: int) -> np.ndarray:
-    """(n h, n w, c) -> (h, w, c): the mean of each n x n block (a box filter), in float64."""
-    if n == 1:
-        return rgb
-    hh, ww, c = rgb.shape
-    blocks = rgb.astype(np.float64).reshape(hh // n, n, ww // n, n, c)   # (h, n, w, n, c)
-    return blocks.mean(axis=(1, 3))
-
-
 def stage_group(name: str) -> str:
     """'visibility (zbuffer)' -> 'visibility'; unknown stages -> 'other'."""
     base = name.split(" (")[0]
@@ -309,15 +318,14 @@ def _run_job(job: Job) -> dict:
             with stats.stage("subdivide"):
                 scene = fixed_camera(scene, meshes, width, height)
                 scene, meshes = subdivided(scene, meshes, job.subdivide)
+        reference = job.kind == "reference"
         options = RenderOptions(
-            hsr=job.hsr, shade=job.shade, width=width * job.ssaa, height=height * job.ssaa,
+            hsr=job.hsr, shade=job.shade, width=width, height=height,
             precision=job.precision, halftone=job.halftone, keep_size=True,
-            threads=job.threads, keep_buffers=job.ssaa == 1)  # ids only at 1 sample/pixel
+            threads=job.threads, samples=job.ssaa ** 2 if reference else job.samples,
+            aa="ssaa" if reference else job.aa)
         result = render_scene(scene, options, stats, meshes=meshes)
         rgb = result.rgb
-        if job.ssaa > 1:
-            with stats.stage("downsample"):
-                rgb = box_downsample(rgb, job.ssaa).astype(np.float32)
         if job.kind == "case":
             with stats.stage("write"), tempfile.TemporaryDirectory() as tmp:
                 path = os.path.join(tmp, "case.png")
@@ -332,7 +340,10 @@ def _run_job(job: Job) -> dict:
     return {
         "key": job.key, "status": "ok", "error": "",
         "rgb": np.ascontiguousarray(rgb, dtype=np.float32),
-        "face": None if job.ssaa > 1 or result.face is None else result.face.astype(np.int64),
+        # ids at pixel centres only (with samples, the central sample is another point)
+        "face": None if job.ssaa > 1 or job.samples > 1 or result.face is None
+        else result.face.astype(np.int64),
+        "mixed": result.mixed if reference else None,
         "png": png, "repeats": repeats,
         "counts": dict(result.stats.counts), "notes": dict(result.stats.notes),
         "worker": f"{platform.node()}:{os.getpid()}",
@@ -481,6 +492,22 @@ def error_figures(reference: np.ndarray, image: np.ndarray) -> dict:
             "flip_mean": float(flip_mean)}
 
 
+def split_errors(reference: np.ndarray, image: np.ndarray, edge: np.ndarray) -> dict:
+    """RMSE over the edge pixels and over the interior ones, and the edge pixels' share.
+
+    reference, image : (h, w, 3) float32 in [0, 1]; edge : (h, w) bool, the pixels whose
+    reference samples see more than one primitive, or one and the background.
+    RMSE = sqrt(mean of the squared channel differences), None over no pixel.
+    """
+    squared = np.square(reference.astype(np.float64) - image.astype(np.float64)).mean(axis=2)
+
+    def rmse(mask):
+        return float(np.sqrt(squared[mask].mean())) if mask.any() else None
+
+    return {"rmse_edge": rmse(edge), "rmse_interior": rmse(~edge),
+            "edge_share": float(edge.mean())}
+
+
 def primitive_difference(face: np.ndarray | None, zbuffer_face: np.ndarray | None):
     """Share of pixels whose visible primitive id differs from the z-buffer's (None if unknown)."""
     if face is None or zbuffer_face is None or face.shape != zbuffer_face.shape:
@@ -533,11 +560,12 @@ class Assembler:
         self.images = os.path.join(out_dir, "images")
         os.makedirs(self.images, exist_ok=True)
         self.refs, self.ids, self.pending, self.rows = {}, {}, {}, {}
+        self.edges = {}         # scene -> (h, w) bool edge pixels of its reference
         self.references = []
         # which job gives the z-buffer's primitive ids of each (scene, level)
         self.id_source = {}
         for job in cases:
-            if job.hsr == "zbuffer" and job.precision == "float64":
+            if job.hsr == "zbuffer" and job.precision == "float64" and job.samples == 1:
                 self.id_source.setdefault((job.label, job.subdivide), job.key)
         for job in support:
             if job.kind == "visibility":
@@ -573,6 +601,7 @@ class Assembler:
         if res["status"] == "ok":
             ref = displayable(res["rgb"])
             self.refs[job.label] = ref
+            self.edges[job.label] = res.get("mixed")
             entry.update(image=f"images/{job.key}.png", exr=f"images/{job.key}.exr",
                          seconds=res["repeats"][0]["total"],
                          triangles=res["counts"].get("triangles"))
@@ -598,6 +627,7 @@ class Assembler:
                "key": job.key, "scene": job.label, "scene_path": job.scene, "hsr": job.hsr,
                "shade": job.shade, "precision": job.precision,
                "halftone": job.halftone or "", "subdivide": job.subdivide,
+               "samples": job.samples, "aa": job.aa if job.samples > 1 else "",
                "status": res["status"], "error": res.get("error", ""), "repeat": job.repeat}
         if res["status"] != "ok":
             return row
@@ -618,6 +648,9 @@ class Assembler:
                             f"the case {rgb.shape[1]}x{rgb.shape[0]}")
         elif ref is not None:
             row.update(error_figures(ref, rgb))
+            edge = self.edges.get(job.label)
+            if edge is not None and edge.shape == rgb.shape[:2]:
+                row.update(split_errors(ref, rgb, edge))
             gain = write_difference(os.path.join(self.images, f"{job.key}.diff.png"),
                                     srgb_encode(ref), srgb_encode(rgb))
             row["diff_image"] = f"images/{job.key}.diff.png"
@@ -667,8 +700,8 @@ def format_table(rows) -> str:
     """The terminal table (rows already sorted)."""
     kw = max([34] + [len(r["key"]) for r in rows])
     head = (f"{'case':<{kw}} {'status':<6} {'total s':>9} {'min-max s':>15} {'vis s':>8} "
-            f"{'shade s':>8} {'tris':>7} {'frags':>8} {'RMSE':>9} {'PSNR':>7} {'max':>7} "
-            f"{'FLIP':>7} {'prim!=':>7}")
+            f"{'shade s':>8} {'tris':>7} {'frags':>8} {'RMSE':>9} {'edge':>9} {'interior':>9} "
+            f"{'PSNR':>7} {'max':>7} {'FLIP':>7} {'prim!=':>7}")
     lines = [head, "-" * len(head)]
     for r in rows:
         if r["status"] != "ok":
@@ -683,7 +716,8 @@ def format_table(rows) -> str:
             f"{t['total']['min']:>7.4f}-{t['total']['max']:<7.4f} "
             f"{t['visibility']['median']:>8.4f} {t['shading']['median']:>8.4f} "
             f"{_fmt(counts.get('triangles'), 'd'):>7} {_fmt(counts.get('fragments'), 'd'):>8} "
-            f"{_fmt(r.get('rmse'), '.3e'):>9} {_fmt(r.get('psnr'), '.2f'):>7} "
+            f"{_fmt(r.get('rmse'), '.3e'):>9} {_fmt(r.get('rmse_edge'), '.3e'):>9} "
+            f"{_fmt(r.get('rmse_interior'), '.3e'):>9} {_fmt(r.get('psnr'), '.2f'):>7} "
             f"{_fmt(r.get('max_error'), '.4f'):>7} {_fmt(r.get('flip_mean'), '.4f'):>7} "
             f"{prim_text:>7}")
     return "\n".join(lines)
@@ -691,10 +725,11 @@ def format_table(rows) -> str:
 
 CSV_FIELDS = (
     ["index", "key", "scene", "scene_path", "hsr", "shade", "precision", "halftone", "subdivide",
-     "status", "error", "repeat"]
+     "samples", "aa", "status", "error", "repeat"]
     + [f"{stage}_{stat}_s" for stage in ("total",) + STAGES for stat in ("median", "min", "max")]
     + ["triangles", "front_facing", "after_clipping", "fragments", "visible_pixels",
-       "mean_error", "rmse", "psnr", "max_error", "max_x", "max_y", "flip_mean",
+       "mean_error", "rmse", "rmse_edge", "rmse_interior", "edge_share", "psnr", "max_error",
+       "max_x", "max_y", "flip_mean",
        "prim_diff_share", "image", "diff_image", "worker",
        "machine", "python", "cg4render", "numpy", "OpenImageIO", "trimesh"]
 )
@@ -818,38 +853,93 @@ def plot_error_vs_time(rows, path: str, title: str) -> bool:
     return True
 
 
-def plot_convergence(rows, path: str, title: str) -> bool:
-    """convergence.png: RMSE against triangle count and against time, one line per
-    (scene, hsr, shade) through the sweep levels (Gouraud against Phong)."""
+def sampling_curves(rows) -> dict:
+    """Edge error against samples per pixel: {label: ([N, ...], [edge RMSE, ...], rate)}.
+
+    One curve per (scene, level, hsr, shade, precision, halftone, aa) with two or more
+    sample counts (the one-sample case belongs to every aa's curve). The rate is the
+    least-squares slope of log(edge RMSE) on log(N): error ~ N^rate (about -0.5 for a
+    straight edge under a stratified grid's box estimate, steeper where it is exact).
+    """
+    ok = [r for r in rows if r["status"] == "ok" and r.get("rmse_edge") is not None]
+    groups = {}
+    for r in ok:
+        base = (r["scene"], r["subdivide"], r["hsr"], r["shade"], r["precision"],
+                r["halftone"])
+        for aa in ([r["aa"]] if r["aa"] else sorted({x["aa"] for x in ok if x["aa"]})):
+            groups.setdefault(base + (aa,), {})[r["samples"]] = r["rmse_edge"]
+    curves = {}
+    for (scene, level, hsr, shade, precision, tone, aa), by_n in groups.items():
+        n = sorted(by_n)
+        if len(n) < 2:
+            continue
+        err = [by_n[k] for k in n]
+        positive = [(k, e) for k, e in zip(n, err) if e > 0]
+        rate = None
+        if len(positive) >= 2:
+            rate = float(np.polyfit(np.log([k for k, _ in positive]),
+                                    np.log([e for _, e in positive]), 1)[0])
+        label = " ".join(str(x) for x in (scene, "" if level is None else f"sub{level}", hsr,
+                                          shade, precision if precision != "float64" else "",
+                                          tone, aa) if x)
+        curves[label] = (n, err, rate)
+    return curves
+
+
+def plot_convergence(rows, path: str, title: str, sweep: bool = True) -> bool:
+    """convergence.png: with a sweep, RMSE against triangle count and against time, one
+    line per (scene, hsr, shade, samples) through the levels (Gouraud against Phong);
+    with two or more sample counts, edge RMSE against samples per pixel, the fitted
+    rate in each label (see `sampling_curves`)."""
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
         return False
-    ok = [r for r in rows if r["status"] == "ok" and r.get("rmse") is not None
-          and r.get("subdivide") is not None]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5), dpi=100)
-    groups = {}
-    for r in ok:
-        groups.setdefault((r["scene"], r["hsr"], r["shade"], r["precision"], r["halftone"]),
-                          []).append(r)
-    for (scene, hsr, shade, precision, tone), rs in groups.items():
-        rs.sort(key=lambda r: r["subdivide"])
-        label = " ".join(x for x in (scene, hsr, shade,
-                                     precision if precision != "float64" else "", tone) if x)
-        tris = [r["counts"].get("triangles", 0) for r in rs]
-        times = [r["times"]["total"]["median"] for r in rs]
-        errs = [r["rmse"] for r in rs]
-        ax1.plot(tris, errs, marker="o", label=label)
-        ax2.plot(times, errs, marker="o", label=label)
-    for ax, xlabel in ((ax1, "triangles (log)"), (ax2, "median time per render, s (log)")):
-        if ok:
-            ax.set_xscale("log")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("RMSE against the finest Phong reference")
+    curves = sampling_curves(rows)
+    n_panels = (2 if sweep else 0) + (1 if curves else 0)
+    if not n_panels:
+        return False
+    fig, axes = plt.subplots(1, n_panels, figsize=(5.5 * n_panels, 4.5), dpi=100,
+                             squeeze=False)
+    axes = list(axes[0])
+    if sweep:
+        ax1, ax2 = axes[0], axes[1]
+        ok = [r for r in rows if r["status"] == "ok" and r.get("rmse") is not None
+              and r.get("subdivide") is not None]
+        groups = {}
+        for r in ok:
+            groups.setdefault((r["scene"], r["hsr"], r["shade"], r["precision"],
+                               r["halftone"], r["samples"], r["aa"]), []).append(r)
+        for (scene, hsr, shade, precision, tone, n, aa), rs in groups.items():
+            rs.sort(key=lambda r: r["subdivide"])
+            label = " ".join(str(x) for x in (scene, hsr, shade,
+                                              precision if precision != "float64" else "",
+                                              tone, f"{aa}{n}" if n > 1 else "") if x)
+            tris = [r["counts"].get("triangles", 0) for r in rs]
+            times = [r["times"]["total"]["median"] for r in rs]
+            errs = [r["rmse"] for r in rs]
+            ax1.plot(tris, errs, marker="o", label=label)
+            ax2.plot(times, errs, marker="o", label=label)
+        for ax, xlabel in ((ax1, "triangles (log)"), (ax2, "median time per render, s (log)")):
+            if ok:
+                ax.set_xscale("log")
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel("RMSE against the finest Phong reference")
+            ax.grid(True, which="both", alpha=0.3)
+        ax1.legend(fontsize=7)
+    if curves:
+        ax = axes[-1]
+        for label, (n, err, rate) in curves.items():
+            rate_text = "" if rate is None else f" (N^{rate:.2f})"
+            ax.plot(n, err, marker="o", label=label + rate_text)
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_xlabel("samples per pixel N (log)")
+        ax.set_ylabel("edge RMSE against the reference")
         ax.grid(True, which="both", alpha=0.3)
-    ax1.legend(fontsize=7)
+        ax.legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
@@ -930,7 +1020,11 @@ def index_html(report: Report, plots) -> str:
                     ("shading", f"{r['times']['shading']['median']:.4f} s"),
                     ("triangles", str(r["counts"].get("triangles", ""))),
                     ("fragments", str(r["counts"].get("fragments", ""))),
-                    ("RMSE", _fmt(r.get("rmse"), ".3e")), ("PSNR", _fmt(r.get("psnr"), ".2f")),
+                    ("samples", f"{r['samples']} {r['aa']}".strip()),
+                    ("RMSE", _fmt(r.get("rmse"), ".3e")),
+                    ("RMSE edge", _fmt(r.get("rmse_edge"), ".3e")),
+                    ("RMSE interior", _fmt(r.get("rmse_interior"), ".3e")),
+                    ("PSNR", _fmt(r.get("psnr"), ".2f")),
                     ("max error", _fmt(r.get("max_error"), ".4f")),
                     ("mean FLIP", _fmt(r.get("flip_mean"), ".4f")),
                     ("prim ≠ z-buffer", "-" if prim is None else f"{100 * prim:.2f} %")]
@@ -958,7 +1052,7 @@ def write_report(report: Report, out_dir: str, sweep: bool) -> list:
     title = report.meta.get("plot_title", "")
     if plot_error_vs_time(report.rows, os.path.join(out_dir, "error_vs_time.png"), title):
         plots.append("error_vs_time.png")
-    if sweep and plot_convergence(report.rows, os.path.join(out_dir, "convergence.png"), title):
+    if plot_convergence(report.rows, os.path.join(out_dir, "convergence.png"), title, sweep):
         plots.append("convergence.png")
     written += [os.path.join(out_dir, p) for p in plots]
     path = os.path.join(out_dir, "index.html")
@@ -972,9 +1066,9 @@ def write_report(report: Report, out_dir: str, sweep: bool) -> list:
 # The command
 
 def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="none",
-                repeat=3, reference="ssaa:4", sweep=None, jobs=1, scheduler=None,
+                repeat=3, reference="ssaa:8", sweep=None, jobs=1, scheduler=None,
                 output="report", width=None, height=None, threads=None, sort="rmse",
-                progress=False) -> Report:
+                progress=False, samples="1", aa="msaa") -> Report:
     """Everything `cg4render compare` does, as a function (see its --help)."""
     from cg4render import hsr as hsr_registry
     from cg4render.scene import load_scene
@@ -1000,6 +1094,8 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
     if repeat < 1:
         raise UserError("--repeat must be at least 1")
     levels = parse_sweep(sweep)
+    sample_counts = [int(n) for n in parse_list(samples, SAMPLE_CHOICES, "samples")]
+    aas = parse_list(aa, AA_CHOICES, "aa")
     reference_kind, ref_value = parse_reference(reference)
     reference_image = None
     if reference_kind == "image":
@@ -1008,7 +1104,7 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
         threads = 1
     labels = scene_labels(scenes)
     cases = build_cases(scenes, labels, hsrs, shades, precisions, halftones, levels, width,
-                        height, repeat, threads)
+                        height, repeat, threads, sample_counts, aas)
     support = support_jobs(cases, reference_kind, ref_value if reference_kind == "ssaa" else 1,
                            levels, threads)
     try:
@@ -1029,7 +1125,9 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
     if reference_kind == "ssaa":
         where = f", at subdivide={levels[-1]}" if levels else ""
         description = (f"reference: z-buffer, Phong, float64, {ref_value}x{ref_value} "
-                       f"supersampling (box filter){where}; figures on linear RGB in [0, 1]")
+                       f"samples per pixel, each shaded (box filter){where}; figures on "
+                       "linear RGB in [0, 1]; edge = pixels whose reference samples see a "
+                       "surface and the background, two objects, or one at two depths")
         plot_title = (f"{', '.join(labels)}: error against the z-buffer / Phong / "
                       f"{ref_value}x{ref_value} SSAA reference{where}")
     else:
@@ -1040,12 +1138,15 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
         "options": {"scenes": scenes, "hsr": hsrs, "shade": shades, "precision": precisions,
                     "halftone": [h or "none" for h in halftones], "repeat": repeat,
                     "reference": reference, "sweep": sweep, "jobs": jobs,
+                    "samples": sample_counts, "aa": aas,
                     "scheduler": scheduler, "width": width, "height": height,
                     "threads": threads},
         "reference_description": description,
         "plot_title": plot_title if len(plot_title) < 90 else plot_title[:87] + "...",
         "wall_seconds": wall,
         "environment": environment(),
+        "sampling_rates": {label: rate for label, (_, _, rate) in
+                           sampling_curves(report.rows).items()},
     }
     report.files = write_report(report, output, sweep=bool(levels))
     return report
@@ -1081,9 +1182,13 @@ def _read_reference(path: str) -> np.ndarray:
                    "cell patterns keep the image size.")
 @click.option("--repeat", type=click.IntRange(min=1), default=3, show_default=True,
               help="Render each case this many times (median, min, max times).")
-@click.option("--reference", default="ssaa:4", show_default=True,
-              help="ssaa:N (z-buffer, Phong, float64, N x N supersampling) or an image file "
-                   "(EXR linear; PNG decoded from sRGB).")
+@click.option("--reference", default="ssaa:8", show_default=True,
+              help="ssaa:N (z-buffer, Phong, float64, N x N samples per pixel each shaded, "
+                   "N = 1, 2, 4, 8) or an image file (EXR linear; PNG decoded from sRGB).")
+@click.option("--samples", default="1", show_default=True,
+              help="Comma list of samples per pixel (1, 4, 16, 64): an axis of the matrix.")
+@click.option("--aa", default="msaa", show_default=True,
+              help="Comma list of msaa, ssaa (with samples > 1): an axis of the matrix.")
 @click.option("--sweep", default=None, metavar="subdivide=LO..HI",
               help="Convergence sweep: re-tessellate every mesh (Loop subdivision; a "
                    "primitive's own subdivisions) at each level; the reference is the finest.")
@@ -1103,8 +1208,8 @@ def _read_reference(path: str) -> np.ndarray:
               help="Order of the table within each scene.")
 @click.option("--quiet", is_flag=True, help="Print only the report folder.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def compare_cmd(scenes, hsr, shade, precision, halftone, repeat, reference, sweep, jobs,
-                scheduler, output, width, height, threads, sort, quiet, debug):
+def compare_cmd(scenes, hsr, shade, precision, halftone, repeat, reference, samples, aa,
+                sweep, jobs, scheduler, output, width, height, threads, sort, quiet, debug):
     """Render every SCENES x --hsr x --shade case, time it, and score it against a reference.
 
     \b
@@ -1123,12 +1228,15 @@ def compare_cmd(scenes, hsr, shade, precision, halftone, repeat, reference, swee
         debug, run_compare, list(scenes), hsr=hsr, shade=shade, precision=precision,
         halftone=halftone, repeat=repeat, reference=reference, sweep=sweep, jobs=jobs,
         scheduler=scheduler, output=output, width=width, height=height, threads=threads,
-        sort=sort, progress=(not quiet) and sys.stderr.isatty())
+        sort=sort, progress=(not quiet) and sys.stderr.isatty(), samples=samples, aa=aa)
     failed = [r for r in report.rows if r["status"] != "ok"]
     failed_refs = [r for r in report.references if r["status"] != "ok"]
     if not quiet:
         click.echo(report.meta["reference_description"])
         click.echo(format_table(report.rows))
+        for label, rate in report.meta.get("sampling_rates", {}).items():
+            if rate is not None:
+                click.echo(f"edge error against samples per pixel, {label}: ~ N^{rate:.2f}")
         for ref in report.references:
             if ref["status"] != "ok":
                 click.echo(f"reference {ref['key']} FAILED: {ref['error']}")
