@@ -25,8 +25,8 @@ from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, 
 from cg4render.errors import UserError
 from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
 from cg4render.shading.light import default_lights
-from cg4render.geometry.mesh import apply_affine, check_extent, face_normals, load_object_mesh, \
-    recentred, unit, vertex_normals, world_from_object
+from cg4render.geometry.mesh import SMOOTH_PRIMITIVES, apply_affine, check_extent, \
+    face_normals, load_object_mesh, recentred, unit, vertex_normals, world_from_object
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.pipeline.raster import BAND_PIXELS, Band, ScreenTriangles, image_bands, \
     project_vertices, screen_from_vertices, to_screen
@@ -56,6 +56,7 @@ class RenderOptions:
     keep_buffers: bool = True     # depth / primid / objectid images (EXR, compare)
     samples: int | None = None    # samples per pixel (1, 4, 16, 64); None: the scene's
     aa: str = "msaa"              # with samples > 1: "msaa" or "ssaa"
+    normals: str = "mesh"         # "ideal": Phong takes smooth primitives' exact normals
 
     @property
     def shading_model(self) -> str:
@@ -359,7 +360,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
         with stats.stage(f"shade setup ({model})"):
-            shader = Shader(model, g, lights, eye, stats)
+            shader = Shader(model, g, lights, eye, stats, ideal_surfaces(scene, options))
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
@@ -385,6 +386,17 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     stats.finish()
     result.stats = stats
     return result
+
+
+def ideal_surfaces(scene: Scene, options: RenderOptions):
+    """Per object, (primitive, params, world_from_object) of a smooth primitive, else
+    None; None for all unless options.normals == "ideal"."""
+    if options.normals == "mesh":
+        return None
+    if options.normals != "ideal":
+        raise ValueError(f"unknown normals {options.normals!r}")
+    return [(o.primitive, o.params, world_from_object(o.transform))
+            if o.primitive in SMOOTH_PRIMITIVES else None for o in scene.objects]
 
 
 def sample_count(scene: Scene, options: RenderOptions) -> int:

@@ -409,12 +409,15 @@ objects:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, levels", [("teapot", "0..2"), ("icosphere", "0..4")])
-def test_sweep_splits_shading_error_from_sampling_error(tmp_path, name, levels):
-    """Against the ssaa:8 reference (64 samples, Phong, the finest level): with 16
-    samples, Phong's interior error is below Gouraud's at every level (interior error
-    is shading error), and at every level and shading the edge error falls from 1 to 16
-    samples per pixel (edge error is sampling error)."""
+@pytest.mark.parametrize("name, levels, reference", [
+    ("teapot", "0..2", "ssaa:8"), ("icosphere", "0..4", "ssaa:8"),
+    ("icosphere", "0..4", "analytic")])
+def test_sweep_splits_shading_error_from_sampling_error(tmp_path, name, levels, reference):
+    """Against the ssaa:8 reference (64 samples, Phong, the finest level) and the analytic
+    one (the same on the ideal sphere; for the teapot, a mesh file, it would be the
+    same image): with 16 samples, Phong's interior error is below Gouraud's at every
+    level (interior error is shading error), and at every level and shading the edge
+    error falls from 1 to 16 samples per pixel (edge error is sampling error)."""
     if name == "teapot":
         scene = os.path.join(REPO, "scenes", "teapot.yaml")
     else:
@@ -423,7 +426,7 @@ def test_sweep_splits_shading_error_from_sampling_error(tmp_path, name, levels):
             f.write(SWEEP_ICOSPHERE)
     report = run_compare([scene], hsr="zbuffer", shade="gouraud,phong", repeat=1,
                          sweep=f"subdivide={levels}", samples="1,16", width=120, height=90,
-                         output=str(tmp_path / "r"))
+                         reference=reference, output=str(tmp_path / "r"))
     rows = {(r["shade"], r["subdivide"], r["samples"]): r for r in report.rows}
     assert all(r["status"] == "ok" for r in report.rows)
     lo, hi = (int(v) for v in levels.split(".."))

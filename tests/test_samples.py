@@ -273,3 +273,53 @@ def test_mixed_pixels_are_the_edges_of_surfaces():
     outline[5:10, 5:10] = True
     outline[6:9, 6:9] = False                     # the front square's interior pixels
     assert np.array_equal(result.mixed & (result.alpha == 1), outline)
+
+
+# ---------------------------------------------------------------------------------------
+# The ideal surfaces of smooth primitives (the analytic reference's normals)
+
+def test_ideal_surface_by_hand():
+    """Rays from (0, 0, 5) down -z through points of the tessellations meet the ideal
+    surfaces where worked out by hand: the unit sphere at (0.6, 0, 0.8), normal the same;
+    the torus R = 1, r = 0.3 at (1, 0, 0.3), normal +z; the cylinder r = 1 seen from +x
+    at (1, 0.0, 0.2), normal +x; a cap point stays where it is."""
+    from cg4render.geometry.mesh import ideal_surface
+
+    down = np.array([[0.0, 0.0, -1.0]])
+    up = np.array([[0.0, 0.0, 1.0]])
+    p, n = ideal_surface("icosphere", {"radius": 1.0}, np.array([[0.6, 0.0, 0.7]]), down, up)
+    assert np.allclose(p, [[0.6, 0, 0.8]]) and np.allclose(n, [[0.6, 0, 0.8]])
+    p, n = ideal_surface("torus", {"major_radius": 1.0, "minor_radius": 0.3},
+                         np.array([[1.0, 0.0, 0.25]]), down, up)
+    assert np.allclose(p, [[1, 0, 0.3]]) and np.allclose(n, [[0, 0, 1]])
+    side = np.array([[1.0, 0.0, 0.0]])
+    p, n = ideal_surface("cylinder", {"radius": 1.0}, np.array([[0.95, 0.0, 0.2]]),
+                         -side, side)
+    assert np.allclose(p, [[1, 0, 0.2]]) and np.allclose(n, [[1, 0, 0]])
+    cap = np.array([[0.2, 0.1, 1.0]])
+    p, n = ideal_surface("cylinder", {"radius": 1.0}, cap, down, up)
+    assert np.array_equal(p, cap) and np.allclose(n, up)
+
+
+def test_ideal_normals_make_the_tessellation_irrelevant_inside(scene_dir):
+    """Phong on the ideal sphere: a 20-face and a 5120-face icosphere (rotated, scaled and
+    moved) shade their common pixels alike, but for a few at the silhouette; with the
+    mesh points and normals they differ wherever the coarse facets do."""
+    text = """
+        image: {width: 64, height: 48}
+        objects:
+          - primitive: icosphere
+            subdivisions: %d
+            transform: {scale: 1.3, rotate: [10, 20, 30], translate: [0.2, 0, 0]}
+        """
+    coarse, fine = (load_scene(write_scene(scene_dir, text % n, f"s{n}.yaml")) for n in (0, 4))
+    inside = None
+    diffs = {}
+    for normals in ("ideal", "mesh"):
+        a, b = (render_scene(s, RenderOptions(normals=normals)) for s in (coarse, fine))
+        if inside is None:
+            inside = (a.face >= 0) & (b.face >= 0)
+        # share of the common pixels whose colours agree within 0.01
+        diffs[normals] = (np.abs(a.rgb - b.rgb).max(axis=2)[inside] < 0.01).mean()
+    assert inside.sum() > 500
+    assert diffs["ideal"] > 0.95 and diffs["mesh"] < 0.6, diffs

@@ -235,6 +235,63 @@ def make_primitive(name: str, params: dict) -> Mesh:
     return Mesh(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
 
 
+# built-in primitives whose ideal smooth surface has a closed-form normal
+SMOOTH_PRIMITIVES = ("icosphere", "cylinder", "torus")
+
+
+# Newton steps along the view ray onto an ideal surface (from a point on its
+# tessellation, within a fraction of a triangle of it: quadratic convergence)
+IDEAL_NEWTON_STEPS = 8
+
+
+def implicit_surface(name: str, params: dict, p: np.ndarray):
+    """(f, grad f) of the primitive's ideal surface f(P) = 0 at object-space points (m, 3).
+
+    icosphere: |P|^2 - r^2; cylinder side (axis z): x^2 + y^2 - r^2; torus (axis z):
+    (|(x, y)| - R)^2 + z^2 - r^2, R and r the major and minor radii.
+    """
+    if name == "icosphere":
+        return np.einsum("mi,mi->m", p, p) - params["radius"] ** 2, 2.0 * p
+    if name == "cylinder":
+        grad = 2.0 * p
+        grad[:, 2] = 0.0
+        return p[:, 0] ** 2 + p[:, 1] ** 2 - params["radius"] ** 2, grad
+    if name == "torus":
+        rho = np.hypot(p[:, 0], p[:, 1])
+        ring = rho - params["major_radius"]
+        scale = 2.0 * ring / np.where(rho > 0, rho, 1.0)
+        grad = np.stack([scale * p[:, 0], scale * p[:, 1], 2.0 * p[:, 2]], axis=1)
+        return ring ** 2 + p[:, 2] ** 2 - params["minor_radius"] ** 2, grad
+    raise ValueError(f"no ideal surface for primitive {name!r}")
+
+
+def ideal_surface(name: str, params: dict, points: np.ndarray, directions: np.ndarray,
+                  face_normal: np.ndarray):
+    """Where the view rays through points of a tessellated primitive meet its ideal surface.
+
+    points : (m, 3) object-space points on the mesh; directions : (m, 3) the view rays'
+    object-space directions; face_normal : (m, 3) their faces' object-space normals (the
+    cylinder's flat caps keep their own points and normals).
+    Returns ((m, 3) points, (m, 3) unit outward normals grad f / |grad f|), by Newton's
+    method on t in f(P + t d) = 0 from t = 0; where it does not converge (a ray grazing
+    the ideal surface) the mesh point and face normal are kept.
+    """
+    t = np.zeros(len(points))
+    for _ in range(IDEAL_NEWTON_STEPS):
+        f, grad = implicit_surface(name, params, points + t[:, None] * directions)
+        slope = np.einsum("mi,mi->m", grad, directions)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = t - np.where(slope != 0, f / slope, 0.0)
+    hit = points + t[:, None] * directions
+    f, grad = implicit_surface(name, params, hit)
+    size = np.abs(implicit_surface(name, params, points)[0]) + 1e-12
+    ok = np.isfinite(t) & (np.abs(f) <= 1e-6 * (1.0 + size))
+    if name == "cylinder":
+        ok &= np.abs(face_normal[:, 2]) <= 0.5 * np.linalg.norm(face_normal, axis=1)
+    return (np.where(ok[:, None], hit, points),
+            np.where(ok[:, None], unit(grad), unit(face_normal)))
+
+
 # ---------------------------------------------------------------------------------------
 # Transforms
 

@@ -15,7 +15,7 @@ import numpy as np
 from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
 from cg4render.pipeline.samples import pixel_of_sample
 from cg4render.shading.light import Surface, illuminate
-from cg4render.geometry.mesh import unit
+from cg4render.geometry.mesh import ideal_surface, unit
 
 SHADINGS = ("flat", "gouraud", "phong")
 # anti-aliasing: shade every sample, or once per (pixel, primitive)
@@ -56,12 +56,19 @@ class Shader:
     """Shades bands of a VisibilityBuffer with one shading model.
 
     Work that does not depend on the pixel (Gouraud's vertex colours) is done once here.
+
+    ideal : per object, None or (primitive name, params, (4, 4) world_from_object): Phong
+        then lights the point where the view ray meets the ideal surface the primitive
+        tessellates, with that surface's exact normal (geometry.mesh.ideal_surface), not
+        the mesh point and its interpolated normal: the analytic reference.
     """
 
-    def __init__(self, model: str, geometry: Geometry, lights, eye: np.ndarray, stats=None):
+    def __init__(self, model: str, geometry: Geometry, lights, eye: np.ndarray, stats=None,
+                 ideal=None):
         if model not in SHADINGS:
             raise ValueError(f"unknown shading {model!r}")
         self.model, self.g, self.lights, self.eye, self.stats = model, geometry, lights, eye, stats
+        self.ideal = ideal if ideal and any(i is not None for i in ideal) else None
         self.vertex_colors = None
         if model == "gouraud":
             g = geometry
@@ -144,5 +151,28 @@ class Shader:
         corners = g.faces[face]                                            # (m, 3)
         position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
         normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[corners]))
-        return illuminate(g.surface(position, normal, g.face_object[face]),
-                          self.lights, self.eye, self.stats)
+        obj = g.face_object[face]
+        if self.ideal is not None:
+            position, normal = self._ideal_points(position, normal, face, obj)
+        return illuminate(g.surface(position, normal, obj), self.lights, self.eye, self.stats)
+
+    def _ideal_points(self, position, normal, face, obj):
+        """`position` and `normal` moved onto the ideal surface of smooth primitives."""
+        for k, surface in enumerate(self.ideal):           # per object, not per point
+            if surface is None:
+                continue
+            rows = np.flatnonzero(obj == k)
+            if not len(rows):
+                continue
+            name, params, world_from_object = surface
+            m = np.asarray(world_from_object, np.float64)
+            object_from_world = np.linalg.inv(m)
+            linear = object_from_world[:3, :3]
+            p_obj = (position[rows] - m[:3, 3]) @ linear.T
+            d_obj = (position[rows] - self.eye) @ linear.T           # the view rays
+            # normals map by the inverse transpose: n_obj = n_world M, n_world = n_obj M^-1
+            n_face = self.g.face_normals[face[rows]] @ m[:3, :3]
+            p_ideal, n_ideal = ideal_surface(name, params, p_obj, d_obj, n_face)
+            position[rows] = (p_ideal @ m[:3, :3].T + m[:3, 3]).astype(position.dtype)
+            normal[rows] = unit(n_ideal @ linear).astype(normal.dtype)
+        return position, normal

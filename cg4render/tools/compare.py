@@ -70,6 +70,7 @@ class Job:
     subdivide : None, or the level of the convergence sweep (see `subdivided`).
     width, height : the image size (None: the scene's).
     samples, aa : a case's samples per pixel and anti-aliasing (msaa or ssaa).
+    normals : "mesh", or "ideal" (the analytic reference: see RenderOptions.normals).
     """
 
     kind: str
@@ -87,6 +88,7 @@ class Job:
     threads: int = 1
     samples: int = 1
     aa: str = "msaa"
+    normals: str = "mesh"
 
     @property
     def key(self) -> str:
@@ -153,8 +155,15 @@ def parse_sweep(value: str | None):
     return levels
 
 
+# the analytic reference's samples per pixel side (as the default ssaa:8)
+ANALYTIC_GRID = 8
+
+
 def parse_reference(value: str):
-    """'ssaa:N' -> ('ssaa', N); anything else is an image path -> ('image', path)."""
+    """'ssaa:N' -> ('ssaa', N); 'analytic' -> ('analytic', ANALYTIC_GRID); anything else
+    is an image path -> ('image', path)."""
+    if value.strip() == "analytic":
+        return "analytic", ANALYTIC_GRID
     m = re.fullmatch(r"ssaa:(\d+)", value.strip())
     if m:
         n = int(m.group(1))
@@ -192,10 +201,11 @@ def support_jobs(cases, reference_kind, ssaa, levels, threads) -> list:
     jobs, seen = [], set()
     finest = levels[-1] if levels else None
     for c in cases:
-        if reference_kind == "ssaa" and (c.label, "ref") not in seen:
+        if reference_kind in ("ssaa", "analytic") and (c.label, "ref") not in seen:
             seen.add((c.label, "ref"))
             jobs.append(Job("reference", c.scene, c.label, "zbuffer", "phong", "float64", None,
-                            finest, c.width, c.height, ssaa, 1, threads))
+                            finest, c.width, c.height, ssaa, 1, threads,
+                            normals="ideal" if reference_kind == "analytic" else "mesh"))
     have_ids = {(c.label, c.subdivide) for c in cases
                 if c.hsr == "zbuffer" and c.precision == "float64" and c.samples == 1}
     for c in cases:
@@ -323,7 +333,7 @@ def _run_job(job: Job) -> dict:
             hsr=job.hsr, shade=job.shade, width=width, height=height,
             precision=job.precision, halftone=job.halftone, keep_size=True,
             threads=job.threads, samples=job.ssaa ** 2 if reference else job.samples,
-            aa="ssaa" if reference else job.aa)
+            aa="ssaa" if reference else job.aa, normals=job.normals)
         result = render_scene(scene, options, stats, meshes=meshes)
         rgb = result.rgb
         if job.kind == "case":
@@ -1105,7 +1115,8 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
     labels = scene_labels(scenes)
     cases = build_cases(scenes, labels, hsrs, shades, precisions, halftones, levels, width,
                         height, repeat, threads, sample_counts, aas)
-    support = support_jobs(cases, reference_kind, ref_value if reference_kind == "ssaa" else 1,
+    support = support_jobs(cases, reference_kind,
+                           ref_value if reference_kind in ("ssaa", "analytic") else 1,
                            levels, threads)
     try:
         os.makedirs(output, exist_ok=True)
@@ -1122,7 +1133,16 @@ def run_compare(scenes, hsr="all", shade="all", precision="float64", halftone="n
     wall = time.perf_counter() - t0
     report = assembler.finish()
     report.rows = sort_rows(report.rows, sort) if sort != "name" else report.rows
-    if reference_kind == "ssaa":
+    if reference_kind == "analytic":
+        where = f", at subdivide={levels[-1]}" if levels else ""
+        description = (f"reference: analytic: z-buffer, Phong, float64, {ref_value}x{ref_value} "
+                       "samples per pixel each shaded at the view ray's point on the ideal "
+                       "surface of icosphere, torus and cylinder side, with its exact normal"
+                       f"{where}; figures on linear RGB in [0, 1]; edge = pixels whose "
+                       "reference samples see a surface and the background, two objects, or "
+                       "one at two depths")
+        plot_title = f"{', '.join(labels)}: error against the analytic reference{where}"
+    elif reference_kind == "ssaa":
         where = f", at subdivide={levels[-1]}" if levels else ""
         description = (f"reference: z-buffer, Phong, float64, {ref_value}x{ref_value} "
                        f"samples per pixel, each shaded (box filter){where}; figures on "
@@ -1184,7 +1204,9 @@ def _read_reference(path: str) -> np.ndarray:
               help="Render each case this many times (median, min, max times).")
 @click.option("--reference", default="ssaa:8", show_default=True,
               help="ssaa:N (z-buffer, Phong, float64, N x N samples per pixel each shaded, "
-                   "N = 1, 2, 4, 8) or an image file (EXR linear; PNG decoded from sRGB).")
+                   "N = 1, 2, 4, 8); analytic (ssaa:8 with the exact surface and normal of "
+                   "icosphere, torus, cylinder side); or an image file (EXR linear; PNG "
+                   "decoded from sRGB).")
 @click.option("--samples", default="1", show_default=True,
               help="Comma list of samples per pixel (1, 4, 16, 64): an axis of the matrix.")
 @click.option("--aa", default="msaa", show_default=True,
