@@ -7,7 +7,6 @@ on two cores), and `Stats` records what each stage cost and what it did.
 
 from __future__ import annotations
 
-import inspect
 import itertools
 import threading
 import time
@@ -19,20 +18,23 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cg4render import hsr as hsr_registry
-from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
-from cg4render.pipeline.chunks import map_chunks
-from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
+from cg4render import stages
 from cg4render.errors import UserError
-from cg4render.pipeline.cull import cross3, front_facing, front_facing_cross
-from cg4render.shading.light import default_lights
-from cg4render.geometry.mesh import SMOOTH_PRIMITIVES, apply_affine, check_extent, \
-    face_normals, load_object_mesh, recentred, unit, vertex_normals, world_from_object
+from cg4render.geometry.mesh import (
+    SMOOTH_PRIMITIVES,
+    check_extent,
+    load_object_mesh,
+    recentred,
+    world_from_object,
+)
+from cg4render.hsr.contract import HsrContext
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
-from cg4render.pipeline.raster import BAND_PIXELS, Band, ScreenTriangles, image_bands, \
-    project_vertices, screen_from_vertices, to_screen
+from cg4render.pipeline.raster import BAND_PIXELS, Band, ScreenTriangles, image_bands
 from cg4render.pipeline.samples import grid_side, resolve_samples
+from cg4render.pipeline.screen import scene_to_screen
 from cg4render.scene import Scene, load_scene
-from cg4render.shading.shader import Geometry, Shader
+from cg4render.shading.light import default_lights
+from cg4render.shading.shader import Shader
 
 DEFAULT_HALFTONE = "3x3"
 
@@ -164,143 +166,6 @@ def image_size(scene: Scene, options: RenderOptions):
     return width, height
 
 
-def build_geometry(scene: Scene, meshes, need_vertex_normals: bool, dtype) -> Geometry:
-    """All objects transformed to world space and joined into one Geometry."""
-    g, normals = geometry_without_normals(scene, meshes, need_vertex_normals, dtype)
-    g.face_normals, g.vertex_normals = normals()
-    return g
-
-
-def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dtype):
-    """(Geometry whose normals are None, a function computing (face, vertex) normals).
-
-    The normals are only needed by shading, so render_scene computes them on a second
-    thread while culling, clipping and binning run on the first.
-    """
-    positions, faces, normals_from_file, face_object, vertex_object = [], [], [], [], []
-    offset = 0
-    for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
-        m = world_from_object(obj.transform)
-        world = apply_affine(m, mesh.vertices.astype(dtype))[:, :3]
-        f = mesh.faces
-        if np.linalg.det(m[:3, :3]) < 0:     # a mirror flips the winding: restore it
-            f = f[:, ::-1]
-        positions.append(world)
-        faces.append(f + offset)
-        face_object.append(np.full(len(f), k, np.int64))
-        vertex_object.append(np.full(len(world), k, np.int64))
-        if mesh.vertex_normals is not None:  # normals transform by the inverse transpose
-            n = mesh.vertex_normals @ np.linalg.inv(m[:3, :3])
-            normals_from_file.append(unit(n.astype(dtype)))
-        else:
-            normals_from_file.append(None)
-        offset += len(world)
-    positions = np.concatenate(positions)
-    faces = np.concatenate(faces)
-
-    def normals():
-        fn = face_normals(np.take(positions, faces, axis=0))
-        vn = None
-        if need_vertex_normals:
-            averaged = vertex_normals(positions, faces, fn)
-            starts = np.cumsum([0] + [len(m.vertices) for m in meshes])
-            for k, n in enumerate(normals_from_file):
-                if n is not None:
-                    averaged[starts[k]:starts[k + 1]] = n
-            vn = averaged
-        return fn, vn
-
-    mats = [o.material for o in scene.objects]
-    return Geometry(
-        positions=positions, faces=faces, face_object=np.concatenate(face_object),
-        object_face_start=np.cumsum([0] + [len(m.faces) for m in meshes]),
-        face_normals=None, vertex_normals=None, vertex_object=np.concatenate(vertex_object),
-        material_color=np.array([m.color for m in mats], dtype),
-        material_ka=np.array([m.ka for m in mats], dtype),
-        material_kd=np.array([m.kd for m in mats], dtype),
-        material_ks=np.array([m.ks for m in mats], dtype),
-        material_shininess=np.array([m.shininess for m in mats], dtype)), normals
-
-
-def camera_matrices(scene: Scene, positions: np.ndarray, width: int, height: int):
-    """(camera, camera_from_world, clip_from_world)."""
-    camera = scene.camera or frame_bounding_sphere(positions.astype(np.float64), width, height)
-    camera_from_world = lookat(camera.eye, camera.look_at, camera.up)
-    clip_from_world = perspective(camera.fov, width / height, camera.near, camera.far) @ \
-        camera_from_world
-    return camera, camera_from_world, clip_from_world
-
-
-def front_faces(g: Geometry, eye, pool=None, workers: int = 1) -> np.ndarray:
-    """(f,) front_facing of every face, in row chunks: the corners are gathered per
-    chunk and never stored (the face normals are computed apart, by mesh.face_normals)."""
-    front = np.empty(len(g.faces), bool)
-
-    def chunk(a, b):
-        c0, c1, c2 = (np.take(g.positions, g.faces[a:b, k], axis=0) for k in range(3))
-        front[a:b] = front_facing_cross(c0, cross3(c1 - c0, c2 - c0), eye)
-
-    map_chunks(pool, workers, chunk, len(g.faces))
-    return front
-
-
-def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, height,
-                             cull, stats, front=None, pool=None,
-                             workers: int = 1) -> ScreenTriangles:
-    """Cull, clip and project: culling, clip_triangles on every triangle, then to_screen,
-    with the same result (tests/test_speed_machinery.py keeps that plain path as its oracle).
-
-    Only triangles with a corner outside a clip plane go through the clipper; the rest
-    (almost all) are projected from per-vertex values. The result lists the unclipped
-    triangles first, in face order, then the clipper's output: exactly the order the
-    plane-by-plane clipper gives, which keeps every unclipped triangle in place.
-    front : (f,) front_facing of every face, if at hand (see front_faces).
-    """
-    face_id = np.arange(len(g.faces))
-    stats.add("triangles", len(face_id))
-    if cull:
-        with stats.stage("cull"):
-            face_id = face_id[front_facing(g.positions[g.faces], eye) if front is None
-                              else front]
-        stats.add("front-facing", len(face_id))
-    with stats.stage("transform and clip"):
-        planes = clip_planes(camera.near, camera.far, width, height)
-
-        def transform_and_test(a, b):
-            clip = apply_affine(clip_from_world, g.positions[a:b])      # (k, 4) per vertex
-            inside = np.ones(len(clip), dtype=bool)
-            for _, plane, offset in planes:
-                inside &= plane_distance(clip, plane, offset) >= 0
-            return clip, inside
-
-        parts = map_chunks(pool, workers, transform_and_test, len(g.positions))
-        clip_v, inside_v = parts[0] if len(parts) == 1 else (
-            np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
-        corners = np.take(g.faces, face_id, axis=0)                        # (n, 3)
-        unclipped = np.take(inside_v, corners[:, 0])
-        unclipped &= np.take(inside_v, corners[:, 1])
-        unclipped &= np.take(inside_v, corners[:, 2])
-        crossing = np.flatnonzero(~unclipped)
-        pieces = ClipTriangles(clip_v[corners[crossing]], face_id[crossing],
-                               np.broadcast_to(np.eye(3, dtype=clip_v.dtype),
-                                               (len(crossing), 3, 3)).copy())
-        pieces = clip_triangles(pieces, camera.near, camera.far, width, height, stats)
-    stats.add("after clipping", int(unclipped.sum()) + len(pieces))
-    with stats.stage("project"):
-        projected = project_vertices(clip_v, width, height)
-        if len(crossing):
-            keep = np.flatnonzero(unclipped)
-            kept_corners, kept_face = np.take(corners, keep, axis=0), face_id[keep]
-        else:
-            kept_corners, kept_face, keep = corners, face_id, face_id
-        screen = ScreenTriangles.concat(map_chunks(
-            pool, workers, lambda a, b: screen_from_vertices(
-                *projected, kept_corners[a:b], kept_face[a:b]), len(keep)))
-        if len(pieces):
-            screen = ScreenTriangles.concat([screen, to_screen(pieces, width, height)])
-    return screen
-
-
 def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = None,
                  meshes=None, sink=None) -> RenderResult:
     """Render a loaded scene to linear float buffers.
@@ -315,76 +180,58 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         raise UserError(f"HSR algorithm '{options.hsr}' is not available "
                         f"(available: {', '.join(hsr_registry.available())})")
     if meshes is None:
-        with stats.stage("load meshes"):
+        with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     scene = recentred(scene, meshes)   # far from the origin: move it there, in float64
     check_extent(scene, meshes, options.precision)
     model = options.shading_model
     workers = max(1, options.threads)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        with stats.stage("geometry"):
-            g, normals = geometry_without_normals(scene, meshes, model != "flat", dtype)
-            normals_done = pool.submit(timed, normals) if workers > 1 else None
+        normals_done = []
+
+        def compute_normals_apart(normals):
+            if workers > 1:
+                normals_done.append(pool.submit(timed, normals))
+
+        seen = scene_to_screen(scene, meshes, width, height, dtype, options.cull,
+                               model != "flat", stats, pool, workers,
+                               on_geometry=compute_normals_apart)
         stats.note("vertex normals", "computed" if model != "flat"
                    else "skipped (flat shading)")
-        camera, camera_from_world, clip_from_world = camera_matrices(scene, g.positions,
-                                                                     width, height)
-        eye = np.asarray(camera.eye, dtype)
-        front = None
-        if options.cull:
-            with stats.stage("cull"):
-                front = front_faces(g, eye, pool, workers)
-        lights = default_lights(camera_from_world) if scene.default_lights else scene.lights
-        stats.note("lights", ", ".join(l.type for l in lights) or "none")
-        screen = visible_screen_triangles(g, clip_from_world, eye, camera, width, height,
-                                          options.cull, stats, front, pool, workers)
-        del front
+        g, screen, eye = seen.geometry, seen.screen, seen.eye
+        lights = default_lights(seen.camera_from_world) if scene.default_lights \
+            else scene.lights
+        stats.note("lights", ", ".join(light.type for light in lights) or "none")
         samples = sample_count(scene, options)
         k = grid_side(samples)
         if k > 1:
             stats.note("samples", f"{samples} per pixel ({options.aa})")
             screen = sample_screen(screen, k)
-        with stats.stage("bands"):
+        with stats.stage(stages.BANDS):
             bands = image_bands(width, height, max(1, options.band_pixels // samples))
             hsr_bands = [sample_band(b, k) for b in bands]
             algorithm = hsr_registry.algorithm(options.hsr)
-        with stats.stage(f"hsr prepare ({options.hsr})"):
-            if "pool" in inspect.signature(algorithm.prepare).parameters:
-                state = algorithm.prepare(screen, hsr_bands, stats, pool=pool,
-                                          workers=workers)
-            else:
-                state = algorithm.prepare(screen, hsr_bands, stats)
-        with stats.stage("normals" if normals_done is None else "normals (wait)"):
+        context = HsrContext(pool=pool, threads=workers, stats=stats,
+                             perspective=options.interp == "perspective", samples=k)
+        with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
+            state = algorithm.prepare(screen, hsr_bands, context)
+        with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
             (g.face_normals, g.vertex_normals), seconds = \
-                normals_done.result() if normals_done else timed(normals)
+                normals_done[0].result() if normals_done else timed(seen.normals)
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
-        with stats.stage(f"shade setup ({model})"):
+        with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
             shader = Shader(model, g, lights, eye, stats, ideal_surfaces(scene, options))
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
-        elif options.halftone_method:
-            raise ValueError("halftoning needs the whole image: render without a sink")
-        _render_bands(algorithm, state, shader, bands, options, stats, sink, pool,
-                      screen, k)
+        _render_bands(algorithm, state, context, shader, bands, options, sink, screen)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
                               mixed=sink.mixed if k > 1 else None)
     else:
         result = RenderResult(None, None, None, None, None, stats, size=(width, height))
-    method = options.halftone_method
-    if method:
-        with stats.stage(f"halftone ({method})"):
-            from cg4render.post.halftone import apply_halftone
-            toned = apply_halftone(result.rgb.astype(np.float64), method,
-                                   keep_size=options.keep_size).astype(np.float32)
-        if toned.shape[:2] != result.rgb.shape[:2]:
-            result.alpha = np.ones(toned.shape[:2], np.float32)
-            result.depth = result.face = result.obj = None
-        result.rgb = toned
     stats.finish()
-    result.stats = stats
     return result
 
 
@@ -421,6 +268,32 @@ def sample_screen(screen: ScreenTriangles, k: int) -> ScreenTriangles:
 def sample_band(band: Band, k: int) -> Band:
     """The rows of the sample image that hold the samples of pixel band `band`."""
     return band if k == 1 else Band(k * band.y0, k * band.y1, k * band.width)
+def post_process(result: RenderResult, options: RenderOptions):
+    """Apply the post stages to the resolved image of `result`, in place.
+
+    The one post stage is the halftone (`options.halftone_method`, None: nothing to do);
+    a halftone that grows the image drops the per-pixel buffers, which no longer match.
+    Returns the CMYK separations (h, w, 4) float64 of a "cmyk" halftone, else None.
+    """
+    method = options.halftone_method
+    if not method:
+        return None
+    from cg4render.post.halftone import apply_halftone, cmyk_composite, cmyk_separations
+
+    separations = None
+    with result.stats.stage(stages.detailed(stages.HALFTONE, method)):
+        rgb = result.rgb.astype(np.float64)
+        if method == "cmyk":
+            separations = cmyk_separations(rgb)
+            toned = cmyk_composite(separations)
+        else:
+            toned = apply_halftone(rgb, method, keep_size=options.keep_size)
+        toned = toned.astype(np.float32)
+    if toned.shape[:2] != result.rgb.shape[:2]:
+        result.alpha = np.ones(toned.shape[:2], np.float32)
+        result.depth = result.face = result.obj = None
+    result.rgb = toned
+    return separations
 
 
 def timed(fn, *args):
@@ -429,29 +302,30 @@ def timed(fn, *args):
     return fn(*args), time.perf_counter() - t0
 
 
-def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool, screen,
-                  k: int) -> None:
+def _render_bands(algorithm, state, context, shader, bands, options, sink, screen) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
 
-    Each band is resolved, shaded at its covered pixels only (with k x k samples per
-    pixel: at its covered samples, then box-filtered to pixels), and handed to
+    Each band is resolved, shaded at its covered pixels only (with context.samples = k
+    > 1: at its covered samples, of `screen` in sample-image coordinates, then
+    box-filtered to pixels), and handed to
     `sink.put` on its worker thread; `sink.commit` then takes the bands in order on
     this thread. At most 2 bands per worker are in flight, so memory stays bounded by
     the band size whatever the image size.
     """
-    perspective_interp = options.interp == "perspective"
+    stats, pool = context.stats, context.pool
     repaired = []
 
     def one_band(band):
         t0 = time.perf_counter()
+        k = context.samples
         hsr_band = sample_band(band, k)
-        vb = algorithm.resolve_band(state, hsr_band, perspective_interp, stats)
+        vb = algorithm.resolve_band(state, hsr_band, context)
         t1 = time.perf_counter()
         if k == 1:
             rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary)
         else:
             rgb = shader.shade_samples(vb, screen, hsr_band, k, options.aa,
-                                       perspective_interp)
+                                       context.perspective)
         rgb = rgb.astype(np.float32)
         t2 = time.perf_counter()
         finite = np.isfinite(rgb)
@@ -469,10 +343,10 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool, s
         t3 = time.perf_counter()
         payload = sink.put(finished)
         if k > 1:
-            stats.add_time("resolve (box)", t3 - t2)
-        stats.add_time(f"visibility ({options.hsr})", t1 - t0)
-        stats.add_time(f"shading ({shader.model})", t2 - t1)
-        stats.add_time("band output", time.perf_counter() - t3)
+            stats.add_time(stages.detailed(stages.RESOLVE, "box"), t3 - t2)
+        stats.add_time(stages.detailed(stages.VISIBILITY, options.hsr), t1 - t0)
+        stats.add_time(stages.detailed(stages.SHADING, shader.model), t2 - t1)
+        stats.add_time(stages.BAND_OUTPUT, time.perf_counter() - t3)
         stats.add("visible pixels", len(finished.pixels))
         return payload
 
@@ -503,30 +377,41 @@ def _render_bands(algorithm, state, shader, bands, options, stats, sink, pool, s
 # ---------------------------------------------------------------------------------------
 # To a file
 
-def render_to_file(scene_path: str, output: str, options: RenderOptions,
-                   meshes=None) -> RenderResult:
-    """Load, render and write atomically; nothing is written if anything fails.
+def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=None,
+                   separations: str | None = None) -> RenderResult:
+    """Load, render, post-process and write atomically; nothing is written if anything fails.
 
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
+    separations : with a "cmyk" halftone, also write the four plates STEM_c.png ...
+        STEM_k.png under this stem.
     """
     from cg4render.io.image import check_writable, output_format
 
+    if separations:
+        from cg4render.post.halftone import separation_paths, write_separations
+
+        if options.halftone_method != "cmyk":
+            raise UserError(f"--separations needs --halftone cmyk "
+                            f"(not {options.halftone_method or 'no halftone'})")
     check_writable(output)
-    ext = output_format(output)
-    options.keep_buffers = ext == ".exr"
+    for path in separation_paths(separations) if separations else ():
+        check_writable(path)
+    options.keep_buffers = output_format(output) == ".exr"
     stats = Stats()
-    with stats.stage("load scene"):
+    with stats.stage(stages.LOAD_SCENE):
         scene = load_scene(scene_path)
-    image_size(scene, options)
-    if options.halftone_method:  # halftoning needs the whole image
+    width, height = image_size(scene, options)
+    if options.halftone_method:  # post stages need the whole image
         result = render_scene(scene, options, stats, meshes)
-        with stats.stage("write"):
+        plates = post_process(result, options)
+        with stats.stage(stages.WRITE):
             write_result(output, result, options)
+            if separations:
+                write_separations(separations, plates)
     else:  # bands stream into the file as they finish
         if meshes is None:
-            with stats.stage("load meshes"):
+            with stats.stage(stages.LOAD_MESHES):
                 meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
-        width, height = image_size(scene, options)
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
                                 options.bit_depth, np.dtype(options.precision),
                                 np.cumsum([0] + [len(m.faces) for m in meshes]))

@@ -40,7 +40,7 @@ class VisibilityBuffer:
 
     @classmethod
     def from_pixels(cls, shape, pixels: np.ndarray, face: np.ndarray, depth: np.ndarray,
-                    bary: np.ndarray, tri: np.ndarray | None = None) -> "VisibilityBuffer":
+                    bary: np.ndarray, tri: np.ndarray | None = None) -> VisibilityBuffer:
         """A buffer from its covered pixels only (pixels ascending)."""
         vb = cls.__new__(cls)
         vb.pixel_tri = tri

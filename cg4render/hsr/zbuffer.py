@@ -11,15 +11,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
-from cg4render.pipeline.raster import Band, ScreenTriangles, bands_of_rows, edge_table, \
-    fragment_chunks, rasterize_band
+from cg4render.pipeline.raster import (
+    Band,
+    ScreenTriangles,
+    bands_of_rows,
+    edge_table,
+    fragment_chunks,
+    rasterize_band,
+)
 
 
 class Prepared:
     """The whole-image state of the z-buffer: the triangles, their edges, bins per band."""
 
-    def __init__(self, screen: ScreenTriangles, bands, stats, pool=None, workers: int = 1):
+    def __init__(self, screen: ScreenTriangles, bands, pool=None, workers: int = 1):
         self.screen = screen
         self.edges = edge_table(screen, pool, workers)
         self.bins = bands_of_rows(self.edges, bands) if len(screen) else \
@@ -48,9 +55,9 @@ def bin_to_bands(screen: ScreenTriangles, bands) -> dict:
     return {b.y0: tri[cuts[i]:cuts[i + 1]] for i, b in enumerate(bands)}
 
 
-def prepare(screen: ScreenTriangles, bands, stats, pool=None, workers: int = 1) -> Prepared:
-    """The edge table, the bins and the triangle setup (in row chunks over `pool`)."""
-    return Prepared(screen, bands, stats, pool, workers)
+def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
+    """The edge table, the bins and the triangle setup (in row chunks over the pool)."""
+    return Prepared(screen, bands, context.pool, context.threads)
 
 
 def nearest_per_pixel(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray,
@@ -81,7 +88,7 @@ def nearest_dense(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: i
     return best_q, winner
 
 
-def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> VisibilityBuffer:
+def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
     """Nearest fragment per pixel, the band's triangles rasterised in chunks of bounded
     fragment count (see raster.fragment_chunks); each chunk's nearest is merged into the
     running one, so the answer is the one all fragments at once would give."""
@@ -90,11 +97,12 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
     best_q = winner = None
     for tris in chunks:
         frags = rasterize_band(prepared.screen, prepared.edges, tris, band)
-        if stats is not None:
-            stats.add("fragments", len(frags.tri))
+        if context.stats is not None:
+            context.stats.add("fragments", len(frags.tri))
         if len(chunks) == 1:
             pixels, won = nearest_at_pixels(frags.pixel, frags.tri, frags.q, n_pixels)
-            return visibility_at_pixels(prepared.screen, pixels, won, band, perspective)
+            return visibility_at_pixels(prepared.screen, pixels, won, band,
+                                        context.perspective)
         chunk_q, chunk_winner = nearest_dense(frags.pixel, frags.tri, frags.q, n_pixels)
         if best_q is None:
             best_q, winner = chunk_q, chunk_winner
@@ -103,5 +111,5 @@ def resolve_band(prepared: Prepared, band: Band, perspective: bool, stats) -> Vi
         nearer = chunk_q > best_q
         best_q[nearer], winner[nearer] = chunk_q[nearer], chunk_winner[nearer]
     pixels = np.flatnonzero(winner >= 0)
-    return visibility_at_pixels(prepared.screen, pixels, winner[pixels], band, perspective)
-
+    return visibility_at_pixels(prepared.screen, pixels, winner[pixels], band,
+                                context.perspective)
