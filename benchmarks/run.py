@@ -11,6 +11,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 BENCHMARKS = [
     ("bench_core.py", []),
     ("bench_hsr.py", []),
+    ("bench_samples.py", ["--repeat", "1"]),
     ("bench_halftone.py", ["--no-flip"]),
     ("color_bench.py", []),
     ("bench_scaling.py", ["--cpu"]),

@@ -10,7 +10,7 @@ is a known count of grid points. (A jittered grid trades that exactness for nois
 place of aliasing; a regular grid's error on a straight edge is already at most 1/k.)
 
 Sample images are laid out row-major, (k h, k w); a pixel's samples are a k x k block.
-This module is a leaf: numpy only.
+The sample counts allowed (SAMPLE_COUNTS) are the scene model's.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# samples per pixel the renderer accepts: k * k with k a power of two (exact scaling)
-SAMPLE_COUNTS = (1, 4, 16, 64)
+from cg4render.scene.model import SAMPLE_COUNTS
+
 # a pixel's samples on one object whose eye depths spread by more than this share of
 # the nearest are taken as two surfaces (one occluding the other): an edge pixel. Along
 # a continuous surface the spread is the depth slope across a pixel, far less except

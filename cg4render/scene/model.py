@@ -16,6 +16,11 @@ def yaml_keys(cls) -> set:
     return {f.name for f in fields(cls) if f.metadata.get("yaml", True)}
 
 
+# samples per pixel an image may take: k * k with k a power of two (the sample grid of
+# cg4render.pipeline.samples scales pixel coordinates by k exactly)
+SAMPLE_COUNTS = (1, 4, 16, 64)
+
+
 @dataclass(frozen=True)
 class ImageSpec:
     width: int = 640

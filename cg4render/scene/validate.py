@@ -16,6 +16,7 @@ from cg4render.errors import UserError
 from cg4render.scene.loader import LineDict, LineList
 from cg4render.scene.model import (
     PRIMITIVES,
+    SAMPLE_COUNTS,
     Camera,
     ImageSpec,
     Light,
@@ -207,8 +208,6 @@ def _read_image(r: _Reader, doc) -> ImageSpec:
 
 
 def _read_samples(r: _Reader, m, default: int) -> int:
-    from cg4render.pipeline.samples import SAMPLE_COUNTS
-
     samples = r.number(m, "samples", default, "image", lo=1, integer=True)
     if samples not in SAMPLE_COUNTS:
         r.fail(f"image.samples must be one of {', '.join(map(str, SAMPLE_COUNTS))} "
