@@ -28,6 +28,7 @@ TARGET = {(4, "msaa"): 2.0, (16, "msaa"): 4.0}
 def child(samples: int, aa: str, width: int, height: int) -> dict:
     """One render to a PNG in this process: wall seconds and peak resident bytes."""
     from bench_core import peak_resident_bytes
+
     from cg4render.render import RenderOptions, render_to_file
 
     with tempfile.TemporaryDirectory() as tmp:

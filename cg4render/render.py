@@ -34,7 +34,7 @@ from cg4render.pipeline.samples import grid_side, resolve_samples
 from cg4render.pipeline.screen import scene_to_screen
 from cg4render.scene import Scene, load_scene
 from cg4render.shading.light import default_lights
-from cg4render.shading.shader import Shader
+from cg4render.shading.shader import AA_MODES, Shader
 
 DEFAULT_HALFTONE = "3x3"
 
@@ -250,7 +250,7 @@ def sample_count(scene: Scene, options: RenderOptions) -> int:
     """Samples per pixel: the option, else the scene's `image.samples`."""
     samples = options.samples if options.samples is not None else scene.image.samples
     grid_side(samples)                                        # one of SAMPLE_COUNTS
-    if options.aa not in ("msaa", "ssaa"):
+    if options.aa not in AA_MODES:
         raise ValueError(f"unknown anti-aliasing {options.aa!r}")
     return samples
 
@@ -268,6 +268,8 @@ def sample_screen(screen: ScreenTriangles, k: int) -> ScreenTriangles:
 def sample_band(band: Band, k: int) -> Band:
     """The rows of the sample image that hold the samples of pixel band `band`."""
     return band if k == 1 else Band(k * band.y0, k * band.y1, k * band.width)
+
+
 def post_process(result: RenderResult, options: RenderOptions):
     """Apply the post stages to the resolved image of `result`, in place.
 
@@ -335,9 +337,9 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
         if k == 1:
             finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
         else:
-            obj = np.searchsorted(shader.g.object_face_start, vb.pixel_face, "right") - 1
             r = resolve_samples(band.width, band.y1 - band.y0, k, vb.pixels, rgb,
-                                vb.pixel_face, vb.pixel_depth, obj)
+                                vb.pixel_face, vb.pixel_depth,
+                                shader.g.face_object[vb.pixel_face])
             finished = BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage,
                                   r.mixed)
         t3 = time.perf_counter()

@@ -11,15 +11,19 @@ import os
 
 import numpy as np
 import pytest
-
-from cg4render import render as render_module
-from cg4render.pipeline.samples import (box_resolve, central_sample, grid_side,
-                                        pixel_of_sample, sample_offsets)
-from cg4render.render import RenderOptions, render_scene
-from cg4render.scene import load_scene
+from conftest import write_scene
 from hsr_scenes import ALGORITHMS, lift, render_soup
 
-from conftest import write_scene
+from cg4render import render as render_module
+from cg4render.pipeline.samples import (
+    box_resolve,
+    central_sample,
+    grid_side,
+    pixel_of_sample,
+    sample_offsets,
+)
+from cg4render.render import RenderOptions, render_scene
+from cg4render.scene import load_scene
 
 SCENES = os.path.join(os.path.dirname(__file__), os.pardir, "scenes")
 SIZE = 16       # the hand-made scenes' square image; pixel x = (ndc_x + 1) * SIZE / 2

@@ -30,8 +30,7 @@ class BandPixels:
         (one sample per pixel). With coverage, rgb is premultiplied (colour times
         coverage, the box filter's sum over covered samples) and face/depth are the
         central sample's (-1 / +inf where it is not covered).
-    mixed : (m,) bool, with coverage: the pixel's samples see more than one primitive,
-        or one and the background
+    mixed : (m,) bool, with coverage: an edge pixel (see samples.resolve_samples)
     """
 
     band: Band

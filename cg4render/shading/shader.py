@@ -74,7 +74,7 @@ class Shader:
         """
         if aa == "ssaa":
             return self.shade_points(vb.pixel_face, vb.pixel_bary)
-        if aa != "msaa":
+        if aa not in AA_MODES:
             raise ValueError(f"unknown anti-aliasing {aa!r}")
         if len(vb.pixels) == 0:
             return np.zeros((0, 3), dtype=vb.dtype)
