@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cg4render.geometry.mesh import ideal_surface, unit
+from cg4render.geometry.mesh import ideal_surface
+from cg4render.geometry.vector import unit
 from cg4render.geometry.world import Geometry
 from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
 from cg4render.pipeline.samples import pixel_of_sample
