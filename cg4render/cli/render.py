@@ -6,14 +6,14 @@ import click
 
 from cg4render import hsr as hsr_registry
 from cg4render.cli.command import command
-
-SHADE_CHOICES = ("flat", "gouraud", "phong", "halftone")
+from cg4render.render import SHADE_MODELS as SHADE_CHOICES
 
 
 @command("render")
 @click.argument("scene", type=click.Path())   # the loader names folders in one line
 @click.option("-o", "--output", default="out.png", show_default=True,
-              help="Output image; the format follows the extension (.png, .exr).")
+              help="Output image; the format follows the extension: .png .tif .ppm .jpg .bmp "
+                   ".tga (sRGB), .exr (linear float, Z, ids), .hdr (linear float RGB).")
 @click.option("--hsr", type=click.Choice(hsr_registry.names()), default="zbuffer", show_default=True,
               help="Hidden-surface removal algorithm.")
 @click.option("--shade", type=click.Choice(SHADE_CHOICES), default="phong", show_default=True,
@@ -56,6 +56,7 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
                samples, aa, halftone_method, keep_size, linear, bit_depth, max_pixels, stats, quiet, debug,
                separations):
     """Render SCENE (a YAML file) to an image."""
+    from cg4render.cli.progress import BandProgress, progress_wanted
     from cg4render.render import RenderOptions, render_to_file
 
     options = RenderOptions(
@@ -63,7 +64,15 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
         precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
         bit_depth=int(bit_depth), max_pixels=max_pixels,
         samples=None if samples is None else int(samples), aa=aa)
-    result = render_to_file(scene, output, options, separations=separations)
+    for line in [] if quiet else options.ineffective(output):
+        click.echo(f"cg4render: warning: {line}", err=True)
+    progress = BandProgress() if progress_wanted(quiet=quiet) else None
+    try:
+        result = render_to_file(scene, output, options, separations=separations,
+                                progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
     if stats and not quiet:
         click.echo(result.stats.format_table(), err=False)
     elif not quiet:

@@ -68,6 +68,13 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     return rgb.reshape(h, w, 3)
 
 
+def mesh_local_rows(face: np.ndarray, obj: np.ndarray, object_face_start: np.ndarray):
+    """The face's row in its own mesh (EXR primid): scene-wide face index minus the first
+    face of its object. face, obj : (...) int64, -1 where empty -> (...) int64, -1 empty."""
+    start = np.asarray(object_face_start, np.int64)
+    return np.where(face >= 0, face - start[np.maximum(obj, 0)], -1)
+
+
 def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
@@ -138,7 +145,7 @@ def silenced_stderr():
 
 
 class ScanlineWriter:
-    """Streams bands, in order, into a PNG or EXR file through OpenImageIO scanlines.
+    """Streams bands, in order, into an image file (any OUTPUT_FORMATS) through scanlines.
 
     The file is written to a temporary name and renamed into place on success only.
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
@@ -152,7 +159,9 @@ class ScanlineWriter:
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
-        self.exr = path.lower().endswith(".exr")
+        from cg4render.io.image import format_of
+
+        self.format = format_of(path)
         self.next_row = 0
         self._atomic = self._out = None
         self._background_code = None
@@ -160,9 +169,11 @@ class ScanlineWriter:
     def __enter__(self):
         from cg4render.io import image
 
-        if self.exr:
+        if self.format.aovs:
             spec = image.pixel_spec(self.width, self.height, len(image.EXR_CHANNELS),
                                     np.float32, image.EXR_CHANNELS, image.EXR_EXTRA)
+        elif self.format.linear:
+            spec = image.pixel_spec(self.width, self.height, 3, np.float32)
         else:
             spec = image.pixel_spec(self.width, self.height, 3,
                                     np.uint8 if self.bit_depth == 8 else np.uint16)
@@ -178,7 +189,7 @@ class ScanlineWriter:
     def put(self, bp: BandPixels) -> np.ndarray:
         from cg4render.io import image
 
-        if not self.exr:  # encode the covered pixels; the background is one colour
+        if not self.format.linear:  # encode the covered pixels; the background is one colour
             h, w = bp.band.shape
             if self._background_code is None:
                 tile = np.broadcast_to(self.background, (1, 64, 3))
@@ -190,8 +201,11 @@ class ScanlineWriter:
                                                self.bit_depth)[0]
             return band.reshape(h, w, 3)
         rgb = dense_rgb(bp, self.background)
+        if not self.format.aovs:
+            return np.ascontiguousarray(rgb, np.float32)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
-        return image.exr_pixels(rgb, alpha, depth, face, obj)
+        return image.exr_pixels(rgb, alpha, depth,
+                                mesh_local_rows(face, obj, self.object_face_start), obj)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:
         from cg4render.errors import UserError
