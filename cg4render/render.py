@@ -31,6 +31,7 @@ from cg4render.errors import UserError
 from cg4render.geometry.mesh import (
     SMOOTH_PRIMITIVES,
     check_extent,
+    inside_out,
     load_object_mesh,
     recentred,
     world_from_object,
@@ -107,6 +108,7 @@ class Stats:
         self.seconds: dict = {}
         self.counts: dict = {}
         self.notes: dict = {}
+        self.warnings: list = []     # one line each, printed on stderr unless --quiet
         self._lock = threading.Lock()
         self._start = time.perf_counter()
         self.wall = None
@@ -131,6 +133,10 @@ class Stats:
     def note(self, name: str, text: str):
         with self._lock:
             self.notes.setdefault(name, text)
+
+    def warn(self, text: str):
+        with self._lock:
+            self.warnings.append(text)
 
     def finish(self):
         self.wall = time.perf_counter() - self._start
@@ -226,6 +232,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     if meshes is None:
         with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    warn_inside_out(scene, meshes, stats)
     scene = recentred(scene, meshes)   # far from the origin: move it there, in float64
     check_extent(scene, meshes, options.precision)
     model = options.shading_model
@@ -260,8 +267,9 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
             state = algorithm.prepare(screen, hsr_bands, context)
         with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
-            (g.face_normals, g.vertex_normals), seconds = \
+            (face_n, shading), seconds = \
                 normals_done[0].result() if normals_done else timed(seen.normals)
+            g.set_normals(face_n, shading)
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
         with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
@@ -428,6 +436,16 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
 
 # ---------------------------------------------------------------------------------------
 # To a file
+
+def warn_inside_out(scene: Scene, meshes, stats: Stats) -> None:
+    """A warning for each closed mesh wound inside out (culling would show its inside)."""
+    for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
+        if inside_out(mesh):
+            name = obj.primitive or os.path.basename(obj.mesh)
+            fix = "false" if obj.flip_winding else "true"
+            stats.warn(f"{scene.path}:{obj.line}: object {k + 1} ({name}) is inside out "
+                       f"(negative volume): set `flip_winding: {fix}`")
+
 
 def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=None,
                    separations: str | None = None, progress=None) -> RenderResult:

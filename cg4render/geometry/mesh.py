@@ -1,22 +1,18 @@
-"""Meshes: trimesh loading, built-in primitives, object-to-world transforms and normals.
+"""Meshes: loading (OBJ and PLY read by numpy), topology, world transforms, normals.
 
-Faces are kept exactly as the file lists them (`process=False`), so a face's row is its
-primitive id; vertex normals are averaged over coincident positions, so seams in the
-file's vertex list (UV seams, patch seams) do not show as creases.
+Faces are kept in the file's order (a polygon's triangles in its place), so a face's
+row is its primitive id. Vertex normals with a crease angle are in geometry.normals.
 """
 
 from __future__ import annotations
 
-import logging
 import math
 import os
-import re
-import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
 from cg4render.errors import UserError
+from cg4render.geometry.meshdata import Mesh
 from cg4render.geometry.vector import unit
 from cg4render.scene import SceneObject, Transform
 
@@ -24,31 +20,24 @@ MESH_FORMATS = (".obj", ".ply")
 MAX_MESH_BYTES = 2 * 1024 ** 3
 
 
-@dataclass
-class Mesh:
-    """A triangle mesh in object space.
-
-    vertices : (v, 3) float64
-    faces : (f, 3) int64, counter-clockwise seen from outside
-    vertex_normals : (v, 3) float64 unit normals from the file, or None
-    """
-
-    vertices: np.ndarray
-    faces: np.ndarray
-    vertex_normals: np.ndarray | None = None
-
-
 # ---------------------------------------------------------------------------------------
 # Loading
 
 def load_object_mesh(obj: SceneObject, scene_path: str) -> Mesh:
-    """The object's mesh in object space: a file loaded with trimesh, or a primitive."""
-    mesh = make_primitive(obj.primitive, obj.params) if obj.primitive else \
-        load_mesh_file(obj.mesh, scene_path, obj.line)
-    if obj.flip_winding:
-        mesh = Mesh(mesh.vertices, mesh.faces[:, ::-1].copy(),
-                    None if mesh.vertex_normals is None else -mesh.vertex_normals)
-    return mesh
+    """The object's mesh in object space: a mesh file, or a built-in primitive."""
+    if obj.primitive:
+        from cg4render.geometry.primitives import make_primitive
+
+        mesh = make_primitive(obj.primitive, obj.params)
+    else:
+        mesh = load_mesh_file(obj.mesh, scene_path, obj.line)
+    return flipped(mesh) if obj.flip_winding else mesh
+
+
+def flipped(mesh: Mesh) -> Mesh:
+    """The mesh turned inside out: each face's winding reversed, its normals negated."""
+    return Mesh(mesh.vertices, mesh.faces[:, ::-1].copy(),
+                None if mesh.vertex_normals is None else -mesh.vertex_normals)
 
 
 def load_mesh_file(path: str, scene_path: str, line: int) -> Mesh:
@@ -70,67 +59,26 @@ def load_mesh_file(path: str, scene_path: str, line: int) -> Mesh:
         fail("file is empty")
     if size > MAX_MESH_BYTES:
         fail(f"file too large ({size} bytes)")
-    problem = check_ply_header(path) if ext == ".ply" else check_obj_text(path)
+    if ext == ".obj":  # parsed and checked by numpy, in place
+        from cg4render.geometry.objfast import ObjError, read_obj_file
+
+        try:
+            return Mesh(*read_obj_file(path))
+        except ObjError as exc:
+            fail(str(exc))
+        except MemoryError:
+            fail("too large to load (out of memory)")
+    problem = check_ply_header(path)
     if problem:
         fail(problem)
-    if ext == ".obj":  # plain v/f files: parsed by numpy, without importing trimesh
-        from cg4render.geometry.objfast import read_simple_obj
+    from cg4render.geometry.ply import PlyError, read_ply_file
 
-        simple = read_simple_obj(path)
-        if simple is not None:
-            return Mesh(*simple)
-    loaded = _trimesh_load(path, ext, fail)
-    return _mesh_from_trimesh(loaded, fail)
-
-
-def _trimesh_load(path: str, ext: str, fail):
-    import trimesh
-
-    logging.getLogger("trimesh").setLevel(logging.ERROR)
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            with open(path, "rb") as fh:
-                return trimesh.load(fh, file_type=ext[1:], process=False)
+        return Mesh(*read_ply_file(path))
+    except PlyError as exc:
+        fail(f"cannot be read as PLY: {exc}")
     except MemoryError:
         fail("too large to load (out of memory)")
-    except IndexError:  # a face corner beyond the vertex list
-        fail("face indices out of range")
-    except Exception as exc:  # trimesh raises many kinds on malformed files
-        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        fail(f"cannot be read as {ext[1:].upper()}: {text[:120]}")
-
-
-def _mesh_from_trimesh(loaded, fail) -> Mesh:
-    import trimesh
-
-    if isinstance(loaded, trimesh.Scene):
-        geometries = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
-        if not geometries:
-            fail("holds no triangles")
-        loaded = trimesh.util.concatenate(geometries) if len(geometries) > 1 else geometries[0]
-    if isinstance(loaded, trimesh.PointCloud):
-        fail("loads as points only (no faces)")
-    if not isinstance(loaded, trimesh.Trimesh):
-        fail(f"loads as {type(loaded).__name__}, not a triangle mesh")
-    vertices = np.asarray(loaded.vertices, dtype=np.float64)
-    faces = np.asarray(loaded.faces)
-    if len(faces) == 0 or len(vertices) == 0:
-        fail("holds no triangles (trimesh returned an empty mesh)")
-    if faces.ndim != 2 or faces.shape[1] != 3:
-        fail(f"faces have shape {faces.shape}, expected (f, 3)")
-    faces = faces.astype(np.int64)
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        fail(f"face indices out of range (0..{len(vertices) - 1})")
-    if not np.all(np.isfinite(vertices)):
-        bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
-        fail(f"{bad} vertices have NaN or Inf coordinates")
-    normals = None
-    if "vertex_normals" in loaded._cache:
-        n = np.asarray(loaded._cache["vertex_normals"], dtype=np.float64)
-        if n.shape == vertices.shape and np.all(np.isfinite(n)):
-            normals = n
-    return Mesh(vertices, faces, normals)
 
 
 def check_ply_header(path: str) -> str | None:
@@ -161,46 +109,6 @@ def check_ply_header(path: str) -> str | None:
     return None
 
 
-# OBJ lines trimesh would silently drop or misread: a face of fewer than 3 corners (a
-# file cut mid-line), a vertex of fewer than 3 coordinates, a corner index 0 (OBJ counts
-# from 1; trimesh reads 0 as the last vertex)
-_OBJ_PROBLEMS = (
-    (re.compile(rb"^[ \t]*f(?:[ \t]+[^ \t\r\n]+){0,2}[ \t]*\r?$", re.M),
-     "a face needs at least 3 corners (truncated file?)"),
-    (re.compile(rb"^[ \t]*v(?:[ \t]+[^ \t\r\n]+){0,2}[ \t]*\r?$", re.M),
-     "a vertex needs 3 coordinates (truncated file?)"),
-    (re.compile(rb"^[ \t]*f[ \t].*?(?<=[ \t])[-+]?0+(?=[/ \t\r\n]|$)", re.M),
-     "face corner index 0 (OBJ indices count from 1)"),
-)
-
-
-def _line_at(data: bytes, offset: int) -> int:
-    """1-based line number of byte `offset`."""
-    return data.count(b"\n", 0, offset) + 1
-
-
-def check_obj_text(path: str) -> str | None:
-    """Refuse an OBJ that is not text, or that has lines trimesh would drop silently.
-
-    One regular-expression scan per rule over the whole file (no loop per line).
-    """
-    with open(path, "rb") as fh:
-        data = fh.read()
-    nul = data.find(b"\x00")
-    try:
-        data.decode("utf-8")
-        bad = nul
-    except UnicodeDecodeError as exc:
-        bad = exc.start if nul < 0 else min(nul, exc.start)
-    if bad >= 0:
-        return f"line {_line_at(data, bad)}: not a text OBJ file (binary data)"
-    for pattern, message in _OBJ_PROBLEMS:
-        found = pattern.search(data)
-        if found:
-            return f"line {_line_at(data, found.start())}: {message}"
-    return None
-
-
 def _display(path: str, scene_path: str) -> str:
     try:
         return os.path.relpath(path, os.path.dirname(os.path.abspath(scene_path)))
@@ -209,31 +117,48 @@ def _display(path: str, scene_path: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------
-# Primitives
+# Topology
 
-def make_primitive(name: str, params: dict) -> Mesh:
-    """A built-in test mesh, centred at the origin, outward counter-clockwise faces."""
-    import trimesh.creation as tc
+def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
+    """(closed, signed_volume) of a triangle mesh.
 
-    if name == "plane":
-        s = params["size"] / 2.0
-        vertices = np.array([[-s, 0, -s], [s, 0, -s], [s, 0, s], [-s, 0, s]], np.float64)
-        faces = np.array([[0, 2, 1], [0, 3, 2]], np.int64)  # normal +y
-        return Mesh(vertices, faces)
-    if name == "cube":
-        m = tc.box(extents=[params["size"]] * 3)
-    elif name == "icosphere":
-        m = tc.icosphere(subdivisions=params["subdivisions"], radius=params["radius"])
-    elif name == "cylinder":
-        m = tc.cylinder(radius=params["radius"], height=params["height"],
-                        sections=params["sections"])
-    elif name == "torus":
-        m = tc.torus(major_radius=params["major_radius"], minor_radius=params["minor_radius"],
-                     major_sections=params["major_sections"],
-                     minor_sections=params["minor_sections"])
-    else:  # the scene loader only lets known names through
-        raise ValueError(f"unknown primitive {name!r}")
-    return Mesh(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
+    Closed means: after welding coincident positions and dropping zero-area faces, every
+    directed edge (a, b) occurs exactly once and its reverse (b, a) exactly once (a
+    closed, consistently oriented 2-manifold). The signed volume is
+    sum a . (b x c) / 6 over faces: negative for a mesh wound inside out.
+
+    vertices : (v, 3) float; faces : (f, 3) int.
+    """
+    v = np.asarray(vertices, np.float64)
+    corners = v[faces]                                                  # (f, 3, 3)
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    volume = signed_volume(v, faces)
+    position = coincident_groups(v)
+    welded = position[faces]                                            # (f, 3)
+    keep = np.any(cross != 0, axis=1) & (welded[:, 0] != welded[:, 1]) & \
+        (welded[:, 1] != welded[:, 2]) & (welded[:, 2] != welded[:, 0])
+    welded = welded[keep]
+    if len(welded) == 0:
+        return False, volume
+    n = int(position.max()) + 1
+    a = welded.reshape(-1)
+    b = np.roll(welded, -1, axis=1).reshape(-1)                         # (3f,) edge a -> b
+    key, count = np.unique(a * n + b, return_counts=True)
+    closed = bool(np.all(count == 1) and np.all(np.isin(b * n + a, key)))
+    return closed, volume
+
+
+def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """V = sum a . (b x c) / 6 over the faces (a, b, c): the divergence theorem."""
+    corners = np.asarray(vertices, np.float64)[faces]                   # (f, 3, 3)
+    return float(np.einsum("fi,fi->", corners[:, 0],
+                           np.cross(corners[:, 1], corners[:, 2])) / 6.0)
+
+
+def inside_out(mesh: Mesh) -> bool:
+    """True for a closed mesh of negative signed volume (its faces wound inward)."""
+    return signed_volume(mesh.vertices, mesh.faces) < 0 and \
+        mesh_topology(mesh.vertices, mesh.faces)[0]
 
 
 # built-in primitives whose ideal smooth surface has a closed-form normal
@@ -330,6 +255,10 @@ def apply_affine(m: np.ndarray, points: np.ndarray) -> np.ndarray:
 # the largest coordinate (from the scene's centre) each precision renders without
 # overflow: |e1 x e2|^2 in the face normals is a product of four (L^4 < max float)
 MAX_EXTENT = {"float32": 1e9, "float64": 1e75}
+# the smallest scene (largest side of its bounding box) that renders right: an icosphere
+# measured at 1e-10 is right in both precisions, at 1e-11 ambient-only in float32 (the
+# face normals' products underflow), at 1e-14 empty in both (the framing loses it)
+MIN_SIZE = 1e-10
 
 
 def world_bounds(scene, meshes):
@@ -348,12 +277,19 @@ def world_bounds(scene, meshes):
 
 
 def check_extent(scene, meshes, precision: str) -> None:
-    """UserError if the (recentred) scene reaches farther than `precision` can render.
+    """UserError if the (recentred) scene reaches farther than `precision` can render,
+    or is smaller than MIN_SIZE across.
 
     Beyond MAX_EXTENT the products in normals and culling overflow to inf and NaN.
     """
     from cg4render.errors import UserError
 
+    lo, hi = world_bounds(scene, meshes)
+    size = float(np.max(hi - lo)) if np.all(np.isfinite(lo)) else 0.0
+    if size < MIN_SIZE and np.all(np.isfinite(hi - lo)):
+        raise UserError(f"the scene is {size:.3g} units across, smaller than the "
+                        f"{MIN_SIZE:.0e} it renders right: scale it up", scene.path,
+                        scene.objects[0].line if len(scene.objects) == 1 else None)
     reach = [float(np.max(np.abs(world_bounds(replace_objects(scene, [o]), [m]))))
              if len(m.vertices) else 0.0 for o, m in zip(scene.objects, meshes)]
     line = scene.objects[int(np.nanargmax(reach))].line if reach else None
@@ -450,26 +386,6 @@ def drop_degenerate(cross: np.ndarray, corners: np.ndarray) -> np.ndarray:
     size = np.sqrt(np.einsum("fi,fi->f", e1, e1)) * np.sqrt(np.einsum("fi,fi->f", e2, e2))
     tol = DEGENERATE_SIN_ULPS * np.finfo(corners.dtype).eps
     return np.where((length > tol * size)[:, None], cross, 0.0)
-
-
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray) -> np.ndarray:
-    """Averaged unit vertex normals N_v = sum N_i / |sum N_i| over faces at each position.
-
-    Vertices at the same position share one normal (so seams in the vertex list do not
-    crease the shading). A vertex whose face normals cancel gets the zero vector, which
-    the shader treats as "no light but ambient".
-
-    vertices : (v, 3) float; faces : (f, 3) int; face_n : (f, 3) unit face normals.
-    Returns (v, 3) float.
-    """
-    position_id = coincident_groups(vertices)
-    n_positions = int(position_id.max()) + 1 if len(position_id) else 0
-    corner_position = position_id[faces].reshape(-1)                      # (3f,)
-    summed = np.zeros((n_positions, 3), dtype=face_n.dtype)
-    for axis in range(3):
-        summed[:, axis] = np.bincount(corner_position, weights=np.repeat(face_n[:, axis], 3),
-                                      minlength=n_positions)
-    return unit(summed)[position_id]
 
 
 def coincident_groups(vertices: np.ndarray) -> np.ndarray:

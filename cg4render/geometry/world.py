@@ -9,9 +9,9 @@ import numpy as np
 from cg4render.geometry.mesh import (
     apply_affine,
     face_normals,
-    vertex_normals,
     world_from_object,
 )
+from cg4render.geometry.normals import joined_shading_normals
 from cg4render.geometry.vector import unit
 from cg4render.scene import Scene
 
@@ -22,7 +22,11 @@ class Geometry:
 
     positions : (v, 3) float; faces : (f, 3) int64 into positions
     face_object : (f,) int64 object index; object_face_start : (k + 1,) int64 offsets
-    face_normals : (f, 3) unit; vertex_normals : (v, 3) unit or None (flat needs none)
+    face_normals : (f, 3) unit; vertex_normals : (n, 3) unit or None (flat needs none)
+    normal_corners : (f, 3) int64 rows of vertex_normals per face corner, or None when
+        they are `faces` (no vertex split along a crease)
+    normal_vertex : (n,) int64 row of positions per row of vertex_normals, or None when
+        it is arange(v)
     materials : per object (color (k, 3), ka, kd, ks, shininess (k,))
     """
 
@@ -38,17 +42,34 @@ class Geometry:
     material_kd: np.ndarray
     material_ks: np.ndarray
     material_shininess: np.ndarray
+    normal_corners: np.ndarray | None = None
+    normal_vertex: np.ndarray | None = None
+
+    def set_normals(self, face_normals: np.ndarray, shading) -> None:
+        """Store face normals (f, 3) and a ShadingNormals (or None for flat shading)."""
+        self.face_normals = face_normals
+        if shading is None:
+            self.vertex_normals = self.normal_corners = self.normal_vertex = None
+            return
+        self.vertex_normals = shading.normals
+        split = shading.corners is not self.faces
+        self.normal_corners = shading.corners if split else None
+        self.normal_vertex = shading.vertex if split else None
+
+    def shading_corners(self, face: np.ndarray) -> np.ndarray:
+        """(m, 3) rows of vertex_normals (and of Gouraud's vertex colours) of faces `face`."""
+        return (self.faces if self.normal_corners is None else self.normal_corners)[face]
 
 
 def build_geometry(scene: Scene, meshes, need_vertex_normals: bool, dtype) -> Geometry:
     """All objects transformed to world space and joined into one Geometry."""
     g, normals = geometry_without_normals(scene, meshes, need_vertex_normals, dtype)
-    g.face_normals, g.vertex_normals = normals()
+    g.set_normals(*normals())
     return g
 
 
 def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dtype):
-    """(Geometry whose normals are None, a function computing (face, vertex) normals).
+    """(Geometry whose normals are None, a function computing (face normals, ShadingNormals)).
 
     The normals are only needed by shading, so render_scene computes them on a second
     thread while culling, clipping and binning run on the first.
@@ -75,16 +96,14 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
     faces = np.concatenate(faces)
 
     def normals():
+        """(face normals (f, 3), ShadingNormals or None when no vertex normals are needed)."""
         fn = face_normals(np.take(positions, faces, axis=0))
-        vn = None
-        if need_vertex_normals:
-            averaged = vertex_normals(positions, faces, fn)
-            starts = np.cumsum([0] + [len(m.vertices) for m in meshes])
-            for k, n in enumerate(normals_from_file):
-                if n is not None:
-                    averaged[starts[k]:starts[k + 1]] = n
-            vn = averaged
-        return fn, vn
+        if not need_vertex_normals:
+            return fn, None
+        return fn, joined_shading_normals(
+            positions, faces, fn, np.cumsum([0] + [len(m.vertices) for m in meshes]),
+            np.cumsum([0] + [len(m.faces) for m in meshes]),
+            [o.crease_angle for o in scene.objects], normals_from_file)
 
     mats = [o.material for o in scene.objects]
     return Geometry(
