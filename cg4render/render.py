@@ -31,6 +31,7 @@ from cg4render.errors import UserError
 from cg4render.geometry.mesh import (
     SMOOTH_PRIMITIVES,
     check_extent,
+    check_precision_limits,
     inside_out,
     load_object_mesh,
     recentred,
@@ -129,6 +130,11 @@ class Stats:
     def add(self, name: str, count: int):
         with self._lock:
             self.counts[name] = self.counts.get(name, 0) + int(count)
+
+    def peak(self, name: str, count: int):
+        """Keep the largest count seen under `name`."""
+        with self._lock:
+            self.counts[name] = max(self.counts.get(name, 0), int(count))
 
     def note(self, name: str, text: str):
         with self._lock:
@@ -235,6 +241,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     warn_inside_out(scene, meshes, stats)
     scene = recentred(scene, meshes)   # far from the origin: move it there, in float64
     check_extent(scene, meshes, options.precision)
+    check_precision_limits(scene, options.precision)
     model = options.shading_model
     workers = max(1, options.threads)
     with ThreadPoolExecutor(max_workers=workers) as pool:
@@ -264,8 +271,21 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             algorithm = hsr_registry.algorithm(options.hsr)
         context = HsrContext(pool=pool, threads=workers, stats=stats,
                              perspective=options.interp == "perspective", samples=k)
+        if seen.kt is not None:
+            if not hasattr(algorithm, "prepare_layers"):
+                raise UserError(f"HSR algorithm '{options.hsr}' renders opaque surfaces "
+                                "only; this scene has opacity < 1", scene.path)
+            if k > 1:
+                raise UserError(f"surfaces with opacity < 1 render with one sample per pixel;"
+                                f" this render asks for {samples} (--samples, image.samples)",
+                                scene.path)
+            stats.note("transmission", f"{int(np.count_nonzero(seen.kt > 0))} "
+                       "transmitting faces")
         with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
-            state = algorithm.prepare(screen, hsr_bands, context)
+            if seen.kt is None:
+                state = algorithm.prepare(screen, hsr_bands, context)
+            else:
+                state = algorithm.prepare_layers(screen, bands, context, seen.kt)
         with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
             (face_n, shading), seconds = \
                 normals_done[0].result() if normals_done else timed(seen.normals)
@@ -273,17 +293,21 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
         with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
-            shader = Shader(model, g, lights, eye, stats, ideal_surfaces(scene, options))
+            shader = Shader(model, g, lights, eye, stats, ideal=ideal_surfaces(scene, options),
+                            lit_behind=seen.lit_behind)
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
-        _render_bands(algorithm, state, context, shader, bands, options, sink, screen)
+        layered = None if seen.kt is None else layered_band(
+            algorithm, state, context, shader, seen.kt, scene.image.background)
+        _render_bands(algorithm, state, context, shader, bands, options, sink, screen, layered)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
                               object_face_start=g.object_face_start,
                               mixed=sink.mixed if k > 1 else None)
     else:
-        result = RenderResult(None, None, None, None, None, stats, size=(width, height))
+        result = RenderResult(None, None, None, None, None, stats,
+                              size=getattr(sink, "size", (width, height)))
     stats.finish()
     return result
 
@@ -357,7 +381,34 @@ def timed(fn, *args):
     return fn(*args), time.perf_counter() - t0
 
 
-def _render_bands(algorithm, state, context, shader, bands, options, sink, screen) -> None:
+def layered_band(algorithm, state, context, shader, kt, background):
+    """band -> (BandPixels, visibility seconds, shading seconds) for scenes with
+    transmitting surfaces: the band's per-pixel lists, resolved a row slice at a time
+    (`hsr.layers`), shaded and composited with the over operator."""
+    from cg4render.hsr.layers import report
+    from cg4render.shading.composite import composite
+
+    def resolve(band):
+        parts, t_vis, t_shade = [], 0.0, 0.0
+        for rows in algorithm.layer_rows(state, band):
+            t0 = time.perf_counter()
+            layers = algorithm.resolve_layers(state, band, rows, context)
+            t1 = time.perf_counter()
+            c = composite(layers, shader, kt, background)
+            t_vis, t_shade = t_vis + t1 - t0, t_shade + time.perf_counter() - t1
+            report(context.stats, layers)
+            c.pixels = c.pixels + (rows.y0 - band.y0) * band.width
+            parts.append(c)
+        join = lambda name: np.concatenate([getattr(c, name) for c in parts])  # noqa: E731
+        return BandPixels(band, join("pixels"), join("rgb").astype(np.float32), join("face"),
+                          join("depth"), alpha=join("alpha").astype(np.float32),
+                          layers=join("layers")), t_vis, t_shade
+
+    return resolve
+
+
+def _render_bands(algorithm, state, context, shader, bands, options, sink, screen,
+                  layered=None) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
 
     Each band is resolved, shaded at its covered pixels only (with context.samples = k
@@ -365,7 +416,8 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
     box-filtered to pixels), and handed to
     `sink.put` on its worker thread; `sink.commit` then takes the bands in order on
     this thread. At most 2 bands per worker are in flight, so memory stays bounded by
-    the band size whatever the image size.
+    the band size whatever the image size. layered : see `layered_band` (scenes with
+    transmitting surfaces), None for the opaque path.
     """
     stats, pool = context.stats, context.pool
     repaired = []
@@ -373,29 +425,40 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
     def one_band(band):
         t0 = time.perf_counter()
         k = context.samples
-        hsr_band = sample_band(band, k)
-        vb = algorithm.resolve_band(state, hsr_band, context)
-        t1 = time.perf_counter()
-        if k == 1:
-            rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary)
+        if layered is not None:   # transmitting surfaces: lists, shaded, composited
+            finished, seconds_vis, seconds_shade = layered(band)
+            t1 = t0 + seconds_vis
+            t2 = t3 = t1 + seconds_shade
+            finite = np.isfinite(finished.rgb)
+            if not finite.all():  # the last guard: no NaN or Inf reaches an image
+                repaired.append(int(np.count_nonzero(~finite)))
+                finished.rgb = np.nan_to_num(finished.rgb, nan=0.0,
+                                             posinf=np.finfo(np.float32).max, neginf=0.0)
         else:
-            rgb = shader.shade_samples(vb, screen, hsr_band, k, options.aa,
-                                       context.perspective)
-        rgb = rgb.astype(np.float32)
-        t2 = time.perf_counter()
-        finite = np.isfinite(rgb)
-        if not finite.all():  # the last guard: no NaN or Inf reaches an image
-            repaired.append(int(np.count_nonzero(~finite)))
-            rgb = np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max, neginf=0.0)
-        if k == 1:
-            finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
-        else:
-            r = resolve_samples(band.width, band.y1 - band.y0, k, vb.pixels, rgb,
-                                vb.pixel_face, vb.pixel_depth,
-                                shader.g.face_object[vb.pixel_face])
-            finished = BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage,
-                                  r.mixed)
-        t3 = time.perf_counter()
+            hsr_band = sample_band(band, k)
+            vb = algorithm.resolve_band(state, hsr_band, context)
+            t1 = time.perf_counter()
+            if k == 1:
+                rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary)
+            else:
+                rgb = shader.shade_samples(vb, screen, hsr_band, k, options.aa,
+                                           context.perspective)
+            rgb = rgb.astype(np.float32)
+            t2 = time.perf_counter()
+            finite = np.isfinite(rgb)
+            if not finite.all():  # the last guard: no NaN or Inf reaches an image
+                repaired.append(int(np.count_nonzero(~finite)))
+                rgb = np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max,
+                                    neginf=0.0)
+            if k == 1:
+                finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
+            else:
+                r = resolve_samples(band.width, band.y1 - band.y0, k, vb.pixels, rgb,
+                                    vb.pixel_face, vb.pixel_depth,
+                                    shader.g.face_object[vb.pixel_face])
+                finished = BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage,
+                                      r.mixed)
+            t3 = time.perf_counter()
         payload = sink.put(finished)
         if k > 1:
             stats.add_time(stages.detailed(stages.RESOLVE, "box"), t3 - t2)
@@ -451,46 +514,54 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
                    separations: str | None = None, progress=None) -> RenderResult:
     """Load, render, post-process and write atomically; nothing is written if anything fails.
 
+    Bands stream into the file as they finish (halftoned band by band when a halftone
+    is asked for: cg4render.post.halftone.stream), so memory is bounded by the band,
+    not by the image.
+
     meshes : the scene's meshes, already loaded (benchmarks), or None to load them.
     separations : with a "cmyk" halftone, also write the four plates STEM_c.png ...
         STEM_k.png under this stem (its folder is created if missing).
     progress : called (bands done, bands total) after each band (a terminal's line).
     """
-    from cg4render.io.image import check_writable
+    from cg4render.io.image import check_distinct, check_writable
 
+    outputs = [output]
     if separations:
-        from cg4render.post.halftone import separation_paths, write_separations
+        from cg4render.post.halftone import separation_paths
         from cg4render.post.halftone.cmyk import make_plate_folder
 
         if options.halftone_method != "cmyk":
             raise UserError(f"--separations needs --halftone cmyk "
                             f"(not {options.halftone_method or 'no halftone'})")
+        outputs += separation_paths(separations)
     options.keep_buffers = check_output(output, options).aovs
+    check_distinct(outputs, {"scene file": scene_path})
     if separations:
         make_plate_folder(separations)
-        for path in separation_paths(separations):
+        for path in outputs[1:]:
             check_writable(path)
     stats = Stats()
     stats.progress = progress
     with stats.stage(stages.LOAD_SCENE):
         scene = load_scene(scene_path)
     width, height = image_size(scene, options)
-    if options.halftone_method:  # post stages need the whole image
-        result = render_scene(scene, options, stats, meshes)
-        plates = post_process(result, options)
-        with stats.stage(stages.WRITE):
-            write_result(output, result, options)
-            if separations:
-                write_separations(separations, plates)
+    if meshes is None:
+        with stats.stage(stages.LOAD_MESHES):
+            meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    face_start = np.cumsum([0] + [len(m.faces) for m in meshes])
+    if options.halftone_method:  # the post stage runs band by band, in order
+        from cg4render.post.halftone.stream import HalftoneWriter
+
+        writer = HalftoneWriter(output, width, height, scene.image.background,
+                                options.halftone_method, options.keep_size, options.linear,
+                                options.bit_depth, np.dtype(options.precision), face_start,
+                                separations)
     else:  # bands stream into the file as they finish
-        if meshes is None:
-            with stats.stage(stages.LOAD_MESHES):
-                meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
-                                options.bit_depth, np.dtype(options.precision),
-                                np.cumsum([0] + [len(m.faces) for m in meshes]))
-        with writer:
-            result = render_scene(scene, options, stats, meshes, sink=writer)
+                                options.bit_depth, np.dtype(options.precision), face_start,
+                                layers=any(o.material.opacity < 1 for o in scene.objects))
+    with writer:
+        result = render_scene(scene, options, stats, meshes, sink=writer)
     stats.finish()
     return result
 

@@ -10,10 +10,17 @@ from cg4render.render import SHADE_MODELS as SHADE_CHOICES
 
 
 @command("render")
-@click.argument("scene", type=click.Path())   # the loader names folders in one line
+@click.argument("scenes", nargs=-1, required=True, type=click.Path(),  # the loader names
+                metavar="SCENE...")                                    # folders in one line
 @click.option("-o", "--output", default="out.png", show_default=True,
               help="Output image; the format follows the extension: .png .tif .ppm .jpg .bmp "
-                   ".tga (sRGB), .exr (linear float, Z, ids), .hdr (linear float RGB).")
+                   ".tga (sRGB), .exr (linear float, Z, ids), .hdr (linear float RGB). With "
+                   "several scenes a template with {stem} (the scene's file name), {hsr} "
+                   "and {shade}, such as 'out/{stem}.png', or a folder: DIR/.")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Render several scenes in this many local processes.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Send the scenes to a Dask distributed scheduler (tcp://host:8786).")
 @click.option("--hsr", type=click.Choice(hsr_registry.names()), default="zbuffer", show_default=True,
               help="Hidden-surface removal algorithm.")
 @click.option("--shade", type=click.Choice(SHADE_CHOICES), default="phong", show_default=True,
@@ -52,12 +59,18 @@ from cg4render.render import SHADE_MODELS as SHADE_CHOICES
               help="Print timings per stage, triangle and fragment counts.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precision,
-               samples, aa, halftone_method, keep_size, linear, bit_depth, max_pixels, stats, quiet, debug,
-               separations):
-    """Render SCENE (a YAML file) to an image."""
+def render_cmd(scenes, output, jobs, scheduler, hsr, shade, width, height, no_cull, interp,
+               precision, samples, aa, halftone_method, keep_size, linear, bit_depth,
+               max_pixels, stats, quiet, debug, separations):
+    """Render SCENE (a YAML file) to an image; several scenes make a batch.
+
+    A batch pays start-up once, renders each scene exactly as alone, reports a failed
+    scene in one line and goes on; it exits 1 if any scene failed, 2 if none rendered.
+    """
     from cg4render.cli.progress import BandProgress, progress_wanted
+    from cg4render.errors import UserError
     from cg4render.render import RenderOptions, render_to_file
+    from cg4render.tools.batch import is_folder_target
 
     options = RenderOptions(
         hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
@@ -66,6 +79,13 @@ def render_cmd(scene, output, hsr, shade, width, height, no_cull, interp, precis
         samples=None if samples is None else int(samples), aa=aa)
     for line in [] if quiet else options.ineffective(output):
         click.echo(f"cg4render: warning: {line}", err=True)
+    if len(scenes) > 1 or jobs > 1 or scheduler or "{" in output or is_folder_target(output):
+        if separations:
+            raise UserError("--separations takes one scene")
+        from cg4render.cli.batch import render_batch
+        click.get_current_context().exit(
+            render_batch(scenes, output, options, jobs, scheduler, stats, quiet))
+    scene = scenes[0]
     progress = BandProgress() if progress_wanted(quiet=quiet) else None
     try:
         result = render_to_file(scene, output, options, separations=separations,

@@ -27,7 +27,7 @@ class Geometry:
         they are `faces` (no vertex split along a crease)
     normal_vertex : (n,) int64 row of positions per row of vertex_normals, or None when
         it is arange(v)
-    materials : per object (color (k, 3), ka, kd, ks, shininess (k,))
+    materials : per object (color (k, 3), ka, kd, ks, shininess, opacity (k,))
     """
 
     positions: np.ndarray
@@ -42,8 +42,16 @@ class Geometry:
     material_kd: np.ndarray
     material_ks: np.ndarray
     material_shininess: np.ndarray
+    material_opacity: np.ndarray | None = None     # (k,) 1 - kt; None: all opaque
     normal_corners: np.ndarray | None = None
     normal_vertex: np.ndarray | None = None
+
+    def face_kt(self) -> np.ndarray | None:
+        """(f,) transmission coefficient kt = 1 - opacity of every face, or None when
+        every surface is opaque (the scene then needs no layers)."""
+        if self.material_opacity is None or (self.material_opacity >= 1).all():
+            return None
+        return 1 - self.material_opacity[self.face_object]
 
     def set_normals(self, face_normals: np.ndarray, shading) -> None:
         """Store face normals (f, 3) and a ShadingNormals (or None for flat shading)."""
@@ -114,4 +122,5 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
         material_ka=np.array([m.ka for m in mats], dtype),
         material_kd=np.array([m.kd for m in mats], dtype),
         material_ks=np.array([m.ks for m in mats], dtype),
-        material_shininess=np.array([m.shininess for m in mats], dtype)), normals
+        material_shininess=np.array([m.shininess for m in mats], dtype),
+        material_opacity=np.array([m.opacity for m in mats], dtype)), normals

@@ -9,9 +9,6 @@ file holds the same bytes as one written whole.
 
 from __future__ import annotations
 
-import os
-import sys
-from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -34,6 +31,8 @@ class BandPixels:
         coverage, the box filter's sum over covered samples) and face/depth are the
         central sample's (-1 / +inf where it is not covered).
     mixed : (m,) bool, with coverage: an edge pixel (see samples.resolve_samples)
+    alpha : (m,) float32 coverage (1 - prod kt with transmitting surfaces), None: all 1
+    layers : (m,) int64 surfaces composited at each pixel, None: one each
     """
 
     band: Band
@@ -43,16 +42,22 @@ class BandPixels:
     depth: np.ndarray
     coverage: np.ndarray | None = None
     mixed: np.ndarray | None = None
+    alpha: np.ndarray | None = None
+    layers: np.ndarray | None = None
 
     def over(self, background: np.ndarray) -> np.ndarray:
-        """(m, 3) float32 colour over the background: rgb + (1 - coverage) background."""
+        """(m, 3) float32 colour over the background: rgb + (1 - coverage) background
+        (a composite through glass already holds its background)."""
         if self.coverage is None:
             return self.rgb
         return self.rgb + (1.0 - self.coverage)[:, None] * background
 
-    def alpha(self) -> np.ndarray:
-        """(m,) float32 alpha of the covered pixels: 1, or the coverage."""
-        return np.float32(1.0) if self.coverage is None else self.coverage
+    def covered_alpha(self):
+        """(m,) or scalar alpha of the covered pixels: the sample coverage, or
+        1 - prod kt through glass, else 1."""
+        if self.coverage is not None:
+            return self.coverage
+        return np.float32(1.0) if self.alpha is None else self.alpha
 
 
 def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
@@ -68,6 +73,14 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     return rgb.reshape(h, w, 3)
 
 
+def dense_layers(bp: BandPixels) -> np.ndarray:
+    """(h, w) float32 surfaces composited per pixel: 0 where empty, 1 where opaque."""
+    h, w = bp.band.shape
+    layers = np.zeros(h * w, np.float32)
+    layers[bp.pixels] = 1 if bp.layers is None else bp.layers
+    return layers.reshape(h, w)
+
+
 def mesh_local_rows(face: np.ndarray, obj: np.ndarray, object_face_start: np.ndarray):
     """The face's row in its own mesh (EXR primid): scene-wide face index minus the first
     face of its object. face, obj : (...) int64, -1 where empty -> (...) int64, -1 empty."""
@@ -79,7 +92,7 @@ def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     """(h, w) alpha (float32), depth (+inf empty), face and object id (-1 empty)."""
     h, w = bp.band.shape
     alpha = np.zeros(h * w, np.float32)
-    alpha[bp.pixels] = bp.alpha()
+    alpha[bp.pixels] = bp.covered_alpha()
     depth = np.full(h * w, np.inf, depth_dtype)
     depth[bp.pixels] = bp.depth
     face = np.full(h * w, -1, np.int64)
@@ -116,7 +129,7 @@ class ImageAssembler:
         rgb[bp.pixels] = bp.over(self.background)
         alpha = self.alpha[rows].reshape(-1)
         alpha[:] = 0.0
-        alpha[bp.pixels] = bp.alpha()
+        alpha[bp.pixels] = bp.covered_alpha()
         if self.keep:
             _, self.depth[rows], self.face[rows], self.obj[rows] = dense_buffers(
                 bp, self.depth_dtype, self.object_face_start)
@@ -130,31 +143,95 @@ class ImageAssembler:
         """Called in band order on the main thread (nothing left to do)."""
 
 
-@contextmanager
-def silenced_stderr():
-    """Send file descriptor 2 to /dev/null for the block (C libraries print there)."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    try:
-        with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 2)
-        yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+class RowWriter:
+    """Rows, top to bottom, into one image file through OpenImageIO scanlines, atomically.
+
+    The file is written to a temporary name (cg4render.io.image.atomic_path), verified
+    and renamed into place only when every row has been written; otherwise, and on
+    any error, the temporary file is removed and the old file stays.
+    """
+
+    def __init__(self, path: str, spec):
+        self.path, self.spec = path, spec
+        self.next_row = 0
+        self._atomic = self._out = None
+
+    def __enter__(self):
+        from cg4render.io import image
+
+        self._atomic = image.atomic_path(self.path)
+        tmp = self._atomic.__enter__()
+        try:
+            self._out = image.open_output(tmp, self.spec, self.path)
+        except BaseException as exc:
+            self._atomic.__exit__(type(exc), exc, exc.__traceback__)
+            raise
+        return self
+
+    def write(self, y0: int, rows: np.ndarray) -> None:
+        """rows : (n, width, channels) of the file's pixel type, for rows y0 .. y0 + n - 1."""
+        from cg4render.errors import UserError
+
+        if y0 != self.next_row:  # scanline files are written top to bottom
+            raise RuntimeError(f"rows from {y0} arrived before row {self.next_row}")
+        if not self._out.write_scanlines(y0, y0 + len(rows), 0, np.ascontiguousarray(rows)):
+            raise UserError(f"write failed: {self._out.geterror()}", self.path)
+        self.next_row = y0 + len(rows)
+
+    def __exit__(self, kind, exc, tb):
+        from cg4render.errors import UserError
+        from cg4render.io.image import native_stderr_silenced
+
+        out, self._out = self._out, None
+        complete = self.next_row == self.spec.height
+        closed = True
+        if out is not None and kind is None and complete:
+            closed = out.close()
+        elif out is not None:  # an unfinished file: libpng complains as it closes it
+            with native_stderr_silenced():
+                out.close()
+        error = None
+        if kind is None and not complete:
+            error = RuntimeError(f"only {self.next_row} of {self.spec.height} rows were written")
+        elif kind is None and closed is False:
+            error = UserError(f"write failed: {out.geterror()}", self.path)
+        if kind is None and error is None:
+            self._atomic.__exit__(None, None, None)          # verify, rename into place
+            return False
+        failure = exc if kind is not None else error
+        self._atomic.__exit__(type(failure), failure, failure.__traceback__)  # remove tmp
+        if error is not None:
+            raise error
+        return False
+
+
+def output_spec(width: int, height: int, fmt, bit_depth: int = 8, layers: bool = False):
+    """The ImageSpec of a render's file in OutputFormat `fmt`: the EXR channels float with
+    the AOVs (and `layers` if asked), float RGB for other linear formats, else 8/16-bit
+    RGB codes."""
+    from cg4render.io import image
+
+    if fmt.aovs:
+        channels = image.exr_channels(layers)
+        return image.pixel_spec(width, height, len(channels), np.float32, channels,
+                                image.EXR_EXTRA)
+    if fmt.linear:
+        return image.pixel_spec(width, height, 3, np.float32)
+    return image.pixel_spec(width, height, 3, np.uint8 if bit_depth == 8 else np.uint16,
+                            extra=image.PNG_EXTRA)
 
 
 class ScanlineWriter:
-    """Streams bands, in order, into an image file (any OUTPUT_FORMATS) through scanlines.
+    """Streams bands, in order, into an image file (any OUTPUT_FORMATS) through a RowWriter.
 
-    The file is written to a temporary name and renamed into place on success only.
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
+    layers : an EXR also gets the `layers` channel (scenes with transmitting surfaces).
     """
 
     STAGE = stages.WRITE  # the Stats stage that `commit` times
 
     def __init__(self, path: str, width: int, height: int, background, linear: bool,
-                 bit_depth: int, depth_dtype, object_face_start):
+                 bit_depth: int, depth_dtype, object_face_start, layers: bool = False):
         self.path, self.width, self.height = path, width, height
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
@@ -162,28 +239,13 @@ class ScanlineWriter:
         from cg4render.io.image import format_of
 
         self.format = format_of(path)
-        self.next_row = 0
-        self._atomic = self._out = None
+        self.layers = layers and self.format.aovs
+        self._rows = RowWriter(path, output_spec(width, height, self.format, bit_depth,
+                                                 self.layers))
         self._background_code = None
 
     def __enter__(self):
-        from cg4render.io import image
-
-        if self.format.aovs:
-            spec = image.pixel_spec(self.width, self.height, len(image.EXR_CHANNELS),
-                                    np.float32, image.EXR_CHANNELS, image.EXR_EXTRA)
-        elif self.format.linear:
-            spec = image.pixel_spec(self.width, self.height, 3, np.float32)
-        else:
-            spec = image.pixel_spec(self.width, self.height, 3,
-                                    np.uint8 if self.bit_depth == 8 else np.uint16)
-        self._atomic = image.atomic_path(self.path)
-        tmp = self._atomic.__enter__()
-        try:
-            self._out = image.open_output(tmp, spec, self.path)
-        except BaseException as exc:
-            self._atomic.__exit__(type(exc), exc, exc.__traceback__)
-            raise
+        self._rows.__enter__()
         return self
 
     def put(self, bp: BandPixels) -> np.ndarray:
@@ -205,38 +267,11 @@ class ScanlineWriter:
             return np.ascontiguousarray(rgb, np.float32)
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
         return image.exr_pixels(rgb, alpha, depth,
-                                mesh_local_rows(face, obj, self.object_face_start), obj)
+                                mesh_local_rows(face, obj, self.object_face_start), obj,
+                                dense_layers(bp) if self.layers else None)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:
-        from cg4render.errors import UserError
-
-        if band.y0 != self.next_row:  # scanline files are written top to bottom
-            raise RuntimeError(f"band at row {band.y0} arrived before row {self.next_row}")
-        if not self._out.write_scanlines(band.y0, band.y1, 0, payload):
-            raise UserError(f"write failed: {self._out.geterror()}", self.path)
-        self.next_row = band.y1
+        self._rows.write(band.y0, payload)
 
     def __exit__(self, kind, exc, tb):
-        from cg4render.errors import UserError
-
-        out, self._out = self._out, None
-        if out is None:
-            closed = True
-        elif kind is None:
-            closed = out.close()
-        else:  # the file is discarded: libpng's complaint about missing rows is noise
-            with silenced_stderr():
-                closed = out.close()
-        error = None
-        if kind is None and self.next_row != self.height:
-            error = RuntimeError(f"only {self.next_row} of {self.height} rows were written")
-        elif kind is None and closed is False:
-            error = UserError(f"write failed: {out.geterror()}", self.path)
-        if kind is None and error is None:
-            self._atomic.__exit__(None, None, None)          # rename into place
-            return False
-        failure = exc if kind is not None else error
-        self._atomic.__exit__(type(failure), failure, failure.__traceback__)  # remove tmp
-        if error is not None:
-            raise error
-        return False
+        return self._rows.__exit__(kind, exc, tb)

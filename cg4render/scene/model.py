@@ -70,6 +70,7 @@ class Material:
     kd: float = 0.7
     ks: float = 0.2
     shininess: float = 32.0
+    opacity: float = 1.0    # 1 - kt, the transmission coefficient kt (1: opaque)
 
 
 @dataclass(frozen=True)

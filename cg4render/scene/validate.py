@@ -345,7 +345,8 @@ def _read_material(r: _Reader, m, what) -> Material:
         ka=r.number(m, "ka", d.ka, what, lo=0, hi=MAX_COMPONENT),
         kd=r.number(m, "kd", d.kd, what, lo=0, hi=MAX_COMPONENT),
         ks=r.number(m, "ks", d.ks, what, lo=0, hi=MAX_COMPONENT),
-        shininess=r.number(m, "shininess", d.shininess, what, lo=0, hi=MAX_EXPONENT))
+        shininess=r.number(m, "shininess", d.shininess, what, lo=0, hi=MAX_EXPONENT),
+        opacity=r.number(m, "opacity", d.opacity, what, lo=0, hi=1))
 
 
 def _read_materials(r: _Reader, doc) -> dict:

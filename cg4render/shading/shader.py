@@ -15,17 +15,31 @@ from cg4render.geometry.vector import unit
 from cg4render.geometry.world import Geometry
 from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
 from cg4render.pipeline.samples import pixel_of_sample
-from cg4render.shading.light import Surface, illuminate
+from cg4render.shading.light import Material, Surface, illuminate, illuminate_rows, unit_rows
 
 SHADINGS = ("flat", "gouraud", "phong")
 # anti-aliasing: shade every sample, or once per (pixel, primitive)
 AA_MODES = ("msaa", "ssaa")
+
+# Phong shades this many points at a time: the dozen (m,) temporaries of the
+# illumination model then stay in a core's L2 cache (16384 float64 = 128 KiB each)
+PHONG_BLOCK = 16384
 
 
 def surface(g: Geometry, position, normal, obj) -> Surface:
     """A Surface for points of objects `obj` (m,) of the world geometry `g`."""
     return Surface(position, normal, g.material_color[obj], g.material_ka[obj],
                    g.material_kd[obj], g.material_ks[obj], g.material_shininess[obj])
+
+
+def material_of(g: Geometry, face: np.ndarray) -> Material:
+    """The Material of points on faces `face` (m,): scalars when every object shares one."""
+    tables = (g.material_color, g.material_ka, g.material_kd, g.material_ks,
+              g.material_shininess)
+    if len(g.material_ka) == 1:   # one object: its material, broadcast
+        return Material(tables[0][0][:, None], *(t[0] for t in tables[1:]))
+    obj = np.take(g.face_object, face)
+    return Material(np.take(tables[0], obj, axis=0).T, *(np.take(t, obj) for t in tables[1:]))
 
 
 class Shader:
@@ -37,15 +51,25 @@ class Shader:
         then lights the point where the view ray meets the ideal surface the primitive
         tessellates, with that surface's exact normal (geometry.mesh.ideal_surface), not
         the mesh point and its interpolated normal: the analytic reference.
+    lit_behind : (f,) bool, faces lit two-sided from behind (transmitting faces seen from
+        their back: their normals are flipped toward the eye), or None (no such faces).
     """
 
     def __init__(self, model: str, geometry: Geometry, lights, eye: np.ndarray, stats=None,
-                 ideal=None):
+                 ideal=None, lit_behind: np.ndarray | None = None):
         if model not in SHADINGS:
             raise ValueError(f"unknown shading {model!r}")
         self.model, self.g, self.lights, self.eye, self.stats = model, geometry, lights, eye, stats
         self.ideal = ideal if ideal and any(i is not None for i in ideal) else None
-        self.vertex_colors = None
+        self.lit_behind = lit_behind if lit_behind is not None and lit_behind.any() else None
+        self.vertex_colors = self.vertex_colors_behind = None
+        if model == "phong":   # coordinate rows (3, n): each gather is one contiguous take
+            self.corner_rows = np.ascontiguousarray(geometry.faces.T)
+            # a vertex split along a crease has one normal per side: its own corner rows
+            self.normal_corner_rows = self.corner_rows if geometry.normal_corners is None \
+                else np.ascontiguousarray(geometry.normal_corners.T)
+            self.position_rows = np.ascontiguousarray(geometry.positions.T)
+            self.normal_rows = np.ascontiguousarray(geometry.vertex_normals.T)
         if model == "gouraud":
             g = geometry
             # lit once per vertex (a vertex split along a crease: once per side), clamped
@@ -54,6 +78,10 @@ class Shader:
             lit = illuminate(surface(g, g.positions[at], g.vertex_normals, g.vertex_object[at]),
                              lights, eye, stats)
             self.vertex_colors = np.clip(lit, 0.0, 1.0)
+            if self.lit_behind is not None:   # the same, with every normal flipped
+                lit = illuminate(surface(g, g.positions[at], -g.vertex_normals,
+                                         g.vertex_object[at]), lights, eye, stats)
+                self.vertex_colors_behind = np.clip(lit, 0.0, 1.0)
 
     def shade_points(self, face: np.ndarray, bary: np.ndarray) -> np.ndarray:
         """(m, 3) linear RGB of m visible points: face (m,) ids, bary (m, 3) in the face."""
@@ -99,29 +127,56 @@ class Shader:
                                     centroid_y.astype(dtype), perspective)
         return self.shade_points(vb.pixel_face[first], bary)[group]
 
+    def toward_eye(self, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
+        """(m, 3) normals of faces `face` (m,), flipped where the face is lit from behind."""
+        if self.lit_behind is None:
+            return normal
+        return np.where(self.lit_behind[face][:, None], -normal, normal)
+
     def _flat(self, face, bary):
         g = self.g
         visible, index = np.unique(face, return_inverse=True)
-        centroid = g.positions[g.faces[visible]].mean(axis=1)             # (u, 3)
+        centroid = np.take(g.positions, np.take(g.faces, visible, axis=0), axis=0).mean(axis=1)
         obj = g.face_object[visible]
-        color = illuminate(surface(g, centroid, g.face_normals[visible], obj),
-                           self.lights, self.eye, self.stats)
+        normal = self.toward_eye(g.face_normals[visible], visible)
+        color = illuminate(surface(g, centroid, normal, obj), self.lights, self.eye,
+                           self.stats)
         return color[index.reshape(-1)]
 
     def _gouraud(self, face, bary):
         corners = self.g.shading_corners(face)                             # (m, 3)
-        return np.einsum("mk,mkc->mc", bary, self.vertex_colors[corners])
+        rgb = np.einsum("mk,mkc->mc", bary, np.take(self.vertex_colors, corners, axis=0))
+        if self.lit_behind is not None:
+            behind = np.flatnonzero(self.lit_behind[face])
+            rgb[behind] = np.einsum("mk,mkc->mc", bary[behind],
+                                    self.vertex_colors_behind[corners[behind]])
+        return rgb
 
     def _phong(self, face, bary):
-        g = self.g
-        corners = g.faces[face]                                            # (m, 3)
-        position = np.einsum("mk,mkc->mc", bary, g.positions[corners])
-        normal = unit(np.einsum("mk,mkc->mc", bary, g.vertex_normals[g.shading_corners(face)]))
-        obj = g.face_object[face]
-        if self.ideal is not None:
-            position, normal = self._ideal_points(position, normal, face, obj)
-        return illuminate(surface(g, position, normal, obj), self.lights, self.eye,
-                          self.stats)
+        out = np.empty((len(face), 3), dtype=bary.dtype)
+        for a in range(0, len(face), PHONG_BLOCK):
+            b = min(a + PHONG_BLOCK, len(face))
+            self._phong_block(face[a:b], bary[a:b], out[a:b])
+        return out
+
+    def _phong_block(self, face, bary, out):
+        """Phong at m points: position and normal interpolated, the normal renormalised."""
+        corners = np.take(self.corner_rows, face, axis=1)                  # (3, m) vertex ids
+        normal_corners = corners if self.normal_corner_rows is self.corner_rows else \
+            np.take(self.normal_corner_rows, face, axis=1)                 # (3, m) normal rows
+        weights = np.ascontiguousarray(bary.T)                             # (3, m)
+        position = interpolate_rows(self.position_rows, corners, weights)  # (3, m)
+        normal = unit_rows(interpolate_rows(self.normal_rows, normal_corners, weights))
+        if self.ideal is not None:   # the analytic reference: points on the ideal surface
+            p, n = self._ideal_points(np.ascontiguousarray(position.T),
+                                      np.ascontiguousarray(normal.T), face,
+                                      self.g.face_object[face])
+            position, normal = np.ascontiguousarray(p.T), np.ascontiguousarray(n.T)
+        if self.lit_behind is not None:   # transmitting faces seen from behind
+            np.negative(normal, out=normal, where=self.lit_behind[face][None, :])
+        illuminate_rows(position, normal, material_of(self.g, face), self.lights, self.eye,
+                        self.stats, out)
+
 
     def _ideal_points(self, position, normal, face, obj):
         """`position` and `normal` moved onto the ideal surface of smooth primitives."""
@@ -143,3 +198,18 @@ class Shader:
             position[rows] = (p_ideal @ m[:3, :3].T + m[:3, 3]).astype(position.dtype)
             normal[rows] = unit(n_ideal @ linear).astype(normal.dtype)
         return position, normal
+
+
+def interpolate_rows(table: np.ndarray, corners: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(3, m) sum_k weights[k] table[:, corners[k]]: a vertex attribute at m points.
+
+    table : (3, v) coordinate rows of a vertex attribute; corners : (3, m) vertex ids of
+    each point's face; weights : (3, m) its barycentrics. Summed corner 0, 1, 2 in order.
+    """
+    out = np.empty((3, corners.shape[1]), dtype=weights.dtype)
+    term = np.empty(corners.shape[1], dtype=weights.dtype)
+    for c in range(3):
+        np.multiply(weights[0], np.take(table[c], corners[0]), out=out[c])
+        for k in (1, 2):
+            out[c] += np.multiply(weights[k], np.take(table[c], corners[k]), out=term)
+    return out

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from cg4render.errors import UserError
-from cg4render.io.image import quantize, write_pixels
+from cg4render.io.image import check_distinct, quantize, write_pixels
 
 # The OpenImageIO test suite's thresholds (testsuite/runtest.py), our defaults: one
 # 8-bit code (1/255 = 0.0039) is tolerated everywhere, up to 0.02 % of the pixels may
@@ -251,6 +251,10 @@ def compare_arrays(expected, actual, thresholds: Thresholds | None = None,
         hardfail=float(thresholds.hardfail), passed=bool(passed))
 
 
+# the largest image read for a comparison: the render command's --max-pixels default
+MAX_IMAGE_PIXELS = 16384 * 16384
+
+
 def read_image(path) -> tuple[np.ndarray, object]:
     """Read an image file as stored values, no colour conversion.
 
@@ -270,6 +274,10 @@ def read_image(path) -> tuple[np.ndarray, object]:
     config = oiio.ImageSpec()
     config.attribute("oiio:UnassociatedAlpha", 1)
     buf = oiio.ImageBuf(path, 0, 0, config)
+    spec = buf.spec()                      # the header only: pixels are read below
+    if not buf.has_error and spec.width * spec.height * max(1, spec.depth) > MAX_IMAGE_PIXELS:
+        raise UserError(f"image too large to compare ({spec.width}x{spec.height}; at most "
+                        f"{MAX_IMAGE_PIXELS} pixels)", path=path)
     pixels = buf.get_pixels(oiio.FLOAT) if not buf.has_error else None
     if buf.has_error or pixels is None:
         message = buf.geterror().strip().splitlines()
@@ -448,6 +456,9 @@ def write_difference(path, expected, actual, gain: float | None = None) -> float
 def run_diff(expected_path, actual_path, thresholds: Thresholds, output=None,
              scale: float | None = None, channels=None) -> DiffResult:
     """Compare two files, optionally writing the difference image; the `diff` command's body."""
+    if output:
+        check_distinct([output], {"expected image": expected_path,
+                                  "actual image": actual_path})
     result = compare_files(expected_path, actual_path, thresholds, channels)
     if output:
         expected, spec = read_image(expected_path)

@@ -399,11 +399,61 @@
   args:
   - --precision
   - float32
-- file: mesh_too_small.yaml
-  expect: 'smaller than the 1e-10 it renders right'
+- file: fov_below_precision.yaml
+  expect: below the 1e-15 degrees that float64 renders
+  line: null
+  why: a 1e-300 degree field of view
+- file: shininess_below_float32.yaml
+  expect: that float32 holds
   line: 3
-  why: a scene 2e-30 units across renders empty in either precision
+  why: a shininess float32 rounds to 0 (x^0 = 1 lights the whole surface)
+  args:
+  - --precision
+  - float32
+- file: scene_below_float32.yaml
+  expect: renders without underflow
+  line: 3
+  why: a cube 1e-14 across under --precision float32
+  args:
+  - --precision
+  - float32
+- file: scene_below_float64.yaml
+  expect: renders without underflow
+  line: 3
+  why: a cube 1e-80 across
+- file: yaml_alias_bomb.yaml
+  expect: aliases expand to more than 100000 YAML nodes
+  line: 2
+  why: a 470-byte alias bomb (nine levels of nine aliases)
+- file: yaml_alias_recursive.yaml
+  expect: aliases expand to more than 100000 YAML nodes
+  line: 2
+  why: a list holding itself through an alias
+- file: mesh_path_control_chars.yaml
+  expect: meshes/\x1b]0;pwned\x07.obj
+  line: 3
+  why: control characters from the scene are escaped, never echoed raw
+- file: number_400_digits.yaml
+  expect: an integer of 400 digits
+  line: 4
+  why: an integer past float range (was OverflowError)
+- file: number_5000_digits.yaml
+  expect: an integer of 5000 digits
+  line: 2
+  why: an integer over Python's 4300-digit limit (was ValueError in the constructor)
 - file: crease_angle_over_180.yaml
   expect: crease_angle
   line: 3
   why: a crease angle is an angle between normals, 0 to 180 degrees
+- file: opacity_over_one.yaml
+  expect: opacity must be <= 1
+  line: 4
+  why: an opacity of 1.5 (kt = 1 - opacity must lie in [0, 1])
+- file: opacity_negative.yaml
+  expect: opacity must be >= 0
+  line: 3
+  why: an opacity of -0.2
+- file: glass_with_samples.yaml
+  expect: surfaces with opacity < 1 render with one sample per pixel
+  line: null
+  why: transmitting surfaces are composited at one sample per pixel only
