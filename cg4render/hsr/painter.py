@@ -33,6 +33,7 @@ from cg4render.pipeline.raster import (
     bands_of_rows,
     edge_table,
     expand_runs,
+    fragment_chunks,
     rasterize_band,
     spans,
 )
@@ -798,12 +799,18 @@ def painted_fragments(prepared: Prepared, band: Band, rows: Band, stats):
 def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
     """Paint back to front: per pixel, the fragment with the highest paint rank is seen.
 
-    The winner's original triangle goes to the VisibilityBuffer, so depth and
+    Each run's ranks are merged into the band's highest so far, so the answer is the one
+    all fragments at once would give. The winner's original triangle goes to the VisibilityBuffer, so depth and
     barycentrics come from exactly the arithmetic the z-buffer uses.
     """
-    frags, rank = painted_fragments(prepared, band, band, context.stats)
     last = np.full(band.shape[0] * band.shape[1], -1, np.int64)
-    np.maximum.at(last, frags.pixel, rank)                # the last painted wins
+    # the band's triangles in runs of bounded fragment count (raster.fragment_chunks)
+    for tris in fragment_chunks(prepared.edges, prepared.bins[band.y0], band):
+        frags = rasterize_band(prepared.screen, prepared.edges, tris, band)
+        if context.stats is not None:
+            context.stats.add("fragments", len(frags.tri))
+        rank = fragment_ranks(prepared, frags, band)
+        np.maximum.at(last, frags.pixel, rank)            # the last painted wins
     winner = prepared.orig_of_rank[last]        # rank -1 (nothing painted) -> the -1 sentinel
     return visibility_from_winners(prepared.screen, winner, band, context.perspective)
 

@@ -17,6 +17,7 @@ from cg4render.scene.loader import LineDict, LineList
 from cg4render.scene.model import (
     DEFAULT_CREASE_ANGLE,
     PRIMITIVES,
+    SAMPLE_COUNTS,
     Camera,
     ImageSpec,
     Light,
@@ -219,7 +220,16 @@ def _read_image(r: _Reader, doc) -> ImageSpec:
         width=r.number(m, "width", d.width, "image", lo=1, integer=True),
         height=r.number(m, "height", d.height, "image", lo=1, integer=True),
         background=r.color(m, "background", d.background, "image"),
+        samples=_read_samples(r, m, d.samples),
         line=r.line_of(m, size_keys[0]) if size_keys else None)
+
+
+def _read_samples(r: _Reader, m, default: int) -> int:
+    samples = r.number(m, "samples", default, "image", lo=1, integer=True)
+    if samples not in SAMPLE_COUNTS:
+        r.fail(f"image.samples must be one of {', '.join(map(str, SAMPLE_COUNTS))} "
+               f"(k x k, k a power of two), not {samples}", r.line_of(m, "samples"))
+    return samples
 
 
 def _read_camera(r: _Reader, doc) -> Camera | None:

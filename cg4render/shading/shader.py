@@ -10,10 +10,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from cg4render.geometry.mesh import ideal_surface
+from cg4render.geometry.vector import unit
 from cg4render.geometry.world import Geometry
+from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
+from cg4render.pipeline.samples import pixel_of_sample
 from cg4render.shading.light import Material, Surface, illuminate, illuminate_rows, unit_rows
 
 SHADINGS = ("flat", "gouraud", "phong")
+# anti-aliasing: shade every sample, or once per (pixel, primitive)
+AA_MODES = ("msaa", "ssaa")
 
 # Phong shades this many points at a time: the dozen (m,) temporaries of the
 # illumination model then stay in a core's L2 cache (16384 float64 = 128 KiB each)
@@ -40,15 +46,21 @@ class Shader:
     """Shades bands of a VisibilityBuffer with one shading model.
 
     Work that does not depend on the pixel (Gouraud's vertex colours) is done once here.
+
+    ideal : per object, None or (primitive name, params, (4, 4) world_from_object): Phong
+        then lights the point where the view ray meets the ideal surface the primitive
+        tessellates, with that surface's exact normal (geometry.mesh.ideal_surface), not
+        the mesh point and its interpolated normal: the analytic reference.
     lit_behind : (f,) bool, faces lit two-sided from behind (transmitting faces seen from
-    their back: their normals are flipped toward the eye), or None (no such faces).
+        their back: their normals are flipped toward the eye), or None (no such faces).
     """
 
     def __init__(self, model: str, geometry: Geometry, lights, eye: np.ndarray, stats=None,
-                 lit_behind: np.ndarray | None = None):
+                 ideal=None, lit_behind: np.ndarray | None = None):
         if model not in SHADINGS:
             raise ValueError(f"unknown shading {model!r}")
         self.model, self.g, self.lights, self.eye, self.stats = model, geometry, lights, eye, stats
+        self.ideal = ideal if ideal and any(i is not None for i in ideal) else None
         self.lit_behind = lit_behind if lit_behind is not None and lit_behind.any() else None
         self.vertex_colors = self.vertex_colors_behind = None
         if model == "phong":   # coordinate rows (3, n): each gather is one contiguous take
@@ -76,6 +88,44 @@ class Shader:
         if len(face) == 0:
             return np.zeros((0, 3), dtype=bary.dtype)
         return getattr(self, "_" + self.model)(face, bary)
+
+    def shade_samples(self, vb: VisibilityBuffer, screen, band, k: int, aa: str,
+                      perspective: bool = True) -> np.ndarray:
+        """(m, 3) linear RGB of the m covered samples of a band's sample image.
+
+        vb : the band's per-sample VisibilityBuffer (with pixel_tri); screen : the
+        ScreenTriangles it indexes, in sample-image coordinates; band : the band of the
+        sample image; k : samples per pixel side.
+
+        ssaa shades every sample. msaa shades once per (pixel, primitive), at the
+        centroid of the primitive's covered samples in that pixel, and gives every one
+        of those samples that colour: the centroid of points of a convex face lies in
+        the face, so it never shades outside the surface, as the pixel centre can
+        (for a face that only grazes the pixel).
+        """
+        if aa == "ssaa":
+            return self.shade_points(vb.pixel_face, vb.pixel_bary)
+        if aa not in AA_MODES:
+            raise ValueError(f"unknown anti-aliasing {aa!r}")
+        if len(vb.pixels) == 0:
+            return np.zeros((0, 3), dtype=vb.dtype)
+        pixel, _ = pixel_of_sample(vb.pixels, band.width // k, k)
+        # one group per (pixel, face); samples are listed ascending, so each group's
+        # first sample (return_index) is its first in row-major order
+        key = pixel * len(self.g.faces) + vb.pixel_face
+        _, first, group = np.unique(key, return_index=True, return_inverse=True)
+        group = group.reshape(-1)
+        count = np.bincount(group)
+        dtype = vb.dtype
+        x = (vb.pixels % band.width).astype(dtype) + 0.5
+        y = (vb.pixels // band.width + band.y0).astype(dtype) + 0.5
+        centroid_x = np.bincount(group, x) / count
+        centroid_y = np.bincount(group, y) / count
+        # barycentrics at the centroid, in the screen triangle of the group's first
+        # sample (for a face cut by clipping, clamped to that piece: still on the face)
+        bary, _ = face_barycentrics(screen, vb.pixel_tri[first], centroid_x.astype(dtype),
+                                    centroid_y.astype(dtype), perspective)
+        return self.shade_points(vb.pixel_face[first], bary)[group]
 
     def toward_eye(self, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
         """(m, 3) normals of faces `face` (m,), flipped where the face is lit from behind."""
@@ -117,10 +167,37 @@ class Shader:
         weights = np.ascontiguousarray(bary.T)                             # (3, m)
         position = interpolate_rows(self.position_rows, corners, weights)  # (3, m)
         normal = unit_rows(interpolate_rows(self.normal_rows, normal_corners, weights))
+        if self.ideal is not None:   # the analytic reference: points on the ideal surface
+            p, n = self._ideal_points(np.ascontiguousarray(position.T),
+                                      np.ascontiguousarray(normal.T), face,
+                                      self.g.face_object[face])
+            position, normal = np.ascontiguousarray(p.T), np.ascontiguousarray(n.T)
         if self.lit_behind is not None:   # transmitting faces seen from behind
             np.negative(normal, out=normal, where=self.lit_behind[face][None, :])
         illuminate_rows(position, normal, material_of(self.g, face), self.lights, self.eye,
                         self.stats, out)
+
+
+    def _ideal_points(self, position, normal, face, obj):
+        """`position` and `normal` moved onto the ideal surface of smooth primitives."""
+        for k, ideal in enumerate(self.ideal):             # per object, not per point
+            if ideal is None:
+                continue
+            rows = np.flatnonzero(obj == k)
+            if not len(rows):
+                continue
+            name, params, world_from_object = ideal
+            m = np.asarray(world_from_object, np.float64)
+            object_from_world = np.linalg.inv(m)
+            linear = object_from_world[:3, :3]
+            p_obj = (position[rows] - m[:3, 3]) @ linear.T
+            d_obj = (position[rows] - self.eye) @ linear.T           # the view rays
+            # normals map by the inverse transpose: n_obj = n_world M, n_world = n_obj M^-1
+            n_face = self.g.face_normals[face[rows]] @ m[:3, :3]
+            p_ideal, n_ideal = ideal_surface(name, params, p_obj, d_obj, n_face)
+            position[rows] = (p_ideal @ m[:3, :3].T + m[:3, 3]).astype(position.dtype)
+            normal[rows] = unit(n_ideal @ linear).astype(normal.dtype)
+        return position, normal
 
 
 def interpolate_rows(table: np.ndarray, corners: np.ndarray, weights: np.ndarray) -> np.ndarray:

@@ -215,6 +215,10 @@
   expect: over the limit
   line: 2
   why: 10^10 pixels, beyond --max-pixels
+- file: image_samples_not_a_power.yaml
+  expect: image.samples must be one of 1, 4, 16, 64
+  line: 3
+  why: 3 x 3 samples (the grid scales exactly only for k a power of two)
 - file: image_over_max_pixels_option.yaml
   expect: --max-pixels
   line: null
@@ -449,3 +453,7 @@
   expect: opacity must be >= 0
   line: 3
   why: an opacity of -0.2
+- file: glass_with_samples.yaml
+  expect: surfaces with opacity < 1 render with one sample per pixel
+  line: null
+  why: transmitting surfaces are composited at one sample per pixel only
