@@ -44,6 +44,30 @@ def test_a_tiny_scene_renders_as_the_unit_one(tmp_path, precision, scale):
     assert np.abs(tiny - unit).mean() < 1e-3
 
 
+PRIMITIVE = """\
+image: {{width: 64, height: 48}}
+lights:
+  - {{type: ambient, color: [0.1, 0.1, 0.1]}}
+  - {{type: directional, direction: [-1, -1, -1], color: [0.8, 0.8, 0.8]}}
+objects:
+  - {{primitive: {name}, {size}}}
+"""
+
+
+@pytest.mark.parametrize("name, size", [
+    ("icosphere", "radius: {s}"), ("torus", "major_radius: {s}, minor_radius: {t}")])
+@pytest.mark.parametrize("scale", [1e-9, 1e-60])
+def test_a_tiny_primitive_renders_as_the_unit_one(tmp_path, name, size, scale):
+    """A primitive built a nanometre (or 1e-60) across is the unit one scaled, not a
+    collapsed mesh: the primitives are built at unit scale and scaled afterwards."""
+    def image(s):
+        text = PRIMITIVE.format(name=name, size=size.format(s=s, t=s / 4))
+        return render_text(tmp_path, text).rgb
+    unit, tiny = image(1.0), image(scale)
+    assert np.count_nonzero(unit != unit[0, 0]) > 300
+    assert np.mean(np.abs(tiny - unit) > 1 / 255) < 0.01
+
+
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 def test_face_normals_are_exact_under_power_of_two_scales(dtype):
     """N of corners x 2^-k has the bits of N of the corners, down to scales where

@@ -45,15 +45,18 @@ def make_primitive(name: str, params: dict) -> Mesh:
         return flat_shaded(tc.box(extents=[params["size"]] * 3))
     if name == "cylinder":
         return cylinder(params["radius"], params["height"], int(params["sections"]))
+    # trimesh builds at unit scale, then we scale: its vertex merging (tolerance 1e-8) and
+    # its sphere's normalisation would collapse a primitive a few micrometres across
     if name == "icosphere":
-        m = tc.icosphere(subdivisions=params["subdivisions"], radius=params["radius"])
+        m, scale = tc.icosphere(subdivisions=params["subdivisions"]), params["radius"]
     elif name == "torus":
-        m = tc.torus(major_radius=params["major_radius"], minor_radius=params["minor_radius"],
+        scale = params["major_radius"]
+        m = tc.torus(major_radius=1.0, minor_radius=params["minor_radius"] / scale,
                      major_sections=params["major_sections"],
                      minor_sections=params["minor_sections"])
     else:  # the scene loader only lets known names through
         raise ValueError(f"unknown primitive {name!r}")
-    return Mesh(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
+    return Mesh(np.asarray(m.vertices, np.float64) * scale, np.asarray(m.faces, np.int64))
 
 
 def plane(size: float, subdivisions: int = 0) -> Mesh:

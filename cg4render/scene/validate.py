@@ -48,6 +48,9 @@ OBJECT_KEYS = yaml_keys(SceneObject)
 MAX_COMPONENT = 1e6
 MAX_EXPONENT = 1e12       # shininess and spot exponents: x^1e12 is 0 below x = 1 anyway
 MAX_PRIMITIVE_FACES = 1 << 22   # a torus of 4096 x 4096 sections would be 33 M faces
+# a primitive's lengths are squared when it is built (trimesh normalises its sphere's
+# vertices): the square of a length outside [1e-150, 1e150] underflows or overflows a double
+PRIMITIVE_LENGTHS = (1e-150, 1e150)
 
 
 def did_you_mean(value, choices, otherwise: str) -> str:
@@ -385,10 +388,9 @@ def _read_objects(r: _Reader, doc, materials: dict, base: str,
             r.check_keys(m, OBJECT_KEYS | set(PRIMITIVES[prim]), f"{what} ({prim})")
             for key, default in PRIMITIVES[prim].items():
                 integer = isinstance(default, int)
-                hi = 7 if key == "subdivisions" else (4096 if integer else None)
-                lo = 0 if key == "subdivisions" else (3 if integer else 0)
-                params[key] = r.number(m, key, default, what, lo=lo, hi=hi, integer=integer,
-                                       lo_open=not integer)
+                hi = 7 if key == "subdivisions" else (4096 if integer else PRIMITIVE_LENGTHS[1])
+                lo = 0 if key == "subdivisions" else (3 if integer else PRIMITIVE_LENGTHS[0])
+                params[key] = r.number(m, key, default, what, lo=lo, hi=hi, integer=integer)
         if prim is not None and primitive_faces(prim, params) > MAX_PRIMITIVE_FACES:
             r.fail(f"{what} ({prim}) would have {primitive_faces(prim, params)} faces, over "
                    f"the limit of {MAX_PRIMITIVE_FACES} for a built-in primitive", line)

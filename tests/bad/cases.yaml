@@ -449,3 +449,11 @@
   expect: opacity must be >= 0
   line: 3
   why: an opacity of -0.2
+- file: primitive_subnormal_radius.yaml
+  expect: objects[0].radius must be >= 1e-150
+  line: 4
+  why: a subnormal radius (1e-320) has lost its digits; the primitive's unit vectors divide by it
+- file: yaml_anchor_chain.yaml
+  expect: aliases expand to more than
+  line: 1
+  why: a chain of 1500 anchors, each a list holding the one before (repr would recurse past the limit)
