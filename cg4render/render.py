@@ -29,21 +29,24 @@ from cg4render import hsr as hsr_registry
 from cg4render import stages
 from cg4render.errors import UserError
 from cg4render.geometry.mesh import (
+    SMOOTH_PRIMITIVES,
     check_extent,
     check_precision_limits,
     inside_out,
     load_object_mesh,
     recentred,
+    world_from_object,
 )
 from cg4render.hsr.contract import HsrContext
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.io.image import OUTPUT_FORMATS
-from cg4render.pipeline.raster import BAND_PIXELS, image_bands
+from cg4render.pipeline.raster import BAND_PIXELS, Band, ScreenTriangles, image_bands
+from cg4render.pipeline.samples import grid_side, resolve_samples
 from cg4render.pipeline.screen import scene_to_screen
 from cg4render.post.halftone import METHODS as HALFTONE_METHODS
 from cg4render.scene import Scene, load_scene
 from cg4render.shading.light import default_lights
-from cg4render.shading.shader import Shader
+from cg4render.shading.shader import AA_MODES, Shader
 
 DEFAULT_HALFTONE = "3x3"
 #: --shade: the shading models, and "halftone" (Phong, then the DEFAULT_HALFTONE).
@@ -67,6 +70,9 @@ class RenderOptions:
     band_pixels: int = BAND_PIXELS
     threads: int = 2
     keep_buffers: bool = True     # depth / primid / objectid images (EXR, compare)
+    samples: int | None = None    # samples per pixel (1, 4, 16, 64); None: the scene's
+    aa: str = "msaa"              # with samples > 1: "msaa" or "ssaa"
+    normals: str = "mesh"         # "ideal": Phong takes smooth primitives' exact normals
 
     def ineffective(self, output: str) -> list[str]:
         """One line for each option that would change nothing when writing `output`."""
@@ -174,6 +180,10 @@ class RenderResult:
     stats: Stats = field(default_factory=Stats)
     size: tuple | None = None     # (width, height) when the image went straight to a file
     object_face_start: np.ndarray | None = None
+    # (h, w) bool, with samples > 1 and buffers kept: edge pixels, whose samples see a
+    # surface and the background, two objects, or one object at two depths (see
+    # samples.resolve_samples); None otherwise
+    mixed: np.ndarray | None = None
 
     @property
     def primid(self):
@@ -250,20 +260,30 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         lights = default_lights(seen.camera_from_world) if scene.default_lights \
             else scene.lights
         stats.note("lights", ", ".join(light.type for light in lights) or "none")
+        samples = sample_count(scene, options)
+        k = grid_side(samples)
+        if k > 1:
+            stats.note("samples", f"{samples} per pixel ({options.aa})")
+            screen = sample_screen(screen, k)
         with stats.stage(stages.BANDS):
-            bands = image_bands(width, height, options.band_pixels)
+            bands = image_bands(width, height, max(1, options.band_pixels // samples))
+            hsr_bands = [sample_band(b, k) for b in bands]
             algorithm = hsr_registry.algorithm(options.hsr)
         context = HsrContext(pool=pool, threads=workers, stats=stats,
-                             perspective=options.interp == "perspective")
+                             perspective=options.interp == "perspective", samples=k)
         if seen.kt is not None:
             if not hasattr(algorithm, "prepare_layers"):
                 raise UserError(f"HSR algorithm '{options.hsr}' renders opaque surfaces "
                                 "only; this scene has opacity < 1", scene.path)
+            if k > 1:
+                raise UserError(f"surfaces with opacity < 1 render with one sample per pixel;"
+                                f" this render asks for {samples} (--samples, image.samples)",
+                                scene.path)
             stats.note("transmission", f"{int(np.count_nonzero(seen.kt > 0))} "
                        "transmitting faces")
         with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
             if seen.kt is None:
-                state = algorithm.prepare(screen, bands, context)
+                state = algorithm.prepare(screen, hsr_bands, context)
             else:
                 state = algorithm.prepare_layers(screen, bands, context, seen.kt)
         with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
@@ -273,21 +293,58 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
                                                     else ""))
         with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
-            shader = Shader(model, g, lights, eye, stats, seen.lit_behind)
+            shader = Shader(model, g, lights, eye, stats, ideal=ideal_surfaces(scene, options),
+                            lit_behind=seen.lit_behind)
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
         layered = None if seen.kt is None else layered_band(
             algorithm, state, context, shader, seen.kt, scene.image.background)
-        _render_bands(algorithm, state, context, shader, bands, options, sink, layered)
+        _render_bands(algorithm, state, context, shader, bands, options, sink, screen, layered)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
-                              object_face_start=g.object_face_start)
+                              object_face_start=g.object_face_start,
+                              mixed=sink.mixed if k > 1 else None)
     else:
         result = RenderResult(None, None, None, None, None, stats,
                               size=getattr(sink, "size", (width, height)))
     stats.finish()
     return result
+
+
+def ideal_surfaces(scene: Scene, options: RenderOptions):
+    """Per object, (primitive, params, world_from_object) of a smooth primitive, else
+    None; None for all unless options.normals == "ideal"."""
+    if options.normals == "mesh":
+        return None
+    if options.normals != "ideal":
+        raise ValueError(f"unknown normals {options.normals!r}")
+    return [(o.primitive, o.params, world_from_object(o.transform))
+            if o.primitive in SMOOTH_PRIMITIVES else None for o in scene.objects]
+
+
+def sample_count(scene: Scene, options: RenderOptions) -> int:
+    """Samples per pixel: the option, else the scene's `image.samples`."""
+    samples = options.samples if options.samples is not None else scene.image.samples
+    grid_side(samples)                                        # one of SAMPLE_COUNTS
+    if options.aa not in AA_MODES:
+        raise ValueError(f"unknown anti-aliasing {options.aa!r}")
+    return samples
+
+
+def sample_screen(screen: ScreenTriangles, k: int) -> ScreenTriangles:
+    """The triangles in sample-image coordinates: pixel xy times k (exact, k = 2^m).
+
+    Sample (i, j) of pixel (x, y) is then the pixel centre (k x + i, k y + j) of the
+    sample image, and the scanline core's exact rules hold at every sample.
+    """
+    return ScreenTriangles(screen.xy * k, screen.q, screen.z, screen.face, screen.bary,
+                           screen.bary_kind)
+
+
+def sample_band(band: Band, k: int) -> Band:
+    """The rows of the sample image that hold the samples of pixel band `band`."""
+    return band if k == 1 else Band(k * band.y0, k * band.y1, k * band.width)
 
 
 def post_process(result: RenderResult, options: RenderOptions):
@@ -344,17 +401,19 @@ def layered_band(algorithm, state, context, shader, kt, background):
             parts.append(c)
         join = lambda name: np.concatenate([getattr(c, name) for c in parts])  # noqa: E731
         return BandPixels(band, join("pixels"), join("rgb").astype(np.float32), join("face"),
-                          join("depth"), join("alpha").astype(np.float32),
-                          join("layers")), t_vis, t_shade
+                          join("depth"), alpha=join("alpha").astype(np.float32),
+                          layers=join("layers")), t_vis, t_shade
 
     return resolve
 
 
-def _render_bands(algorithm, state, context, shader, bands, options, sink,
+def _render_bands(algorithm, state, context, shader, bands, options, sink, screen,
                   layered=None) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
 
-    Each band is resolved, shaded at its covered pixels only, and handed to
+    Each band is resolved, shaded at its covered pixels only (with context.samples = k
+    > 1: at its covered samples, of `screen` in sample-image coordinates, then
+    box-filtered to pixels), and handed to
     `sink.put` on its worker thread; `sink.commit` then takes the bands in order on
     this thread. At most 2 bands per worker are in flight, so memory stays bounded by
     the band size whatever the image size. layered : see `layered_band` (scenes with
@@ -365,26 +424,48 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink,
 
     def one_band(band):
         t0 = time.perf_counter()
-        if layered is None:
-            vb = algorithm.resolve_band(state, band, context)
-            t1 = time.perf_counter()
-            rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
-            t2 = time.perf_counter()
-            bp = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
-        else:
-            bp, seconds_vis, seconds_shade = layered(band)
+        k = context.samples
+        if layered is not None:   # transmitting surfaces: lists, shaded, composited
+            finished, seconds_vis, seconds_shade = layered(band)
             t1 = t0 + seconds_vis
-            t2 = t1 + seconds_shade
-        finite = np.isfinite(bp.rgb)
-        if not finite.all():  # the last guard: no NaN or Inf reaches an image
-            repaired.append(int(np.count_nonzero(~finite)))
-            bp.rgb = np.nan_to_num(bp.rgb, nan=0.0, posinf=np.finfo(np.float32).max,
-                                   neginf=0.0)
-        payload = sink.put(bp)
+            t2 = t3 = t1 + seconds_shade
+            finite = np.isfinite(finished.rgb)
+            if not finite.all():  # the last guard: no NaN or Inf reaches an image
+                repaired.append(int(np.count_nonzero(~finite)))
+                finished.rgb = np.nan_to_num(finished.rgb, nan=0.0,
+                                             posinf=np.finfo(np.float32).max, neginf=0.0)
+        else:
+            hsr_band = sample_band(band, k)
+            vb = algorithm.resolve_band(state, hsr_band, context)
+            t1 = time.perf_counter()
+            if k == 1:
+                rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary)
+            else:
+                rgb = shader.shade_samples(vb, screen, hsr_band, k, options.aa,
+                                           context.perspective)
+            rgb = rgb.astype(np.float32)
+            t2 = time.perf_counter()
+            finite = np.isfinite(rgb)
+            if not finite.all():  # the last guard: no NaN or Inf reaches an image
+                repaired.append(int(np.count_nonzero(~finite)))
+                rgb = np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max,
+                                    neginf=0.0)
+            if k == 1:
+                finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
+            else:
+                r = resolve_samples(band.width, band.y1 - band.y0, k, vb.pixels, rgb,
+                                    vb.pixel_face, vb.pixel_depth,
+                                    shader.g.face_object[vb.pixel_face])
+                finished = BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage,
+                                      r.mixed)
+            t3 = time.perf_counter()
+        payload = sink.put(finished)
+        if k > 1:
+            stats.add_time(stages.detailed(stages.RESOLVE, "box"), t3 - t2)
         stats.add_time(stages.detailed(stages.VISIBILITY, options.hsr), t1 - t0)
         stats.add_time(stages.detailed(stages.SHADING, shader.model), t2 - t1)
-        stats.add_time(stages.BAND_OUTPUT, time.perf_counter() - t2)
-        stats.add("visible pixels", len(bp.pixels))
+        stats.add_time(stages.BAND_OUTPUT, time.perf_counter() - t3)
+        stats.add("visible pixels", len(finished.pixels))
         return payload
 
     committed = itertools.count(1)

@@ -22,7 +22,7 @@ VISIBILITY = "visibility"               # "visibility (ALGORITHM)", per band
 SHADE_SETUP = "shade setup"             # "shade setup (MODEL)"
 SHADING = "shading"                     # "shading (MODEL)", per band
 HALFTONE = "halftone"                   # "halftone (METHOD)"
-DOWNSAMPLE = "downsample"               # compare's reference: box filter of the supersamples
+RESOLVE = "resolve"                     # "resolve (box)": samples to pixels, per band
 BAND_OUTPUT = "band output"
 WRITE = "write"
 
@@ -32,7 +32,7 @@ GROUPS = (
     ("geometry", (GEOMETRY, SUBDIVIDE, NORMALS, NORMALS_WAIT)),
     ("transform and clip", (CULL, TRANSFORM_AND_CLIP, PROJECT, BANDS)),
     ("visibility", (HSR_PREPARE, VISIBILITY)),
-    ("shading", (SHADE_SETUP, SHADING, HALFTONE, DOWNSAMPLE)),
+    ("shading", (SHADE_SETUP, SHADING, RESOLVE, HALFTONE)),
     ("write", (BAND_OUTPUT, WRITE)),
 )
 OTHER = "other"

@@ -24,9 +24,15 @@ from cg4render.tools.compare import SORT_KEYS, format_table, run_compare
                    "cell patterns keep the image size.")
 @click.option("--repeat", type=click.IntRange(min=1), default=3, show_default=True,
               help="Render each case this many times (median, min, max times).")
-@click.option("--reference", default="ssaa:4", show_default=True,
-              help="ssaa:N (z-buffer, Phong, float64, N x N supersampling) or an image file "
-                   "(EXR linear; PNG decoded from sRGB).")
+@click.option("--reference", default="ssaa:8", show_default=True,
+              help="ssaa:N (z-buffer, Phong, float64, N x N samples per pixel each shaded, "
+                   "N = 1, 2, 4, 8); analytic (ssaa:8 with the exact surface and normal of "
+                   "icosphere, torus, cylinder side); or an image file (EXR linear; PNG "
+                   "decoded from sRGB).")
+@click.option("--samples", default="1", show_default=True,
+              help="Comma list of samples per pixel (1, 4, 16, 64): an axis of the matrix.")
+@click.option("--aa", default="msaa", show_default=True,
+              help="Comma list of msaa, ssaa (with samples > 1): an axis of the matrix.")
 @click.option("--sweep", default=None, metavar="subdivide=LO..HI",
               help="Convergence sweep: re-tessellate every mesh (Loop subdivision; a "
                    "primitive's own subdivisions) at each level; the reference is the finest.")
@@ -46,8 +52,8 @@ from cg4render.tools.compare import SORT_KEYS, format_table, run_compare
               help="Order of the table within each scene.")
 @click.option("--quiet", is_flag=True, help="Print only the report folder.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def compare_cmd(scenes, hsr, shade, precision, halftone, repeat, reference, sweep, jobs,
-                scheduler, output, width, height, threads, sort, quiet, debug):
+def compare_cmd(scenes, hsr, shade, precision, halftone, repeat, reference, samples, aa,
+                sweep, jobs, scheduler, output, width, height, threads, sort, quiet, debug):
     """Render every SCENES x --hsr x --shade case, time it, and score it against a reference.
 
     \b
@@ -64,12 +70,15 @@ def compare_cmd(scenes, hsr, shade, precision, halftone, repeat, reference, swee
         list(scenes), hsr=hsr, shade=shade, precision=precision,
         halftone=halftone, repeat=repeat, reference=reference, sweep=sweep, jobs=jobs,
         scheduler=scheduler, output=output, width=width, height=height, threads=threads,
-        sort=sort, progress=(not quiet) and sys.stderr.isatty())
+        sort=sort, progress=(not quiet) and sys.stderr.isatty(), samples=samples, aa=aa)
     failed = [r for r in report.rows if r["status"] != "ok"]
     failed_refs = [r for r in report.references if r["status"] != "ok"]
     if not quiet:
         click.echo(report.meta["reference_description"])
         click.echo(format_table(report.rows))
+        for label, rate in report.meta.get("sampling_rates", {}).items():
+            if rate is not None:
+                click.echo(f"edge error against samples per pixel, {label}: ~ N^{rate:.2f}")
         for ref in report.references:
             if ref["status"] != "ok":
                 click.echo(f"reference {ref['key']} FAILED: {ref['error']}")

@@ -26,6 +26,11 @@ class BandPixels:
 
     pixels : (m,) int64 ascending row-major index in the band
     rgb : (m, 3) float32 linear colour; face : (m,) int64; depth : (m,) float (w)
+    coverage : (m,) float32 covered fraction of each pixel's samples, None: all covered
+        (one sample per pixel). With coverage, rgb is premultiplied (colour times
+        coverage, the box filter's sum over covered samples) and face/depth are the
+        central sample's (-1 / +inf where it is not covered).
+    mixed : (m,) bool, with coverage: an edge pixel (see samples.resolve_samples)
     alpha : (m,) float32 coverage (1 - prod kt with transmitting surfaces), None: all 1
     layers : (m,) int64 surfaces composited at each pixel, None: one each
     """
@@ -35,19 +40,35 @@ class BandPixels:
     rgb: np.ndarray
     face: np.ndarray
     depth: np.ndarray
+    coverage: np.ndarray | None = None
+    mixed: np.ndarray | None = None
     alpha: np.ndarray | None = None
     layers: np.ndarray | None = None
 
+    def over(self, background: np.ndarray) -> np.ndarray:
+        """(m, 3) float32 colour over the background: rgb + (1 - coverage) background
+        (a composite through glass already holds its background)."""
+        if self.coverage is None:
+            return self.rgb
+        return self.rgb + (1.0 - self.coverage)[:, None] * background
+
     def covered_alpha(self):
-        """(m,) or scalar alpha of the covered pixels."""
-        return 1.0 if self.alpha is None else self.alpha
+        """(m,) or scalar alpha of the covered pixels: the sample coverage, or
+        1 - prod kt through glass, else 1."""
+        if self.coverage is not None:
+            return self.coverage
+        return np.float32(1.0) if self.alpha is None else self.alpha
 
 
 def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
-    """(h, w, 3) float32 band: the background, and the shaded colour where covered."""
+    """(h, w, 3) float32 band for EXR: the background, and the shaded colour where covered.
+
+    With coverage (samples > 1) the band is premultiplied: empty pixels 0, partly
+    covered ones the covered samples' share (OpenEXR's convention, A = coverage).
+    """
     h, w = bp.band.shape
     rgb = np.empty((h * w, 3), np.float32)
-    rgb[:] = background
+    rgb[:] = background if bp.coverage is None else 0.0
     rgb[bp.pixels] = bp.rgb
     return rgb.reshape(h, w, 3)
 
@@ -99,18 +120,23 @@ class ImageAssembler:
         self.depth = np.empty((height, width), depth_dtype) if keep_buffers else None
         self.face = np.empty((height, width), np.int64) if keep_buffers else None
         self.obj = np.empty((height, width), np.int64) if keep_buffers else None
+        self.mixed = np.empty((height, width), bool) if keep_buffers else None
 
     def put(self, bp: BandPixels):
         rows = slice(bp.band.y0, bp.band.y1)
         rgb = self.rgb[rows].reshape(-1, 3)        # views of the band's rows
         rgb[:] = self.background
-        rgb[bp.pixels] = bp.rgb
+        rgb[bp.pixels] = bp.over(self.background)
         alpha = self.alpha[rows].reshape(-1)
         alpha[:] = 0.0
         alpha[bp.pixels] = bp.covered_alpha()
         if self.keep:
             _, self.depth[rows], self.face[rows], self.obj[rows] = dense_buffers(
                 bp, self.depth_dtype, self.object_face_start)
+            mixed = self.mixed[rows].reshape(-1)
+            mixed[:] = False
+            if bp.mixed is not None:
+                mixed[bp.pixels] = bp.mixed
         return None
 
     def commit(self, band: Band, payload) -> None:
@@ -233,7 +259,8 @@ class ScanlineWriter:
                                                          self.bit_depth)[0, 0]
             band = np.empty((h * w, 3), self._background_code.dtype)
             band[:] = self._background_code
-            band[bp.pixels] = image.png_pixels(bp.rgb[None], self.linear, self.bit_depth)[0]
+            band[bp.pixels] = image.png_pixels(bp.over(self.background)[None], self.linear,
+                                               self.bit_depth)[0]
             return band.reshape(h, w, 3)
         rgb = dense_rgb(bp, self.background)
         if not self.format.aovs:

@@ -17,6 +17,7 @@ from cg4render.scene.loader import LineDict, LineList
 from cg4render.scene.model import (
     DEFAULT_CREASE_ANGLE,
     PRIMITIVES,
+    SAMPLE_COUNTS,
     Camera,
     ImageSpec,
     Light,
@@ -48,6 +49,9 @@ OBJECT_KEYS = yaml_keys(SceneObject)
 MAX_COMPONENT = 1e6
 MAX_EXPONENT = 1e12       # shininess and spot exponents: x^1e12 is 0 below x = 1 anyway
 MAX_PRIMITIVE_FACES = 1 << 22   # a torus of 4096 x 4096 sections would be 33 M faces
+# a primitive's lengths are squared when it is built (trimesh normalises its sphere's
+# vertices): the square of a length outside [1e-150, 1e150] underflows or overflows a double
+PRIMITIVE_LENGTHS = (1e-150, 1e150)
 
 
 def did_you_mean(value, choices, otherwise: str) -> str:
@@ -219,7 +223,16 @@ def _read_image(r: _Reader, doc) -> ImageSpec:
         width=r.number(m, "width", d.width, "image", lo=1, integer=True),
         height=r.number(m, "height", d.height, "image", lo=1, integer=True),
         background=r.color(m, "background", d.background, "image"),
+        samples=_read_samples(r, m, d.samples),
         line=r.line_of(m, size_keys[0]) if size_keys else None)
+
+
+def _read_samples(r: _Reader, m, default: int) -> int:
+    samples = r.number(m, "samples", default, "image", lo=1, integer=True)
+    if samples not in SAMPLE_COUNTS:
+        r.fail(f"image.samples must be one of {', '.join(map(str, SAMPLE_COUNTS))} "
+               f"(k x k, k a power of two), not {samples}", r.line_of(m, "samples"))
+    return samples
 
 
 def _read_camera(r: _Reader, doc) -> Camera | None:
@@ -385,10 +398,9 @@ def _read_objects(r: _Reader, doc, materials: dict, base: str,
             r.check_keys(m, OBJECT_KEYS | set(PRIMITIVES[prim]), f"{what} ({prim})")
             for key, default in PRIMITIVES[prim].items():
                 integer = isinstance(default, int)
-                hi = 7 if key == "subdivisions" else (4096 if integer else None)
-                lo = 0 if key == "subdivisions" else (3 if integer else 0)
-                params[key] = r.number(m, key, default, what, lo=lo, hi=hi, integer=integer,
-                                       lo_open=not integer)
+                hi = 7 if key == "subdivisions" else (4096 if integer else PRIMITIVE_LENGTHS[1])
+                lo = 0 if key == "subdivisions" else (3 if integer else PRIMITIVE_LENGTHS[0])
+                params[key] = r.number(m, key, default, what, lo=lo, hi=hi, integer=integer)
         if prim is not None and primitive_faces(prim, params) > MAX_PRIMITIVE_FACES:
             r.fail(f"{what} ({prim}) would have {primitive_faces(prim, params)} faces, over "
                    f"the limit of {MAX_PRIMITIVE_FACES} for a built-in primitive", line)
