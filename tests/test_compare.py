@@ -20,6 +20,7 @@ from click.testing import CliRunner
 
 from cg4render.cli.compare import compare_cmd
 from cg4render.errors import UserError
+from cg4render.io.image import read_pixels
 from cg4render.tools.compare import (
     Job,
     execute,
@@ -30,7 +31,7 @@ from cg4render.tools.compare import (
     split_errors,
     subdivided,
 )
-from cg4render.tools.imgdiff import read_image, write_image_atomic
+from cg4render.tools.imgdiff import write_image_atomic
 
 W, H = 32, 24
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -86,7 +87,7 @@ def test_reference_itself_gives_zero_errors(scene, tmp_path):
 def test_offset_block_reference_gives_hand_computed_figures(scene, tmp_path):
     first = run_compare([scene], hsr="zbuffer", shade="phong", repeat=1, reference="ssaa:1",
                         output=str(tmp_path / "a"))
-    image, _ = read_image(tmp_path / "a" / first.rows[0]["exr"])
+    image, _ = read_pixels(tmp_path / "a" / first.rows[0]["exr"])
     assert not image[:4, :4].any()              # the corner is background (black)
     reference = image.copy()
     reference[:4, :4, :] = 0.25                  # 16 pixels x 3 channels off by 0.25
@@ -107,7 +108,7 @@ def test_offset_block_reference_gives_hand_computed_figures(scene, tmp_path):
 def test_shifted_reference_and_idiff_agree(scene, tmp_path):
     first = run_compare([scene], hsr="zbuffer", shade="gouraud", repeat=1,
                         reference="ssaa:1", output=str(tmp_path / "a"))
-    image, _ = read_image(tmp_path / "a" / first.rows[0]["exr"])
+    image, _ = read_pixels(tmp_path / "a" / first.rows[0]["exr"])
     shifted = np.roll(image, 1, axis=1)          # one pixel to the right
     write_image_atomic(tmp_path / "shifted.exr", shifted, dtype="float")
     report = run_compare([scene], hsr="zbuffer", shade="gouraud", repeat=1,
@@ -210,7 +211,7 @@ def test_report_files_table_and_determinism(scene, tmp_path):
     assert "FAILED" not in first.output
     assert "\r[" not in first.output  # no progress bar: stderr is not a terminal here
 
-    plot, spec = read_image(tmp_path / "a" / "error_vs_time.png")
+    plot, spec = read_pixels(tmp_path / "a" / "error_vs_time.png")
     assert plot.shape[0] > 100 and plot.shape[1] > 100 and plot.std() > 0
 
 

@@ -1224,13 +1224,13 @@ def _read_reference(path: str) -> np.ndarray:
 
     Float files (EXR) are taken as stored; 8/16-bit files are decoded from sRGB.
     """
-    from cg4render.tools.imgdiff import read_image
+    from cg4render.color.models import srgb_decode
+    from cg4render.io.image import read_pixels
 
-    pixels, spec = read_image(path)
+    pixels, spec = read_pixels(path)
     if pixels.shape[2] < 3:
         raise UserError("the reference needs R, G and B channels", path=path)
     rgb = pixels[:, :, :3].astype(np.float64)
     if spec.format.basetype.name not in ("FLOAT", "HALF", "DOUBLE"):
-        # sRGB decode (IEC 61966-2-1), the inverse of the PNG encoding
-        rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+        rgb = srgb_decode(rgb)  # the inverse of the PNG encoding
     return rgb.astype(np.float32)

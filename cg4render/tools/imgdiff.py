@@ -27,9 +27,6 @@ import numpy as np
 from cg4render.errors import UserError
 from cg4render.io.image import check_distinct, quantize, read_pixels, write_pixels
 
-#: The name the compare tool reads images by.
-read_image = read_pixels
-
 # The OpenImageIO test suite's thresholds (testsuite/runtest.py), our defaults: one
 # 8-bit code (1/255 = 0.0039) is tolerated everywhere, up to 0.02 % of the pixels may
 # differ by up to three codes, and no value may differ by more than 0.012 (3 codes).
