@@ -532,16 +532,16 @@ def test_a_rerun_into_the_same_folder_leaves_no_image_of_the_earlier_run(scene, 
 def test_error_vs_time_has_plain_log_ticks_and_min_max_bars(monkeypatch, tmp_path):
     import matplotlib.collections
 
-    from cg4render.tools import compare
+    from cg4render.tools.compare import plots
 
     figures_saved = []
-    monkeypatch.setattr(compare, "save_figure", lambda fig, path: figures_saved.append(fig))
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: figures_saved.append(fig))
     rows = [{"status": "ok", "rmse": 0.01 * k, "hsr": "zbuffer", "shade": shade,
              "precision": "float64", "times": {"total": {"median": t, "min": lo, "max": hi}}}
             for k, (shade, t, lo, hi) in enumerate([("flat", 0.3, 0.25, 0.42),
                                                    ("phong", 0.5, 0.5, 0.5),
                                                    ("gouraud", 0.8, 0.6, 0.9)], start=1)]
-    assert compare.plot_error_vs_time(rows, str(tmp_path / "p.png"), "t")
+    assert plots.plot_error_vs_time(rows, str(tmp_path / "p.png"), "t")
     ax = figures_saved[0].axes[0]
     figures_saved[0].canvas.draw()
     labels = [t.get_text() for t in ax.get_xticklabels() if t.get_text()]
