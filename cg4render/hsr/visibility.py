@@ -1,7 +1,7 @@
 """The VisibilityBuffer: every HSR algorithm's answer, per pixel, to "which surface is seen".
 
 It is held compact (only the covered pixels, in row-major order) because shading and
-output only need those; the dense (h, w) views are built on first use.
+output only need those.
 """
 
 from __future__ import annotations
@@ -12,15 +12,13 @@ from cg4render.pipeline.raster import GENERAL, SWAP12, Band, ScreenTriangles, ba
 
 
 class VisibilityBuffer:
-    """What each pixel of a band sees.
+    """What each covered pixel of an (h, w) band sees; pixels not listed see no surface.
 
-    face : (h, w) int64, global primitive id, -1 where no surface is seen
-    depth : (h, w) float, eye-space depth along the view axis (w), +inf where empty
-    bary : (h, w, 3) float, barycentric coordinates in that face (for shading)
-
-    The same, compact over the m covered pixels:
+    shape : (h, w)
     pixels : (m,) int64, ascending row-major indices in the band
-    pixel_face : (m,) int64; pixel_depth : (m,) float; pixel_bary : (m, 3) float
+    pixel_face : (m,) int64, global primitive id
+    pixel_depth : (m,) float, eye-space depth along the view axis (w)
+    pixel_bary : (m, 3) float, barycentric coordinates in that face (for shading)
     pixel_tri : (m,) int64 index into the band's ScreenTriangles, or None (not known)
 
     With N samples per pixel the "pixels" are the samples of the band's sample image
@@ -29,57 +27,19 @@ class VisibilityBuffer:
 
     pixel_tri = None
 
-    def __init__(self, face: np.ndarray, depth: np.ndarray, bary: np.ndarray):
-        self.shape = face.shape
-        self._face, self._depth, self._bary = face, depth, bary
-        flat = face.reshape(-1)
-        self.pixels = np.flatnonzero(flat >= 0)
-        self.pixel_face = flat[self.pixels]
-        self.pixel_depth = depth.reshape(-1)[self.pixels]
-        self.pixel_bary = bary.reshape(-1, 3)[self.pixels]
-
     @classmethod
     def from_pixels(cls, shape, pixels: np.ndarray, face: np.ndarray, depth: np.ndarray,
                     bary: np.ndarray, tri: np.ndarray | None = None) -> VisibilityBuffer:
         """A buffer from its covered pixels only (pixels ascending)."""
-        vb = cls.__new__(cls)
+        vb = cls()
         vb.pixel_tri = tri
         vb.shape = tuple(shape)
-        vb._face = vb._depth = vb._bary = None
         vb.pixels, vb.pixel_face, vb.pixel_depth, vb.pixel_bary = pixels, face, depth, bary
         return vb
 
     @property
     def dtype(self):
         return self.pixel_bary.dtype
-
-    @property
-    def face(self) -> np.ndarray:
-        if self._face is None:
-            face = np.full(self.shape[0] * self.shape[1], -1, dtype=np.int64)
-            face[self.pixels] = self.pixel_face
-            self._face = face.reshape(self.shape)
-        return self._face
-
-    @property
-    def depth(self) -> np.ndarray:
-        if self._depth is None:
-            depth = np.full(self.shape[0] * self.shape[1], np.inf, dtype=self.dtype)
-            depth[self.pixels] = self.pixel_depth
-            self._depth = depth.reshape(self.shape)
-        return self._depth
-
-    @property
-    def bary(self) -> np.ndarray:
-        if self._bary is None:
-            bary = np.zeros((self.shape[0] * self.shape[1], 3), dtype=self.dtype)
-            bary[self.pixels] = self.pixel_bary
-            self._bary = bary.reshape(*self.shape, 3)
-        return self._bary
-
-    @property
-    def covered(self) -> np.ndarray:
-        return self.face >= 0
 
 
 def visibility_from_winners(screen: ScreenTriangles, winner: np.ndarray, band: Band,
