@@ -3,7 +3,8 @@
 Every cg4render command is a `Command` (made with the `command` decorator): a
 UserError raised anywhere below it prints "cg4render: FILE:LINE: message" and exits
 with code 2; Ctrl-C exits 130 (SIGTERM and SIGHUP: 128 + the signal's number); any
-other exception is a bug, printed as one line that points at `--debug`, which shows
+other exception is a bug (unless an ending signal came first, which a library may have
+swallowed and then failed on: that is still an interruption), printed as one line that points at `--debug`, which shows
 the traceback instead.
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 import click
 
 from cg4render.errors import UserError, one_line
+from cg4render.io.signals import Terminated, ending_signal
 
 CONTEXT_SETTINGS = {"help_option_names": ["-h", "--help"]}
 INTERRUPTED_EXIT_CODE = 130
@@ -36,6 +38,12 @@ class Command(click.Command):
             click.echo(f"cg4render: interrupted{f' by {exc}' if str(exc) else ''}", err=True)
             ctx.exit(getattr(exc, "exit_code", INTERRUPTED_EXIT_CODE))
         except Exception as exc:
+            signum = ending_signal()
+            if signum is not None and not debug:  # a library swallowed the signal, then broke
+                ended = Terminated(signum)
+                click.echo(f"cg4render: interrupted{f' by {ended}' if str(ended) else ''}",
+                           err=True)
+                ctx.exit(ended.exit_code)
             if debug:
                 raise
             click.echo(f"cg4render: internal error: {type(exc).__name__}: {one_line(exc)} "

@@ -45,6 +45,11 @@ def end_cleanly_on_signals() -> None:
             return
 
 
+def ending_signal() -> int | None:
+    """The first ending signal received, or None."""
+    return _received[0] if _received else None
+
+
 def raise_if_ended() -> None:
     """Raise Terminated again if an ending signal arrived, even if it was swallowed."""
     if _received:
