@@ -407,6 +407,16 @@ def layered_band(algorithm, state, context, shader, kt, background):
     return resolve
 
 
+def finite_rgb(rgb: np.ndarray, repaired: list) -> np.ndarray:
+    """(m, 3) float32 colours with NaN -> 0 and +-Inf -> the float32 range: the last guard,
+    so no NaN or Inf reaches an image; the count repaired is appended to `repaired`."""
+    finite = np.isfinite(rgb)
+    if finite.all():
+        return rgb
+    repaired.append(int(np.count_nonzero(~finite)))
+    return np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max, neginf=0.0)
+
+
 def _render_bands(algorithm, state, context, shader, bands, options, sink, screen,
                   layered=None) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
@@ -429,11 +439,7 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
             finished, seconds_vis, seconds_shade = layered(band)
             t1 = t0 + seconds_vis
             t2 = t3 = t1 + seconds_shade
-            finite = np.isfinite(finished.rgb)
-            if not finite.all():  # the last guard: no NaN or Inf reaches an image
-                repaired.append(int(np.count_nonzero(~finite)))
-                finished.rgb = np.nan_to_num(finished.rgb, nan=0.0,
-                                             posinf=np.finfo(np.float32).max, neginf=0.0)
+            finished.rgb = finite_rgb(finished.rgb, repaired)
         else:
             hsr_band = sample_band(band, k)
             vb = algorithm.resolve_band(state, hsr_band, context)
@@ -445,11 +451,7 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
                                            context.perspective)
             rgb = rgb.astype(np.float32)
             t2 = time.perf_counter()
-            finite = np.isfinite(rgb)
-            if not finite.all():  # the last guard: no NaN or Inf reaches an image
-                repaired.append(int(np.count_nonzero(~finite)))
-                rgb = np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max,
-                                    neginf=0.0)
+            rgb = finite_rgb(rgb, repaired)   # per sample, before the resolve
             if k == 1:
                 finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
             else:

@@ -35,20 +35,22 @@ class Command(click.Command):
             click.echo(f"cg4render: {exc}", err=True)
             ctx.exit(exc.exit_code)
         except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP (io/signals.py)
-            click.echo(f"cg4render: interrupted{f' by {exc}' if str(exc) else ''}", err=True)
-            ctx.exit(getattr(exc, "exit_code", INTERRUPTED_EXIT_CODE))
+            interrupted(ctx, exc)
         except Exception as exc:
             signum = ending_signal()
             if signum is not None and not debug:  # a library swallowed the signal, then broke
-                ended = Terminated(signum)
-                click.echo(f"cg4render: interrupted{f' by {ended}' if str(ended) else ''}",
-                           err=True)
-                ctx.exit(ended.exit_code)
+                interrupted(ctx, Terminated(signum))
             if debug:
                 raise
             click.echo(f"cg4render: internal error: {type(exc).__name__}: {one_line(exc)} "
                        "(run with --debug for the traceback)", err=True)
             ctx.exit(INTERNAL_ERROR_EXIT_CODE)
+
+
+def interrupted(ctx: click.Context, exc: KeyboardInterrupt):
+    """One line, "interrupted" (by SIGTERM / SIGHUP), and exit 130 or 128 + the signal."""
+    click.echo(f"cg4render: interrupted{f' by {exc}' if str(exc) else ''}", err=True)
+    ctx.exit(getattr(exc, "exit_code", INTERRUPTED_EXIT_CODE))
 
 
 def command(name: str):
