@@ -275,17 +275,13 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             if not hasattr(algorithm, "prepare_layers"):
                 raise UserError(f"HSR algorithm '{options.hsr}' renders opaque surfaces "
                                 "only; this scene has opacity < 1", scene.path)
-            if k > 1:
-                raise UserError(f"surfaces with opacity < 1 render with one sample per pixel;"
-                                f" this render asks for {samples} (--samples, image.samples)",
-                                scene.path)
             stats.note("transmission", f"{int(np.count_nonzero(seen.kt > 0))} "
                        "transmitting faces")
         with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
             if seen.kt is None:
                 state = algorithm.prepare(screen, hsr_bands, context)
             else:
-                state = algorithm.prepare_layers(screen, bands, context, seen.kt)
+                state = algorithm.prepare_layers(screen, hsr_bands, context, seen.kt)
         with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
             (face_n, shading), seconds = \
                 normals_done[0].result() if normals_done else timed(seen.normals)
@@ -299,7 +295,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start)
         layered = None if seen.kt is None else layered_band(
-            algorithm, state, context, shader, seen.kt, scene.image.background)
+            algorithm, state, context, shader, seen.kt, scene.image.background, options.aa)
         _render_bands(algorithm, state, context, shader, bands, options, sink, screen, layered)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
@@ -381,28 +377,48 @@ def timed(fn, *args):
     return fn(*args), time.perf_counter() - t0
 
 
-def layered_band(algorithm, state, context, shader, kt, background):
+def layered_band(algorithm, state, context, shader, kt, background, aa="msaa"):
     """band -> (BandPixels, visibility seconds, shading seconds) for scenes with
     transmitting surfaces: the band's per-pixel lists, resolved a row slice at a time
-    (`hsr.layers`), shaded and composited with the over operator."""
-    from cg4render.hsr.layers import report
-    from cg4render.shading.composite import composite
+    (`hsr.layers`), shaded and composited with the over operator.
+
+    With k x k samples (context.samples = k > 1) the lists are the sample image's, over
+    slices of whole pixel rows: an algorithm with `resolve_coverage` (the A-buffer)
+    gives per-pixel lists of fragments with coverage masks (`composite_coverage`); any
+    other runs its layered method on the k-times finer grid and the samples are
+    composited, then box-resolved (`composite_samples`). The band's rgb is then
+    premultiplied and its coverage the mean of 1 - prod kt (OpenEXR's convention, as
+    for opaque samples)."""
+    from cg4render.hsr.layers import pixel_rows, report
+    from cg4render.shading.composite import composite, composite_coverage, composite_samples
+
+    k = context.samples
+    masks = k > 1 and hasattr(algorithm, "resolve_coverage")
 
     def resolve(band):
         parts, t_vis, t_shade = [], 0.0, 0.0
-        for rows in algorithm.layer_rows(state, band):
+        hsr_band = sample_band(band, k)
+        for rows in pixel_rows(algorithm.layer_rows(state, hsr_band), k):
             t0 = time.perf_counter()
-            layers = algorithm.resolve_layers(state, band, rows, context)
+            resolve_rows = algorithm.resolve_coverage if masks else algorithm.resolve_layers
+            lists = resolve_rows(state, hsr_band, rows, context)
             t1 = time.perf_counter()
-            c = composite(layers, shader, kt, background)
+            if masks:
+                c = composite_coverage(lists, shader, kt, aa)
+            elif k == 1:
+                c = composite(lists, shader, kt, background)
+            else:
+                c = composite_samples(lists, k, shader, kt, aa)
             t_vis, t_shade = t_vis + t1 - t0, t_shade + time.perf_counter() - t1
-            report(context.stats, layers)
-            c.pixels = c.pixels + (rows.y0 - band.y0) * band.width
+            report(context.stats, lists.fragments, c.layers)
+            c.pixels = c.pixels + (rows.y0 - hsr_band.y0) // k * band.width
             parts.append(c)
         join = lambda name: np.concatenate([getattr(c, name) for c in parts])  # noqa: E731
+        alpha = join("alpha").astype(np.float32)
         return BandPixels(band, join("pixels"), join("rgb").astype(np.float32), join("face"),
-                          join("depth"), alpha=join("alpha").astype(np.float32),
-                          layers=join("layers")), t_vis, t_shade
+                          join("depth"), coverage=alpha if k > 1 else None,
+                          mixed=join("mixed") if k > 1 else None,
+                          alpha=None if k > 1 else alpha, layers=join("layers")), t_vis, t_shade
 
     return resolve
 

@@ -13,10 +13,20 @@ from __future__ import annotations
 import numpy as np
 
 from cg4render.hsr.contract import HsrContext
-from cg4render.hsr.layers import Layers, layers_of, order_by_depth, up_to_first_opaque
+from cg4render.hsr.layers import (
+    CoverageLists,
+    Layers,
+    layers_of,
+    mask_bits,
+    order_by_depth,
+    rank_major,
+    segment_starts,
+    up_to_first_opaque,
+)
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.hsr.zbuffer import Prepared, layer_rows, prepare, prepare_layers  # noqa: F401
 from cg4render.pipeline.raster import Band, rasterize_band
+from cg4render.pipeline.samples import pixel_of_sample
 
 
 def sorted_fragments(prepared: Prepared, band: Band, rows: Band, stats):
@@ -43,3 +53,97 @@ def resolve_layers(prepared: Prepared, band: Band, rows: Band,
     pixel, tri = sorted_fragments(prepared, band, rows, context.stats)
     seen = up_to_first_opaque(pixel, np.take(prepared.kt, tri) == 0)
     return layers_of(prepared.screen, rows, pixel[seen], tri[seen], context.perspective)
+
+
+def resolve_coverage(prepared: Prepared, band: Band, rows: Band,
+                     context: HsrContext) -> CoverageLists:
+    """Per-pixel lists of fragments with coverage masks over the k x k samples (k > 1).
+
+    band, rows : the sample image's band and a slice of it holding whole pixel rows.
+    A fragment is one triangle's samples in one pixel: a coverage mask, and the nearest
+    and farthest q = 1/w at them. Each pixel's fragments are merged into one list by
+    their nearest q (one np.lexsort by (pixel, -q_near, triangle)); a fragment then
+    hides, at the samples its mask shares with later ones, whatever an opaque fragment
+    would. The merged order is exact at every sample where each fragment's farthest q
+    is nearer than the nearest q of every later fragment sharing a sample; a pixel where
+    it is not (surfaces interpenetrating or touching inside the pixel, Carpenter's
+    case) has its fragments cut into one-sample fragments sorted by the depth at that
+    sample, so the list is exact per sample there too.
+    """
+    k = context.samples
+    screen = prepared.screen
+    frags = rasterize_band(screen, prepared.edges, prepared.bins[band.y0], rows)
+    if context.stats is not None:
+        context.stats.add("fragments", len(frags.tri))
+    w = rows.width // k
+    pixel, slot = pixel_of_sample(frags.pixel, w, k)
+    # fragments: the samples of one (pixel, triangle), their bits ORed into a mask
+    order = np.argsort(pixel * max(len(screen), 1) + frags.tri, kind="stable")
+    pixel, slot, tri, q = pixel[order], slot[order], frags.tri[order], frags.q[order]
+    first = segment_starts(pixel * max(len(screen), 1) + tri)[:-1]
+    bit = np.left_shift(np.uint64(1), slot.astype(np.uint64))
+    f_pixel, f_tri = pixel[first], tri[first]
+    f_mask = np.bitwise_or.reduceat(bit, first) if len(first) else bit
+    q_near = np.maximum.reduceat(q, first) if len(first) else q
+    q_far = np.minimum.reduceat(q, first) if len(first) else q
+    merged = np.lexsort((f_tri, -q_near, f_pixel))                 # per pixel, by depth
+    f_pixel, f_tri, f_mask = f_pixel[merged], f_tri[merged], f_mask[merged]
+    q_near, q_far = q_near[merged], q_far[merged]
+    lists = segment_starts(f_pixel)
+    tangled = np.zeros(rows.shape[0] // k * w, bool)
+    tangled[f_pixel[lists[out_of_order(lists, f_mask, q_near, q_far, k * k)]]] = True
+    # tangled pixels: one fragment per sample, sorted by the depth at it
+    whole = ~tangled[f_pixel]
+    single = np.flatnonzero(tangled[pixel])
+    single = single[np.lexsort((tri[single], -q[single], pixel[single]))]
+    u_pixel = np.r_[f_pixel[whole], pixel[single]]
+    by_pixel = np.argsort(u_pixel, kind="stable")
+    u_pixel = u_pixel[by_pixel]
+    u_tri = np.r_[f_tri[whole], tri[single]][by_pixel]
+    u_mask = np.r_[f_mask[whole], bit[single]][by_pixel]
+    start = segment_starts(u_pixel)
+    u_mask = unhidden(start, u_mask, np.take(prepared.kt, u_tri) == 0)
+    seen = u_mask != 0
+    if context.stats is not None:
+        context.stats.add("abuffer tangled pixels", int(np.count_nonzero(tangled)))
+    return CoverageLists(screen, rows, k, u_pixel[seen], u_tri[seen], u_mask[seen],
+                         segment_starts(u_pixel[seen]), context.perspective)
+
+
+def out_of_order(start: np.ndarray, mask: np.ndarray, q_near: np.ndarray,
+                 q_far: np.ndarray, n: int) -> np.ndarray:
+    """(t,) the lists (indices into start[:-1]) whose merged list may be out of depth order at a
+    sample: a fragment whose nearest q is not strictly farther than the farthest q of
+    every earlier fragment of its list that shares a sample with it.
+
+    start : (m + 1,) list offsets; mask : (u,) uint64; q_near, q_far : (u,).
+    Per list and sample, the running minimum of the q_far of the fragments covering it.
+    """
+    by_length, perm, live = rank_major(start)
+    m = len(by_length)
+    far = np.full((m, n), np.inf, q_far.dtype)
+    bad = np.zeros(m, bool)
+    offset = np.r_[0, np.cumsum(live)]
+    for r, size in enumerate(live):
+        i = perm[offset[r]:offset[r + 1]]
+        b, f = mask_bits(mask[i], n), far[:size]
+        bad[:size] |= (b & (f <= q_near[i][:, None])).any(axis=1)
+        far[:size] = np.where(b, np.minimum(f, q_far[i][:, None]), f)
+    return by_length[bad]
+
+
+def unhidden(start: np.ndarray, mask: np.ndarray, opaque: np.ndarray) -> np.ndarray:
+    """(u,) uint64 each fragment's mask without the samples an earlier opaque fragment
+    of its list covers (a sample is hidden behind an opaque fragment covering it).
+
+    start : (m + 1,) list offsets of lists exact per sample; mask : (u,); opaque : (u,).
+    """
+    by_length, perm, live = rank_major(start)
+    hidden = np.zeros(len(by_length), np.uint64)
+    out = np.empty_like(mask)
+    offset = np.r_[0, np.cumsum(live)]
+    for r, size in enumerate(live):
+        i = perm[offset[r]:offset[r + 1]]
+        out[i] = mask[i] & ~hidden[:size]
+        hidden[:size] |= np.where(opaque[i], mask[i], np.uint64(0))
+    return out

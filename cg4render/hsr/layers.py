@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
-from cg4render.pipeline.raster import Band, EdgeTable, ScreenTriangles
+from cg4render.pipeline.raster import Band, EdgeTable, ScreenTriangles, expand_runs
 
 # fragments resolved at a time: a band is cut into row slices of about this many (an
 # estimate from the triangles' bounding boxes, so never fewer rows than one)
@@ -59,6 +59,11 @@ class Layers:
     def counts(self) -> np.ndarray:
         """(m,) list length of each covered pixel."""
         return np.diff(self.start)
+
+    @property
+    def fragments(self) -> int:
+        """Surfaces listed, over every pixel."""
+        return len(self.tri)
 
     def faces(self, index: np.ndarray) -> np.ndarray:
         """(j,) global primitive ids of fragments `index`."""
@@ -179,10 +184,83 @@ def layer_rows(state, band: Band) -> list:
     return row_slices(band, estimated_row_fragments(state.edges, tris, state.screen.xy, band))
 
 
-def report(stats, layers: Layers) -> None:
-    """--stats: composited fragments, and the longest list."""
+def pixel_rows(slices: list, k: int) -> list:
+    """Row slices of a sample band re-cut at whole pixel rows (multiples of k sample rows
+    from the band's top), so every pixel's k x k samples fall in one slice."""
+    if k == 1:
+        return slices
+    y0, y1 = slices[0].y0, slices[-1].y1
+    cuts = sorted({y0 + -(-(s.y0 - y0) // k) * k for s in slices} | {y1})
+    return [Band(a, b, slices[0].width) for a, b in zip(cuts[:-1], cuts[1:])]
+
+
+def rank_major(start: np.ndarray):
+    """Elements of lists grouped by list position: (by_length (m,), perm (k,), live (R,)).
+
+    start : (m + 1,) list offsets (list i is elements [start[i], start[i + 1])).
+    Lists are ranked by length, longest first (by_length (m,)); then
+    perm = [the r-th element of lists by_length[:live[r]] for r = 0, 1, ...], where
+    live[r] counts the lists longer than r. So position r of every list is one slice
+    perm[offset[r]:offset[r + 1]], in by_length order, and a loop over list positions
+    (the depth layers) runs over slices only, never over pixels.
+    """
+    counts = np.diff(start)
+    by_length = np.argsort(-counts, kind="stable")                      # (m,)
+    depth = int(counts.max(initial=0))
+    live = len(counts) - np.searchsorted(np.sort(counts), np.arange(depth), side="right")
+    first = start[:-1][by_length]
+    rank = np.repeat(np.arange(depth), live)                             # (k,)
+    position = expand_runs(np.zeros(depth, np.int64), live)   # the list's place in by_length
+    return by_length, first[position] + rank, live
+
+
+@dataclass
+class CoverageLists:
+    """Per-pixel fragment lists with coverage masks (the A-buffer's), for a slice of rows
+    of the sample image (k x k samples per pixel, k > 1).
+
+    screen : the triangles, in sample-image coordinates; rows : Band of sample rows (a
+        whole number of pixel rows); k : samples per pixel side
+    pixel, tri : (u,) int64 each fragment's pixel (row-major in the slice's pixel rows,
+        ascending) and index into `screen`; mask : (u,) uint64, bit j k + i set for the
+        fragment's samples (i, j) that no opaque fragment earlier in the list covers
+        (never 0)
+    start : (m + 1,) int64 list offsets, as Layers.start
+
+    A pixel's list runs front to back *per sample*: at each sample, the fragments whose
+    mask holds it are in depth order, nearest first.
+    """
+
+    screen: ScreenTriangles
+    rows: Band
+    k: int
+    pixel: np.ndarray
+    tri: np.ndarray
+    mask: np.ndarray
+    start: np.ndarray
+    perspective: bool = True
+
+    @property
+    def fragments(self) -> int:
+        """Surfaces listed, over every sample (the masks' bits)."""
+        return int(np.take(BITS_IN_BYTE, self.mask.view(np.uint8)).sum())
+
+
+# number of bits set in each byte value 0..255
+BITS_IN_BYTE = np.unpackbits(np.arange(256, dtype=np.uint8)[:, None], axis=1).sum(axis=1)
+
+
+def mask_bits(mask: np.ndarray, n: int) -> np.ndarray:
+    """(u, n) bool: bit s of each (u,) uint64 mask, s < n."""
+    little = np.ascontiguousarray(mask, "<u8").view(np.uint8).reshape(-1, 8)
+    return np.unpackbits(little, axis=1, bitorder="little")[:, :n].astype(bool)
+
+
+def report(stats, fragments: int, layers: np.ndarray) -> None:
+    """--stats: fragments composited (one per listed surface at each pixel, or at each
+    sample), and the longest list. layers : (m,) surfaces composited per pixel (with
+    samples, the most at one of its samples)."""
     if stats is None:
         return
-    counts = layers.counts
-    stats.add("layer fragments", int(counts.sum()))
-    stats.peak("max layers", int(counts.max()) if len(counts) else 0)
+    stats.add("layer fragments", fragments)
+    stats.peak("max layers", int(layers.max()) if len(layers) else 0)

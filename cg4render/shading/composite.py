@@ -19,8 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.hsr.layers import Layers
-from cg4render.pipeline.raster import expand_runs
+from cg4render.hsr.layers import CoverageLists, Layers, mask_bits, rank_major
+from cg4render.hsr.visibility import visibility_at_pixels
+from cg4render.pipeline.samples import pixel_of_sample, resolve_samples
 
 
 @dataclass
@@ -30,6 +31,15 @@ class Composite:
     pixels : (m,) int64 row-major index in the slice; rgb : (m, 3) colour over the
     background; alpha : (m,) 1 - prod kt; face, depth : (m,) the nearest surface's id
     and eye depth; layers : (m,) int64 surfaces composited
+
+    With k x k samples per pixel (`composite_samples`, `composite_coverage`): rgb is
+    premultiplied, the mean over the pixel's samples of sum_i (prod_{j<i} kt_j)
+    (1 - kt_i) I_i (the background is not in it: a sample seeing nothing adds 0);
+    alpha is the mean of 1 - prod kt over the samples (so rgb + (1 - alpha) background
+    is the composite over the background); face and depth are the nearest surface at
+    the pixel's central sample (-1 / +inf where it sees none); layers is the most
+    surfaces composited at one sample; mixed (m,) bool marks edge pixels
+    (`samples.resolve_samples`).
     """
 
     pixels: np.ndarray
@@ -38,25 +48,7 @@ class Composite:
     face: np.ndarray
     depth: np.ndarray
     layers: np.ndarray
-
-
-def rank_major(layers: Layers):
-    """Fragments grouped by list position: (by_length (m,), perm (k,), live (R,)).
-
-    Pixels are ranked by list length, longest first (by_length (m,)); then
-    perm = [the r-th fragment of pixels by_length[:live[r]] for r = 0, 1, ...], where
-    live[r] counts the lists longer than r. So position r of every list is one slice
-    perm[offset[r]:offset[r + 1]], in by_length order, and the blending loop runs over
-    slices only.
-    """
-    counts = layers.counts
-    by_length = np.argsort(-counts, kind="stable")                      # (m,)
-    depth = int(counts.max(initial=0))
-    live = len(counts) - np.searchsorted(np.sort(counts), np.arange(depth), side="right")
-    first = layers.start[:-1][by_length]
-    rank = np.repeat(np.arange(depth), live)                             # (k,)
-    position = expand_runs(np.zeros(depth, np.int64), live)   # the pixel's place in by_length
-    return by_length, first[position] + rank, live
+    mixed: np.ndarray | None = None
 
 
 def shaded_fragments(layers: Layers, index: np.ndarray, shader, dtype):
@@ -75,16 +67,31 @@ def shaded_fragments(layers: Layers, index: np.ndarray, shader, dtype):
     return face, lit[(np.cumsum(seen) - 1)[face]]
 
 
-def composite(layers: Layers, shader, kt: np.ndarray, background) -> Composite:
+def sample_shading(k: int, aa: str):
+    """A `shade` for `composite` on lists of samples: ssaa shades each listed sample;
+    msaa once per (pixel, face) at the centroid of that face's listed samples in the
+    pixel (`Shader.shade_samples`, as for opaque surfaces)."""
+
+    def shade(layers: Layers, index: np.ndarray, shader, dtype):
+        vb = layers.surfaces(index)
+        return vb.pixel_face, shader.shade_samples(vb, layers.screen, layers.rows, k, aa,
+                                                   layers.perspective)
+
+    return shade
+
+
+def composite(layers: Layers, shader, kt: np.ndarray, background,
+              shade=shaded_fragments) -> Composite:
     """Shade every listed surface and composite each pixel's list with the over operator.
 
     shader : a shading.shader.Shader (lights both sides of transmitting back faces);
-    kt : (f,) transmission coefficient per face; background : (3,) linear RGB.
+    kt : (f,) transmission coefficient per face; background : (3,) linear RGB;
+    shade : (layers, index (j,), shader, dtype) -> (face (j,), RGB (j, 3)) of fragments.
     """
-    by_length, perm, live = rank_major(layers)
+    by_length, perm, live = rank_major(layers.start)
     nearest = layers.nearest()
     m = len(by_length)
-    face, shaded = shaded_fragments(layers, perm, shader, nearest.dtype)
+    face, shaded = shade(layers, perm, shader, nearest.dtype)
     kt_frag = np.take(kt, face).astype(shaded.dtype)                    # (k,)
     bg = np.asarray(background, shaded.dtype)
     offset = np.r_[0, np.cumsum(live)]
@@ -109,3 +116,82 @@ def composite(layers: Layers, shader, kt: np.ndarray, background) -> Composite:
     back[by_length] = np.arange(m)                       # by_length order -> pixel order
     return Composite(layers.pixels, rgb[back], alpha[back], nearest.pixel_face,
                      nearest.pixel_depth, layers.counts)
+
+
+def composite_samples(layers: Layers, k: int, shader, kt: np.ndarray, aa: str) -> Composite:
+    """Composite lists of samples (`layers` over the sample image of whole pixel rows,
+    from any algorithm's layered method run on the k-times finer grid), then box-resolve
+    each pixel's k x k samples (see Composite for the premultiplied convention)."""
+    c = composite(layers, shader, kt, np.zeros(3), sample_shading(k, aa))   # per sample
+    h, w = layers.rows.shape[0] // k, layers.rows.width // k
+    r = resolve_samples(w, h, k, c.pixels, c.rgb, c.face, c.depth,
+                        shader.g.face_object[c.face])
+    pixel, _ = pixel_of_sample(c.pixels, w, k)
+    alpha = np.bincount(pixel, c.alpha, minlength=h * w)[r.pixels] / (k * k)
+    most = np.zeros(h * w, np.int64)
+    np.maximum.at(most, pixel, c.layers)
+    return Composite(r.pixels, r.rgb, alpha, r.face, r.depth, most[r.pixels], r.mixed)
+
+
+def composite_coverage(lists: CoverageLists, shader, kt: np.ndarray, aa: str) -> Composite:
+    """Shade and resolve the A-buffer's per-pixel lists of fragments with coverage masks.
+
+    msaa shades a fragment once, at the centroid of its samples (the (pixel, face) group
+    of `Shader.shade_samples`); ssaa shades each of its samples, each then a fragment of
+    its own. The over operator runs front to back per sample: every sample keeps its
+    transmittance T_s, and a fragment adds (1 - kt) I sum_{s in mask} T_s to its pixel,
+    then T_s <- kt T_s on its samples. See Composite for the output convention.
+    """
+    k, n = lists.k, lists.k * lists.k
+    h, w = lists.rows.shape[0] // k, lists.rows.width // k
+    bits = mask_bits(lists.mask, n)                       # (u, n)
+    unit, slot = np.nonzero(bits)                         # (v,) list order, then sample
+    p = lists.pixel[unit]
+    sample = ((p // w) * k + slot // k) * (k * w) + (p % w) * k + slot % k
+    vb = visibility_at_pixels(lists.screen, sample, lists.tri[unit], lists.rows,
+                              lists.perspective)
+    colour = shader.shade_samples(vb, lists.screen, lists.rows, k, aa, lists.perspective)
+    if aa == "ssaa":                                     # one fragment per sample
+        start = np.r_[np.flatnonzero(np.r_[True, p[1:] != p[:-1]]), len(p)] if len(p) \
+            else np.zeros(1, np.int64)
+        bits = np.zeros((len(slot), n), bool)
+        bits[np.arange(len(slot)), slot] = True
+        face = vb.pixel_face
+    else:                                                # msaa: each fragment's colour once
+        first = np.r_[0, np.cumsum(np.bincount(unit, minlength=len(lists.tri)))[:-1]]
+        start = lists.start
+        colour, face = colour[first], vb.pixel_face[first]
+    rgb, alpha, most = over_masks(start, bits, colour, np.take(kt, face).astype(colour.dtype))
+    # nearest surface per sample: the first of the sample's fragments in its pixel's list
+    covered, nearest = np.unique(sample, return_index=True)
+    r = resolve_samples(w, h, k, covered, np.zeros((len(covered), 3), colour.dtype),
+                        vb.pixel_face[nearest], vb.pixel_depth[nearest],
+                        shader.g.face_object[vb.pixel_face[nearest]])
+    return Composite(r.pixels, rgb.astype(np.float32), alpha, r.face, r.depth, most, r.mixed)
+
+
+def over_masks(start: np.ndarray, bits: np.ndarray, colour: np.ndarray, kt: np.ndarray):
+    """The over operator per sample on lists of fragments with coverage masks.
+
+    start : (m + 1,) list offsets; bits : (u, n) bool samples of each fragment; colour :
+    (u, 3); kt : (u,). Returns (rgb (m, 3) mean over the n samples, premultiplied;
+    alpha (m,) mean of 1 - prod kt; layers (m,) most fragments at one sample). The loop
+    runs over list positions, each step over every pixel with a list that long.
+    """
+    by_length, perm, live = rank_major(start)
+    m, n = len(by_length), bits.shape[1]
+    transmittance = np.ones((m, n), colour.dtype)                      # T per sample
+    rgb = np.zeros((m, 3), colour.dtype)
+    count = np.zeros((m, n), np.int64)
+    offset = np.r_[0, np.cumsum(live)]
+    for r, size in enumerate(live):
+        i = perm[offset[r]:offset[r + 1]]
+        b, t = bits[i], transmittance[:size]
+        seen = np.where(b, t, 0).sum(axis=1)                            # sum_{s in mask} T_s
+        rgb[:size] += (seen * (1 - kt[i]))[:, None] * colour[i]
+        transmittance[:size] = np.where(b, t * kt[i][:, None], t)
+        count[:size] += b
+    back = np.empty(m, np.int64)
+    back[by_length] = np.arange(m)                       # by_length order -> pixel order
+    alpha = 1 - transmittance.sum(axis=1) / n
+    return rgb[back] / n, alpha[back], count.max(axis=1, initial=0)[back]

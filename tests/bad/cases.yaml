@@ -453,10 +453,6 @@
   expect: opacity must be >= 0
   line: 3
   why: an opacity of -0.2
-- file: glass_with_samples.yaml
-  expect: surfaces with opacity < 1 render with one sample per pixel
-  line: null
-  why: transmitting surfaces are composited at one sample per pixel only
 - file: primitive_subnormal_radius.yaml
   expect: objects[0].radius must be >= 1e-150
   line: 4
