@@ -136,6 +136,10 @@ def test_edge_pixels_mix_the_two_answers_by_coverage(tmp_path, hsr, aa):
     np.testing.assert_allclose(glass.rgb[on_green], expected[on_green], atol=1e-6)
     np.testing.assert_allclose(glass.alpha[on_green], (c[..., 0] * 0.625 + (1 - c[..., 0])
                                                        * 0.25)[on_green], atol=1e-6)
+    banded = render_text(tmp_path, quads_scene(TWO), hsr=hsr, shade="flat", samples=16,
+                         aa=aa, band_pixels=64 * 16 * 2)      # 2 rows a band, some empty
+    assert banded.rgb.tobytes() == glass.rgb.tobytes()
+    assert banded.alpha.tobytes() == glass.alpha.tobytes()
 
 
 def test_exr_is_premultiplied_with_the_most_layers(tmp_path):

@@ -1,11 +1,15 @@
 """A-buffer (Carpenter 1984): per-pixel lists of fragments, merged by depth, resolved front
-to back; with one sample per pixel each fragment covers its pixel's single sample.
+to back; with one sample per pixel each fragment covers its pixel's single sample, with
+k x k samples a fragment is one triangle's samples in a pixel, held as a coverage mask.
 
 Trade-off: the z-buffer keeps one surface per pixel and needs a second pass for what it
 can see through; the A-buffer keeps every fragment of the band in one list per pixel
 (one sort by (pixel, depth) of all of them, np.lexsort), so opaque and transmitting
 surfaces are resolved in one pass, at the cost of sorting every fragment even in an
-opaque scene. Ties go to the lowest triangle index, as in the z-buffer.
+opaque scene. With samples its lists are the pixels', not the samples' (a fragment is
+shaded once and sorted once for all its samples), and only pixels where surfaces
+interpenetrate are cut to the samples. Ties go to the lowest triangle index, as in the
+z-buffer.
 """
 
 from __future__ import annotations

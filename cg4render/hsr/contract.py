@@ -20,6 +20,12 @@ algorithm also implements (`LayeredHsrAlgorithm`, see hsr.layers):
     state = algorithm.prepare_layers(screen, bands, context, kt)   # kt (f,) per face
     for rows in algorithm.layer_rows(state, band):                 # row slices of a band
         layers = algorithm.resolve_layers(state, band, rows, context)
+
+With k x k samples per pixel these run on the sample image, as `prepare` and
+`resolve_band` do. An algorithm may also give per-pixel lists of fragments with coverage
+masks over a pixel's samples (the A-buffer), used in place of `resolve_layers` then:
+
+    lists = algorithm.resolve_coverage(state, band, rows, context)  # hsr.layers.CoverageLists
 """
 
 from __future__ import annotations

@@ -158,7 +158,8 @@ def composite_coverage(lists: CoverageLists, shader, kt: np.ndarray, aa: str) ->
         bits[np.arange(len(slot)), slot] = True
         face = vb.pixel_face
     else:                                                # msaa: each fragment's colour once
-        first = np.r_[0, np.cumsum(np.bincount(unit, minlength=len(lists.tri)))[:-1]]
+        per_unit = np.bincount(unit, minlength=len(lists.tri))
+        first = np.cumsum(per_unit) - per_unit
         start = lists.start
         colour, face = colour[first], vb.pixel_face[first]
     rgb, alpha, most = over_masks(start, bits, colour, np.take(kt, face).astype(colour.dtype))
