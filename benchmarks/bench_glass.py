@@ -8,6 +8,7 @@ peak RSS, the fragments composited, the longest list, and the largest difference
 the z-buffer's image. A table, never an assertion.
 
     python benchmarks/bench_glass.py [--repeat 3] [--size 1920x1080] [--shade phong]
+                                     [--samples 1] [--aa msaa]
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ def spheres_text(width: int, height: int, n: int = 50, seed: int = 5) -> str:
 SCENES = {"bunny 0.3": bunny_text, "50 spheres": spheres_text}
 
 
-def child(path: str, hsr: str, shade: str, out: str) -> None:
+def child(path: str, hsr: str, shade: str, out: str, samples: str, aa: str) -> None:
     """One render in this process; prints its numbers as JSON."""
     from bench_core import peak_resident_bytes
 
@@ -62,7 +63,8 @@ def child(path: str, hsr: str, shade: str, out: str) -> None:
 
     scene = load_scene(path)
     t0 = time.perf_counter()
-    result = render_scene(scene, RenderOptions(hsr=hsr, shade=shade))
+    result = render_scene(scene, RenderOptions(hsr=hsr, shade=shade, samples=int(samples),
+                                               aa=aa))
     seconds = time.perf_counter() - t0
     np.save(out, result.rgb)
     s = result.stats
@@ -79,7 +81,9 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--size", default="1920x1080")
     ap.add_argument("--shade", default="phong")
-    ap.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
+    ap.add_argument("--samples", type=int, default=1, help="samples per pixel (1, 4, 16, 64)")
+    ap.add_argument("--aa", default="msaa", help="with samples: msaa or ssaa")
+    ap.add_argument("--child", nargs=6, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         return child(*args.child)
@@ -95,7 +99,8 @@ def main(argv=None):
             for hsr in ALGORITHMS:
                 out = os.path.join(tmp, f"{hsr}.npy")
                 runs = [json.loads(subprocess.run(
-                    [sys.executable, __file__, "--child", path, hsr, args.shade, out],
+                    [sys.executable, __file__, "--child", path, hsr, args.shade, out,
+                     str(args.samples), args.aa],
                     check=True, capture_output=True, text=True, cwd=HERE
                 ).stdout.strip().splitlines()[-1]) for _ in range(args.repeat)]
                 rgb = np.load(out)
