@@ -20,10 +20,10 @@ from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.layers import (
     CoverageLists,
     Layers,
+    by_position,
     layers_of,
     mask_bits,
     order_by_depth,
-    rank_major,
     segment_starts,
     up_to_first_opaque,
 )
@@ -79,39 +79,57 @@ def resolve_coverage(prepared: Prepared, band: Band, rows: Band,
     frags = rasterize_band(screen, prepared.edges, prepared.bins[band.y0], rows)
     if context.stats is not None:
         context.stats.add("fragments", len(frags.tri))
-    w = rows.width // k
-    pixel, slot = pixel_of_sample(frags.pixel, w, k)
-    # fragments: the samples of one (pixel, triangle), their bits ORed into a mask
-    order = np.argsort(pixel * max(len(screen), 1) + frags.tri, kind="stable")
-    pixel, slot, tri, q = pixel[order], slot[order], frags.tri[order], frags.q[order]
-    first = segment_starts(pixel * max(len(screen), 1) + tri)[:-1]
-    bit = np.left_shift(np.uint64(1), slot.astype(np.uint64))
-    f_pixel, f_tri = pixel[first], tri[first]
-    f_mask = np.bitwise_or.reduceat(bit, first) if len(first) else bit
-    q_near = np.maximum.reduceat(q, first) if len(first) else q
-    q_far = np.minimum.reduceat(q, first) if len(first) else q
-    merged = np.lexsort((f_tri, -q_near, f_pixel))                 # per pixel, by depth
-    f_pixel, f_tri, f_mask = f_pixel[merged], f_tri[merged], f_mask[merged]
-    q_near, q_far = q_near[merged], q_far[merged]
-    lists = segment_starts(f_pixel)
-    tangled = np.zeros(rows.shape[0] // k * w, bool)
-    tangled[f_pixel[lists[out_of_order(lists, f_mask, q_near, q_far, k * k)]]] = True
+    samples = pixel_samples(frags, rows, k, len(screen))
+    pixel, tri, mask, q_near, q_far = merged_fragments(samples)
+    lists = segment_starts(pixel)
+    tangled = np.zeros(rows.shape[0] // k * (rows.width // k), bool)
+    tangled[pixel[lists[out_of_order(lists, mask, q_near, q_far, k * k)]]] = True
     # tangled pixels: one fragment per sample, sorted by the depth at it
-    whole = ~tangled[f_pixel]
-    single = np.flatnonzero(tangled[pixel])
-    single = single[np.lexsort((tri[single], -q[single], pixel[single]))]
-    u_pixel = np.r_[f_pixel[whole], pixel[single]]
+    s_pixel, s_slot, s_tri, s_q = samples
+    whole = ~tangled[pixel]
+    single = np.flatnonzero(tangled[s_pixel])
+    single = single[np.lexsort((s_tri[single], -s_q[single], s_pixel[single]))]
+    u_pixel = np.r_[pixel[whole], s_pixel[single]]
     by_pixel = np.argsort(u_pixel, kind="stable")
     u_pixel = u_pixel[by_pixel]
-    u_tri = np.r_[f_tri[whole], tri[single]][by_pixel]
-    u_mask = np.r_[f_mask[whole], bit[single]][by_pixel]
-    start = segment_starts(u_pixel)
-    u_mask = unhidden(start, u_mask, np.take(prepared.kt, u_tri) == 0)
+    u_tri = np.r_[tri[whole], s_tri[single]][by_pixel]
+    u_mask = np.r_[mask[whole], sample_bit(s_slot[single])][by_pixel]
+    u_mask = unhidden(segment_starts(u_pixel), u_mask, np.take(prepared.kt, u_tri) == 0)
     seen = u_mask != 0
     if context.stats is not None:
         context.stats.add("abuffer tangled pixels", int(np.count_nonzero(tangled)))
     return CoverageLists(screen, rows, k, u_pixel[seen], u_tri[seen], u_mask[seen],
                          segment_starts(u_pixel[seen]), context.perspective)
+
+
+def sample_bit(slot: np.ndarray) -> np.ndarray:
+    """(j,) uint64 masks of one sample each, bit `slot`."""
+    return np.left_shift(np.uint64(1), slot.astype(np.uint64))
+
+
+def pixel_samples(frags, rows: Band, k: int, n_tri: int):
+    """The sample fragments of `rows` grouped by (pixel, triangle): (pixel, slot, tri, q),
+    each (j,), sorted by pixel, then triangle (slot j k + i of sample (i, j))."""
+    pixel, slot = pixel_of_sample(frags.pixel, rows.width // k, k)
+    order = np.argsort(pixel * max(n_tri, 1) + frags.tri, kind="stable")
+    return pixel[order], slot[order], frags.tri[order], frags.q[order]
+
+
+def merged_fragments(samples):
+    """One fragment per (pixel, triangle) of the grouped samples, merged into per-pixel
+    lists by depth: (pixel, tri, mask, q_near, q_far), each (u,), sorted by pixel, then
+    nearest q_near first (ties: the lowest triangle). mask : uint64 the samples' bits
+    ORed; q_near, q_far : the largest and smallest q = 1/w at them."""
+    pixel, slot, tri, q = samples
+    first = np.r_[0, np.flatnonzero((pixel[1:] != pixel[:-1]) | (tri[1:] != tri[:-1])) + 1] \
+        if len(pixel) else np.zeros(0, np.int64)
+    if not len(first):
+        return pixel, tri, sample_bit(slot), q, q
+    mask = np.bitwise_or.reduceat(sample_bit(slot), first)
+    q_near, q_far = np.maximum.reduceat(q, first), np.minimum.reduceat(q, first)
+    merged = np.lexsort((tri[first], -q_near, pixel[first]))        # per pixel, by depth
+    return (pixel[first][merged], tri[first][merged], mask[merged], q_near[merged],
+            q_far[merged])
 
 
 def out_of_order(start: np.ndarray, mask: np.ndarray, q_near: np.ndarray,
@@ -123,13 +141,10 @@ def out_of_order(start: np.ndarray, mask: np.ndarray, q_near: np.ndarray,
     start : (m + 1,) list offsets; mask : (u,) uint64; q_near, q_far : (u,).
     Per list and sample, the running minimum of the q_far of the fragments covering it.
     """
-    by_length, perm, live = rank_major(start)
-    m = len(by_length)
-    far = np.full((m, n), np.inf, q_far.dtype)
-    bad = np.zeros(m, bool)
-    offset = np.r_[0, np.cumsum(live)]
-    for r, size in enumerate(live):
-        i = perm[offset[r]:offset[r + 1]]
+    by_length, steps = by_position(start)
+    far = np.full((len(by_length), n), np.inf, q_far.dtype)
+    bad = np.zeros(len(by_length), bool)
+    for size, i in steps:
         b, f = mask_bits(mask[i], n), far[:size]
         bad[:size] |= (b & (f <= q_near[i][:, None])).any(axis=1)
         far[:size] = np.where(b, np.minimum(f, q_far[i][:, None]), f)
@@ -142,12 +157,10 @@ def unhidden(start: np.ndarray, mask: np.ndarray, opaque: np.ndarray) -> np.ndar
 
     start : (m + 1,) list offsets of lists exact per sample; mask : (u,); opaque : (u,).
     """
-    by_length, perm, live = rank_major(start)
+    by_length, steps = by_position(start)
     hidden = np.zeros(len(by_length), np.uint64)
     out = np.empty_like(mask)
-    offset = np.r_[0, np.cumsum(live)]
-    for r, size in enumerate(live):
-        i = perm[offset[r]:offset[r + 1]]
+    for size, i in steps:
         out[i] = mask[i] & ~hidden[:size]
         hidden[:size] |= np.where(opaque[i], mask[i], np.uint64(0))
     return out

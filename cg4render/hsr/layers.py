@@ -214,6 +214,15 @@ def rank_major(start: np.ndarray):
     return by_length, first[position] + rank, live
 
 
+def by_position(start: np.ndarray):
+    """(by_length (m,), steps): the lists' elements position by position, for loops over
+    depth layers. steps[r] = (n, index): the n lists longer than r are by_length[:n],
+    and index (n,) their r-th elements, in that order (see rank_major)."""
+    by_length, perm, live = rank_major(start)
+    offset = np.r_[0, np.cumsum(live)]
+    return by_length, [(n, perm[offset[r]:offset[r + 1]]) for r, n in enumerate(live)]
+
+
 @dataclass
 class CoverageLists:
     """Per-pixel fragment lists with coverage masks (the A-buffer's), for a slice of rows

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.hsr.layers import CoverageLists, Layers, mask_bits, rank_major
+from cg4render.hsr.layers import CoverageLists, Layers, by_position, mask_bits, rank_major
 from cg4render.hsr.visibility import visibility_at_pixels
 from cg4render.pipeline.samples import pixel_of_sample, resolve_samples
 
@@ -179,14 +179,12 @@ def over_masks(start: np.ndarray, bits: np.ndarray, colour: np.ndarray, kt: np.n
     alpha (m,) mean of 1 - prod kt; layers (m,) most fragments at one sample). The loop
     runs over list positions, each step over every pixel with a list that long.
     """
-    by_length, perm, live = rank_major(start)
+    by_length, steps = by_position(start)
     m, n = len(by_length), bits.shape[1]
     transmittance = np.ones((m, n), colour.dtype)                      # T per sample
     rgb = np.zeros((m, 3), colour.dtype)
     count = np.zeros((m, n), np.int64)
-    offset = np.r_[0, np.cumsum(live)]
-    for r, size in enumerate(live):
-        i = perm[offset[r]:offset[r + 1]]
+    for size, i in steps:
         b, t = bits[i], transmittance[:size]
         seen = np.where(b, t, 0).sum(axis=1)                            # sum_{s in mask} T_s
         rgb[:size] += (seen * (1 - kt[i]))[:, None] * colour[i]
