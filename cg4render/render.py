@@ -271,17 +271,20 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             algorithm = hsr_registry.algorithm(options.hsr)
         context = HsrContext(pool=pool, threads=workers, stats=stats,
                              perspective=options.interp == "perspective", samples=k)
+        # the algorithms order the surfaces by one kt per face: only whether it is 0
+        # (opaque) matters to them; coloured glass's largest channel says that
+        order_kt = None if seen.kt is None else seen.kt.reshape(len(seen.kt), -1).max(axis=1)
         if seen.kt is not None:
             if not hasattr(algorithm, "prepare_layers"):
                 raise UserError(f"HSR algorithm '{options.hsr}' renders opaque surfaces "
                                 "only; this scene has opacity < 1", scene.path)
-            stats.note("transmission", f"{int(np.count_nonzero(seen.kt > 0))} "
+            stats.note("transmission", f"{int(np.count_nonzero(order_kt > 0))} "
                        "transmitting faces")
         with stats.stage(stages.detailed(stages.HSR_PREPARE, options.hsr)):
             if seen.kt is None:
                 state = algorithm.prepare(screen, hsr_bands, context)
             else:
-                state = algorithm.prepare_layers(screen, hsr_bands, context, seen.kt)
+                state = algorithm.prepare_layers(screen, hsr_bands, context, order_kt)
         with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
             (face_n, shading), seconds = \
                 normals_done[0].result() if normals_done else timed(seen.normals)
@@ -577,7 +580,11 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
     else:  # bands stream into the file as they finish
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
                                 options.bit_depth, np.dtype(options.precision), face_start,
-                                layers=any(o.material.opacity < 1 for o in scene.objects))
+                                layers=any(np.min(o.material.opacity) < 1
+                                           for o in scene.objects),
+                                coloured=any(np.ndim(o.material.opacity) == 1
+                                             and np.min(o.material.opacity) < 1
+                                             for o in scene.objects))
     with writer:
         result = render_scene(scene, options, stats, meshes, sink=writer)
     stats.finish()

@@ -27,7 +27,8 @@ class Geometry:
         they are `faces` (no vertex split along a crease)
     normal_vertex : (n,) int64 row of positions per row of vertex_normals, or None when
         it is arange(v)
-    materials : per object (color (k, 3), ka, kd, ks, shininess, opacity (k,))
+    materials : per object (color (k, 3), ka, kd, ks, shininess, opacity (k,), or (k, 3)
+        when some material is coloured glass)
     """
 
     positions: np.ndarray
@@ -42,13 +43,14 @@ class Geometry:
     material_kd: np.ndarray
     material_ks: np.ndarray
     material_shininess: np.ndarray
-    material_opacity: np.ndarray | None = None     # (k,) 1 - kt; None: all opaque
+    material_opacity: np.ndarray | None = None     # (k,) or (k, 3) 1 - kt; None: opaque
     normal_corners: np.ndarray | None = None
     normal_vertex: np.ndarray | None = None
 
     def face_kt(self) -> np.ndarray | None:
-        """(f,) transmission coefficient kt = 1 - opacity of every face, or None when
-        every surface is opaque (the scene then needs no layers)."""
+        """(f,) transmission coefficient kt = 1 - opacity of every face ((f, 3), per
+        channel, when some material is coloured glass), or None when every surface is
+        opaque (the scene then needs no layers)."""
         if self.material_opacity is None or (self.material_opacity >= 1).all():
             return None
         return 1 - self.material_opacity[self.face_object]
@@ -123,4 +125,12 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
         material_kd=np.array([m.kd for m in mats], dtype),
         material_ks=np.array([m.ks for m in mats], dtype),
         material_shininess=np.array([m.shininess for m in mats], dtype),
-        material_opacity=np.array([m.opacity for m in mats], dtype)), normals
+        material_opacity=material_opacity(mats, dtype)), normals
+
+
+def material_opacity(materials, dtype) -> np.ndarray:
+    """(k,) opacity per material, or (k, 3) per channel when any is coloured glass (the
+    others' one number in every channel)."""
+    if all(np.ndim(m.opacity) == 0 for m in materials):
+        return np.array([m.opacity for m in materials], dtype)
+    return np.array([np.broadcast_to(m.opacity, 3) for m in materials], dtype).reshape(-1, 3)

@@ -33,6 +33,9 @@ class BandPixels:
     mixed : (m,) bool, with coverage: an edge pixel (see samples.resolve_samples)
     alpha : (m,) float32 coverage (1 - prod kt with transmitting surfaces), None: all 1
     layers : (m,) int64 surfaces composited at each pixel, None: one each
+
+    Through coloured glass (kt per channel) alpha, or coverage with samples, is (m, 3),
+    one per channel; the single alpha of a file is then their mean.
     """
 
     band: Band
@@ -50,14 +53,25 @@ class BandPixels:
         (a composite through glass already holds its background)."""
         if self.coverage is None:
             return self.rgb
-        return self.rgb + (1.0 - self.coverage)[:, None] * background
+        c = self.coverage
+        return self.rgb + (1.0 - (c if c.ndim == 2 else c[:, None])) * background
 
     def covered_alpha(self):
         """(m,) or scalar alpha of the covered pixels: the sample coverage, or
-        1 - prod kt through glass, else 1."""
-        if self.coverage is not None:
-            return self.coverage
-        return np.float32(1.0) if self.alpha is None else self.alpha
+        1 - prod kt through glass (the mean of the channels' through coloured glass),
+        else 1."""
+        alpha = self.coverage if self.coverage is not None else self.alpha
+        if alpha is None:
+            return np.float32(1.0)
+        return alpha.mean(axis=1, dtype=np.float32) if alpha.ndim == 2 else alpha
+
+    def channel_alpha(self):
+        """(m, 3) float32 alpha per channel (1 - prod kt_c through coloured glass; the
+        one alpha in each channel otherwise)."""
+        alpha = self.coverage if self.coverage is not None else self.alpha
+        if alpha is None:
+            return np.ones((len(self.pixels), 3), np.float32)
+        return alpha if alpha.ndim == 2 else np.repeat(alpha[:, None], 3, axis=1)
 
 
 def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
@@ -71,6 +85,14 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     rgb[:] = background if bp.coverage is None else 0.0
     rgb[bp.pixels] = bp.rgb
     return rgb.reshape(h, w, 3)
+
+
+def dense_channel_alpha(bp: BandPixels) -> np.ndarray:
+    """(h, w, 3) float32 alpha per channel (EXR AR, AG, AB): 0 where empty."""
+    h, w = bp.band.shape
+    alpha = np.zeros((h * w, 3), np.float32)
+    alpha[bp.pixels] = bp.channel_alpha()
+    return alpha.reshape(h, w, 3)
 
 
 def dense_layers(bp: BandPixels) -> np.ndarray:
@@ -205,14 +227,15 @@ class RowWriter:
         return False
 
 
-def output_spec(width: int, height: int, fmt, bit_depth: int = 8, layers: bool = False):
+def output_spec(width: int, height: int, fmt, bit_depth: int = 8, layers: bool = False,
+                coloured: bool = False):
     """The ImageSpec of a render's file in OutputFormat `fmt`: the EXR channels float with
-    the AOVs (and `layers` if asked), float RGB for other linear formats, else 8/16-bit
-    RGB codes."""
+    the AOVs (and `layers`, and the per-channel alphas of coloured glass, if asked),
+    float RGB for other linear formats, else 8/16-bit RGB codes."""
     from cg4render.io import image
 
     if fmt.aovs:
-        channels = image.exr_channels(layers)
+        channels = image.exr_channels(layers, coloured)
         return image.pixel_spec(width, height, len(channels), np.float32, channels,
                                 image.EXR_EXTRA)
     if fmt.linear:
@@ -226,12 +249,14 @@ class ScanlineWriter:
 
     `put` encodes a band on its worker thread; `commit` writes it on the main thread.
     layers : an EXR also gets the `layers` channel (scenes with transmitting surfaces).
+    coloured : an EXR also gets AR, AG, AB, the alpha of each channel (coloured glass).
     """
 
     STAGE = stages.WRITE  # the Stats stage that `commit` times
 
     def __init__(self, path: str, width: int, height: int, background, linear: bool,
-                 bit_depth: int, depth_dtype, object_face_start, layers: bool = False):
+                 bit_depth: int, depth_dtype, object_face_start, layers: bool = False,
+                 coloured: bool = False):
         self.path, self.width, self.height = path, width, height
         self.background = np.asarray(background, np.float32)
         self.linear, self.bit_depth = linear, bit_depth
@@ -240,8 +265,9 @@ class ScanlineWriter:
 
         self.format = format_of(path)
         self.layers = layers and self.format.aovs
+        self.coloured = coloured and self.format.aovs
         self._rows = RowWriter(path, output_spec(width, height, self.format, bit_depth,
-                                                 self.layers))
+                                                 self.layers, self.coloured))
         self._background_code = None
 
     def __enter__(self):
@@ -268,7 +294,8 @@ class ScanlineWriter:
         alpha, depth, face, obj = dense_buffers(bp, self.depth_dtype, self.object_face_start)
         return image.exr_pixels(rgb, alpha, depth,
                                 mesh_local_rows(face, obj, self.object_face_start), obj,
-                                dense_layers(bp) if self.layers else None)
+                                dense_layers(bp) if self.layers else None,
+                                dense_channel_alpha(bp) if self.coloured else None)
 
     def commit(self, band: Band, payload: np.ndarray) -> None:
         self._rows.write(band.y0, payload)

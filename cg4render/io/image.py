@@ -390,20 +390,27 @@ def write_exr(path: str, rgb: np.ndarray, alpha: np.ndarray, depth: np.ndarray,
 EXR_CHANNELS = ("R", "G", "B", "A", "Z", "primid", "objectid")
 # scenes with transmitting surfaces add a channel: how many surfaces each pixel composited
 EXR_LAYERS = "layers"
+# coloured glass adds OpenEXR's per-channel alphas
+EXR_CHANNEL_ALPHAS = ("AR", "AG", "AB")
 EXR_EXTRA = {"compression": "zip"}
 
 
-def exr_channels(layers: bool) -> tuple:
-    """The EXR channel names, with the `layers` channel or without it."""
-    return EXR_CHANNELS + ((EXR_LAYERS,) if layers else ())
+def exr_channels(layers: bool, coloured: bool = False) -> tuple:
+    """The EXR channel names, with the `layers` channel or without it, then AR, AG, AB
+    if `coloured`."""
+    return EXR_CHANNELS + ((EXR_LAYERS,) if layers else ()) + \
+        (EXR_CHANNEL_ALPHAS if coloured else ())
 
 
-def exr_pixels(rgb, alpha, depth, face, obj, layers=None) -> np.ndarray:
+def exr_pixels(rgb, alpha, depth, face, obj, layers=None, channel_alpha=None) -> np.ndarray:
     """(h, w, 7) float32 R, G, B, A, Z, primid, objectid (ids exact below 2^24), then
-    layers (h, w) as an eighth channel if given."""
+    layers (h, w) as an eighth channel if given, then channel_alpha (h, w, 3) as AR,
+    AG, AB if given."""
     planes = [rgb, alpha[..., None], depth[..., None], face[..., None], obj[..., None]]
     if layers is not None:
         planes.append(layers[..., None])
+    if channel_alpha is not None:
+        planes.append(channel_alpha)
     return np.concatenate(planes, axis=2).astype(np.float32)
 
 

@@ -50,7 +50,8 @@ class ScreenScene:
     eye : (3,) the eye in the core's precision
     screen : ScreenTriangles (n,), the front-facing (unless cull=False) clipped triangles;
         transmitting faces are kept whichever way they face
-    kt : (f,) transmission coefficient kt = 1 - opacity per face, None if all are opaque
+    kt : (f,) transmission coefficient kt = 1 - opacity per face ((f, 3) per channel with
+        coloured glass), None if all are opaque
     lit_behind : (f,) bool, transmitting faces seen from behind (lit two-sided), or None
     """
 
@@ -89,8 +90,9 @@ def scene_to_screen(scene: Scene, meshes, width: int, height: int, dtype, cull: 
         with stats.stage(stages.CULL):
             front = front_faces(g, eye, pool, workers)
     if kt is not None:  # transmitting faces: never culled, lit two-sided from behind
-        lit_behind = ~front & (kt > 0)
-        front |= kt > 0
+        transmits = kt > 0 if kt.ndim == 1 else (kt > 0).any(axis=1)
+        lit_behind = ~front & transmits
+        front |= transmits
     screen = visible_screen_triangles(g, clip_from_world, eye, camera, width, height, cull,
                                       stats, front, pool, workers)
     return ScreenScene(g, normals, camera, camera_from_world, clip_from_world, eye, screen,

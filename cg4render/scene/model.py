@@ -70,7 +70,9 @@ class Material:
     kd: float = 0.7
     ks: float = 0.2
     shininess: float = 32.0
-    opacity: float = 1.0    # 1 - kt, the transmission coefficient kt (1: opaque)
+    # 1 - kt, the transmission coefficient kt (1: opaque); three numbers (r, g, b) for
+    # coloured glass, kt per channel
+    opacity: float | tuple = 1.0
 
 
 @dataclass(frozen=True)

@@ -349,7 +349,18 @@ def _read_material(r: _Reader, m, what) -> Material:
         kd=r.number(m, "kd", d.kd, what, lo=0, hi=MAX_COMPONENT),
         ks=r.number(m, "ks", d.ks, what, lo=0, hi=MAX_COMPONENT),
         shininess=r.number(m, "shininess", d.shininess, what, lo=0, hi=MAX_EXPONENT),
-        opacity=r.number(m, "opacity", d.opacity, what, lo=0, hi=1))
+        opacity=_read_opacity(r, m, what))
+
+
+def _read_opacity(r: _Reader, m, what):
+    """A number in [0, 1], or three (r, g, b) for coloured glass (kt per channel)."""
+    if not isinstance(m.get("opacity"), list):
+        return r.number(m, "opacity", Material().opacity, what, lo=0, hi=1)
+    rgb = r.vector(m, "opacity", None, what)
+    if not all(0 <= v <= 1 for v in rgb):
+        r.fail(f"{what}.opacity must lie in [0, 1] in every channel, not {list(rgb)}",
+               r.line_of(m, "opacity"))
+    return rgb
 
 
 def _read_materials(r: _Reader, doc) -> dict:

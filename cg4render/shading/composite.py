@@ -92,30 +92,40 @@ def composite(layers: Layers, shader, kt: np.ndarray, background,
     nearest = layers.nearest()
     m = len(by_length)
     face, shaded = shade(layers, perm, shader, nearest.dtype)
-    kt_frag = np.take(kt, face).astype(shaded.dtype)                    # (k,)
+    kt_frag = per_channel(np.take(kt, face, axis=0)).astype(shaded.dtype)  # (k, 1 or 3)
     bg = np.asarray(background, shaded.dtype)
     offset = np.r_[0, np.cumsum(live)]
     if layers.front_first:
-        transmittance = np.ones(m, shaded.dtype)
+        transmittance = np.ones((m, kt_frag.shape[1]), shaded.dtype)
         rgb = np.zeros((m, 3), shaded.dtype)
         for r, n in enumerate(live):                     # the over operator, front to back
             i = slice(offset[r], offset[r + 1])
-            rgb[:n] += (transmittance[:n] * (1 - kt_frag[i]))[:, None] * shaded[i]
+            rgb[:n] += (transmittance[:n] * (1 - kt_frag[i])) * shaded[i]
             transmittance[:n] *= kt_frag[i]
-        rgb += transmittance[:, None] * bg
+        rgb += transmittance * bg
         alpha = 1 - transmittance
     else:
         rgb = np.broadcast_to(bg, (m, 3)).copy()
-        alpha = np.zeros(m, shaded.dtype)
+        alpha = np.zeros((m, kt_frag.shape[1]), shaded.dtype)
         for r, n in enumerate(live):                     # blended back to front
             i = slice(offset[r], offset[r + 1])
             k = kt_frag[i]
-            rgb[:n] = (1 - k)[:, None] * shaded[i] + k[:, None] * rgb[:n]
+            rgb[:n] = (1 - k) * shaded[i] + k * rgb[:n]
             alpha[:n] = (1 - k) + k * alpha[:n]
     back = np.empty(m, np.int64)
     back[by_length] = np.arange(m)                       # by_length order -> pixel order
-    return Composite(layers.pixels, rgb[back], alpha[back], nearest.pixel_face,
-                     nearest.pixel_depth, layers.counts)
+    return Composite(layers.pixels, rgb[back], one_or_three(alpha[back]),
+                     nearest.pixel_face, nearest.pixel_depth, layers.counts)
+
+
+def per_channel(kt: np.ndarray) -> np.ndarray:
+    """(k, 1) from kt (k,) of grey glass, (k, 3) as it is for coloured glass."""
+    return kt[:, None] if kt.ndim == 1 else kt
+
+
+def one_or_three(alpha: np.ndarray) -> np.ndarray:
+    """(m,) from (m, 1) (grey glass), (m, 3) kept (coloured glass: one per channel)."""
+    return alpha[:, 0] if alpha.shape[1] == 1 else alpha
 
 
 def composite_samples(layers: Layers, k: int, shader, kt: np.ndarray, aa: str) -> Composite:
@@ -127,10 +137,12 @@ def composite_samples(layers: Layers, k: int, shader, kt: np.ndarray, aa: str) -
     r = resolve_samples(w, h, k, c.pixels, c.rgb, c.face, c.depth,
                         shader.g.face_object[c.face])
     pixel, _ = pixel_of_sample(c.pixels, w, k)
-    alpha = np.bincount(pixel, c.alpha, minlength=h * w)[r.pixels] / (k * k)
+    alpha = np.stack([np.bincount(pixel, a, minlength=h * w)[r.pixels] for a in
+                      per_channel(c.alpha).T], axis=1) / (k * k)
     most = np.zeros(h * w, np.int64)
     np.maximum.at(most, pixel, c.layers)
-    return Composite(r.pixels, r.rgb, alpha, r.face, r.depth, most[r.pixels], r.mixed)
+    return Composite(r.pixels, r.rgb, one_or_three(alpha), r.face, r.depth, most[r.pixels],
+                     r.mixed)
 
 
 def composite_coverage(lists: CoverageLists, shader, kt: np.ndarray, aa: str) -> Composite:
@@ -162,34 +174,37 @@ def composite_coverage(lists: CoverageLists, shader, kt: np.ndarray, aa: str) ->
         first = np.cumsum(per_unit) - per_unit
         start = lists.start
         colour, face = colour[first], vb.pixel_face[first]
-    rgb, alpha, most = over_masks(start, bits, colour, np.take(kt, face).astype(colour.dtype))
+    rgb, alpha, most = over_masks(start, bits, colour,
+                                  per_channel(np.take(kt, face, axis=0)).astype(colour.dtype))
     # nearest surface per sample: the first of the sample's fragments in its pixel's list
     covered, nearest = np.unique(sample, return_index=True)
     r = resolve_samples(w, h, k, covered, np.zeros((len(covered), 3), colour.dtype),
                         vb.pixel_face[nearest], vb.pixel_depth[nearest],
                         shader.g.face_object[vb.pixel_face[nearest]])
-    return Composite(r.pixels, rgb.astype(np.float32), alpha, r.face, r.depth, most, r.mixed)
+    return Composite(r.pixels, rgb.astype(np.float32), one_or_three(alpha), r.face, r.depth,
+                     most, r.mixed)
 
 
 def over_masks(start: np.ndarray, bits: np.ndarray, colour: np.ndarray, kt: np.ndarray):
     """The over operator per sample on lists of fragments with coverage masks.
 
     start : (m + 1,) list offsets; bits : (u, n) bool samples of each fragment; colour :
-    (u, 3); kt : (u,). Returns (rgb (m, 3) mean over the n samples, premultiplied;
-    alpha (m,) mean of 1 - prod kt; layers (m,) most fragments at one sample). The loop
-    runs over list positions, each step over every pixel with a list that long.
+    (u, 3); kt : (u, c), c = 1 (grey glass) or 3 (per channel). Returns (rgb (m, 3) mean
+    over the n samples, premultiplied; alpha (m, c) mean of 1 - prod kt; layers (m,)
+    most fragments at one sample). The loop runs over list positions, each step over
+    every pixel with a list that long.
     """
     by_length, steps = by_position(start)
     m, n = len(by_length), bits.shape[1]
-    transmittance = np.ones((m, n), colour.dtype)                      # T per sample
+    transmittance = np.ones((m, n, kt.shape[1]), colour.dtype)         # T per sample
     rgb = np.zeros((m, 3), colour.dtype)
     count = np.zeros((m, n), np.int64)
     for size, i in steps:
-        b, t = bits[i], transmittance[:size]
+        b, t = bits[i][:, :, None], transmittance[:size]
         seen = np.where(b, t, 0).sum(axis=1)                            # sum_{s in mask} T_s
-        rgb[:size] += (seen * (1 - kt[i]))[:, None] * colour[i]
-        transmittance[:size] = np.where(b, t * kt[i][:, None], t)
-        count[:size] += b
+        rgb[:size] += seen * (1 - kt[i]) * colour[i]
+        transmittance[:size] = np.where(b, t * kt[i][:, None, :], t)
+        count[:size] += bits[i]
     back = np.empty(m, np.int64)
     back[by_length] = np.arange(m)                       # by_length order -> pixel order
     alpha = 1 - transmittance.sum(axis=1) / n

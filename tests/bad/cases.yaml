@@ -453,6 +453,14 @@
   expect: opacity must be >= 0
   line: 3
   why: an opacity of -0.2
+- file: opacity_channel_over_one.yaml
+  expect: opacity must lie in [0, 1] in every channel
+  line: 5
+  why: coloured glass with a green opacity of 1.2
+- file: opacity_two_numbers.yaml
+  expect: opacity must be a list of 3 numbers
+  line: 4
+  why: coloured glass takes three opacities (r, g, b), not two
 - file: primitive_subnormal_radius.yaml
   expect: objects[0].radius must be >= 1e-150
   line: 4
