@@ -570,19 +570,18 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
         with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     face_start = np.cumsum([0] + [len(m.faces) for m in meshes])
+    transmits = any(np.min(o.material.opacity) < 1 for o in scene.objects)
     if options.halftone_method:  # the post stage runs band by band, in order
         from cg4render.post.halftone.stream import HalftoneWriter
 
         writer = HalftoneWriter(output, width, height, scene.image.background,
                                 options.halftone_method, options.keep_size, options.linear,
                                 options.bit_depth, np.dtype(options.precision), face_start,
-                                separations)
+                                separations, layers=transmits)
     else:  # bands stream into the file as they finish
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
                                 options.bit_depth, np.dtype(options.precision), face_start,
-                                layers=any(np.min(o.material.opacity) < 1
-                                           for o in scene.objects),
-                                coloured=any(np.ndim(o.material.opacity) == 1
+                                layers=transmits, coloured=any(np.ndim(o.material.opacity) == 1
                                              and np.min(o.material.opacity) < 1
                                              for o in scene.objects))
     with writer:

@@ -228,3 +228,37 @@ def test_two_hundred_layers_with_samples_in_bounded_memory(tmp_path):
         a = 1 - 0.99 ** 200
         np.testing.assert_allclose(image[135, 240, :4], [0.5 * a] * 3 + [a], atol=1e-5)
         assert image[0, 240, 3] == 0
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_streamed_halftone_of_glass_is_the_whole_image_halftone(tmp_path, samples):
+    """The command line's halftone (bands halftoned as they stream into the file) of a
+    glass scene (and of the opaque one) with samples has the bytes of the whole-image
+    halftone: the bands are halftoned as composited over the background (not as the
+    EXR's premultiplied colour); an EXR of the render's size keeps the `layers` channel,
+    a grown halftone's drops it."""
+    import OpenImageIO as oiio
+
+    from cg4render.render import post_process, render_to_file, write_result
+
+    path = write_scene(tmp_path, quads_scene(TWO), "glass.yaml")
+    opaque = write_scene(tmp_path, quads_scene([(z, s, c, 1) for z, s, c, _ in TWO]),
+                         "opaque.yaml")
+    for method, scene in (("bayer4", path), ("floyd-steinberg", path), ("bayer4", opaque)):
+        kw = dict(halftone=method, samples=samples, shade="flat")
+        streamed, whole = tmp_path / "streamed.png", tmp_path / "whole.png"
+        render_to_file(scene, str(streamed), RenderOptions(band_pixels=64 * 8, **kw))
+        options = RenderOptions(keep_buffers=False, **kw)
+        result = render_scene(load_scene(scene), options)
+        post_process(result, options)
+        write_result(str(whole), result, options)
+        assert streamed.read_bytes() == whole.read_bytes()
+    for method, kept in (("bayer4", True), ("3x3", False)):
+        out = tmp_path / f"{method}.exr"
+        render_to_file(path, str(out), RenderOptions(halftone=method, samples=samples))
+        names = oiio.ImageBuf(str(out)).spec().channelnames
+        assert ("layers" in names) == kept
+        if kept:
+            pixels = oiio.ImageBuf(str(out)).get_pixels(oiio.FLOAT)
+            layers = pixels[..., list(names).index("layers")]
+            assert (layers[24, 32], layers[24, 21], layers[0, 0]) == (2, 1, 0)

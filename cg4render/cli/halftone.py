@@ -85,7 +85,7 @@ def halftone_file(image, output, method, keep_size, separations, linear_input, d
                                 False, 8, None, None, separations, domain)
         with writer:  # sRGB encoding maps 0 and 1 to codes 0 and 255
             for band, rgb in bands:
-                writer.commit(band, (rgb, None))
+                writer.commit(band, (rgb, None, None))
     return out_w, out_h, plates
 
 

@@ -87,6 +87,16 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     return rgb.reshape(h, w, 3)
 
 
+def dense_over(bp: BandPixels, background: np.ndarray) -> np.ndarray:
+    """(h, w, 3) float32 band over the background, as a PNG holds it (with samples the
+    premultiplied colour plus (1 - coverage) background; `dense_rgb` is the EXR's)."""
+    h, w = bp.band.shape
+    rgb = np.empty((h * w, 3), np.float32)
+    rgb[:] = background
+    rgb[bp.pixels] = bp.over(background)
+    return rgb.reshape(h, w, 3)
+
+
 def dense_channel_alpha(bp: BandPixels) -> np.ndarray:
     """(h, w, 3) float32 alpha per channel (EXR AR, AG, AB): 0 where empty."""
     h, w = bp.band.shape

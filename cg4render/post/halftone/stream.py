@@ -18,7 +18,8 @@ from cg4render.io.bands import (
     BandPixels,
     RowWriter,
     dense_buffers,
-    dense_rgb,
+    dense_layers,
+    dense_over,
     mesh_local_rows,
     output_spec,
 )
@@ -43,13 +44,15 @@ class HalftoneWriter:
     separations : str, optional
         With method "cmyk": also write STEM_c.png ... STEM_k.png.
     domain : the intensity halftoned (apply_halftone)
+    layers : an EXR of the render's size also gets the `layers` channel (transmitting
+        surfaces; a grown halftone's pixels are no longer the render's)
     """
 
     STAGE = stages.HALFTONE  # the Stats stage `commit` times: halftone, encode, write
 
     def __init__(self, path, width, height, background, method, keep_size, linear,
                  bit_depth, depth_dtype, object_face_start, separations=None,
-                 domain="linear"):
+                 domain="linear", layers=False):
         self.halftone = BandHalftone(method, keep_size, domain)
         self.STAGE = stages.detailed(stages.HALFTONE, method)
         self.scale = self.halftone.scale
@@ -58,7 +61,9 @@ class HalftoneWriter:
         self.linear, self.bit_depth = linear, bit_depth
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
         self.size = (width * self.scale, height * self.scale)
-        self.writers = [RowWriter(path, output_spec(*self.size, self.format, bit_depth))]
+        self.layers = layers and self.format.aovs and self.scale == 1
+        self.writers = [RowWriter(path, output_spec(*self.size, self.format, bit_depth,
+                                                    self.layers))]
         if separations:
             self.writers += [RowWriter(p, pixel_spec(width, height, 1, np.uint8,
                                                      (plate_channel(ink),)))
@@ -76,15 +81,16 @@ class HalftoneWriter:
         return self._stack.__exit__(kind, exc, tb)
 
     def put(self, bp: BandPixels):
-        """On a worker thread: the band's dense linear RGB (and EXR buffers)."""
-        rgb = dense_rgb(bp, self.background)
+        """On a worker thread: the band's dense linear RGB over the background (and EXR
+        buffers, and its layers)."""
+        rgb = dense_over(bp, self.background)
         buffers = dense_buffers(bp, self.depth_dtype, self.object_face_start) \
             if self.format.aovs and self.scale == 1 else None
-        return rgb, buffers
+        return rgb, buffers, dense_layers(bp) if self.layers else None
 
     def commit(self, band, payload) -> None:
         """On the main thread, bands in order: halftone, encode, write."""
-        rgb, buffers = payload
+        rgb, buffers, layers = payload
         toned = self.halftone(rgb.astype(np.float64))     # (scale h, scale w, 3)
         y0 = band.y0 * self.scale
         if not self.format.linear:
@@ -98,7 +104,7 @@ class HalftoneWriter:
         else:
             alpha, depth, face, obj = buffers
             rows = exr_pixels(toned, alpha, depth,
-                              mesh_local_rows(face, obj, self.object_face_start), obj)
+                              mesh_local_rows(face, obj, self.object_face_start), obj, layers)
         self.writers[0].write(y0, rows)
         for ink, plate in enumerate(self.writers[1:]):
             plate.write(band.y0, plate_pixels(self.halftone.separations, ink))
