@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import render_text, write_scene
 from test_transparency import ALGORITHMS, BG, centre, quads_scene, translucent_copy
-from test_transparency_samples import assert_agrees_with_oracle
+from test_transparency_samples import assert_agrees_with_oracle, exr_planes
 
 from cg4render import hsr as hsr_registry
 from cg4render.render import RenderOptions, render_scene
@@ -77,10 +77,7 @@ def test_exr_holds_the_alpha_of_each_channel(tmp_path):
     path = write_scene(tmp_path, quads_scene(GLASS), "glass.yaml")
     options = dict(hsr="zbuffer", shade="flat", samples=16)
     render_to_file(path, str(tmp_path / "glass.exr"), RenderOptions(**options))
-    buf = oiio.ImageBuf(str(tmp_path / "glass.exr"))
-    names = list(buf.spec().channelnames)
-    pixels = buf.get_pixels(oiio.FLOAT)
-    channel = {n: pixels[..., names.index(n)] for n in names}
+    channel = exr_planes(tmp_path / "glass.exr")
     a_rgb = np.stack([channel[n] for n in ("AR", "AG", "AB")], axis=-1)
     rgb = np.stack([channel[n] for n in "RGB"], axis=-1)
     np.testing.assert_allclose(a_rgb[24, 21], 1 - KT, atol=1e-6)

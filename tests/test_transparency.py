@@ -194,33 +194,44 @@ def test_fifty_translucent_spheres(tmp_path, with_oracle, hsr):
     assert_agrees_with_oracle(spheres_scene(tmp_path), hsr, "gouraud")
 
 
+def stack_scene(tmp_path, width: int, height: int, samples: int = 1) -> str:
+    """200 translucent full-width strips (kt 0.99, grey 0.5 ambient) over a 0.1 grey."""
+    quads = "".join(
+        f"\n  - {{primitive: plane, size: 1, material: {{color: [0.5, 0.5, 0.5], ka: 1,"
+        f" kd: 0, ks: 0, opacity: 0.01}}, transform: {{scale: [8, 1, 1],"
+        f" rotate: [90, 0, 0], translate: [0, 0, {-k * 0.01:.2f}]}}}}" for k in range(200))
+    return write_scene(tmp_path, f"image: {{width: {width}, height: {height}, samples: "
+                       f"{samples}, background: [0.1, 0.1, 0.1]}}\ncamera: {{eye: [0, 0, 5],"
+                       " look_at: [0, 0, 0], fov: 40}\nlights: [{type: ambient, color:"
+                       " [1, 1, 1]}]\nobjects:" + quads + "\n")
+
+
+def cli_peak_mib(*args) -> float:
+    """Run `cg4render ARGS` in a child process; its peak RSS in MiB (it must succeed)."""
+    import subprocess
+    import sys
+
+    wrapper = ("import sys\nfrom cg4render.cli import main\n"
+               "from cg4render.tools.stress import peak_rss_mb\n"
+               "try:\n    main(sys.argv[1:])\nexcept SystemExit as exc:\n    status = exc.code\n"
+               "print('peak-mib', peak_rss_mb(), file=sys.stderr)\nsys.exit(status)\n")
+    proc = subprocess.run([sys.executable, "-c", wrapper, *args], capture_output=True,
+                          text=True, timeout=1200)
+    assert proc.returncode == 0, proc.stderr
+    return float(proc.stderr.split("peak-mib")[1].split()[0])
+
+
 @pytest.mark.slow
 def test_two_hundred_layers_in_bounded_memory(tmp_path):
     """200 translucent full-width strips (kt 0.99) at 1920x1080, through the command line
     to EXR: peak RSS under 2 GiB (the 94 million fragments alone would take 2.2 GiB as
     pixel, triangle and depth arrays), and the strip's centre is the 200-fold composite:
     A = 1 - 0.99^200, I = 0.5 A + 0.1 (1 - A)."""
-    import subprocess
-    import sys
-
     from cg4render.io.image import read_image
 
-    quads = "".join(
-        f"\n  - {{primitive: plane, size: 1, material: {{color: [0.5, 0.5, 0.5], ka: 1,"
-        f" kd: 0, ks: 0, opacity: 0.01}}, transform: {{scale: [8, 1, 1],"
-        f" rotate: [90, 0, 0], translate: [0, 0, {-k * 0.01:.2f}]}}}}" for k in range(200))
-    scene = write_scene(tmp_path, "image: {width: 1920, height: 1080, background: [0.1, 0.1,"
-                        " 0.1]}\ncamera: {eye: [0, 0, 5], look_at: [0, 0, 0], fov: 40}\n"
-                        "lights: [{type: ambient, color: [1, 1, 1]}]\nobjects:" + quads + "\n")
     out = tmp_path / "stack.exr"
-    wrapper = ("import sys\nfrom cg4render.cli import main\n"
-               "from cg4render.tools.stress import peak_rss_mb\n"
-               "try:\n    main(sys.argv[1:])\nexcept SystemExit as exc:\n    status = exc.code\n"
-               "print('peak-mib', peak_rss_mb(), file=sys.stderr)\nsys.exit(status)\n")
-    proc = subprocess.run([sys.executable, "-c", wrapper, scene, "-o", str(out), "--shade",
-                           "flat", "-q"], capture_output=True, text=True, timeout=1200)
-    assert proc.returncode == 0, proc.stderr
-    peak_mib = float(proc.stderr.split("peak-mib")[1].split()[0])
+    peak_mib = cli_peak_mib(stack_scene(tmp_path, 1920, 1080), "-o", str(out), "--shade",
+                            "flat", "-q")
     print(f"200 layers at 1920x1080: peak RSS {peak_mib:.0f} MiB")
     assert peak_mib < 2048
     image = read_image(str(out))

@@ -19,8 +19,10 @@ from test_transparency import (
     GREEN,
     RED,
     TWO,
+    cli_peak_mib,
     quads_scene,
     spheres_scene,
+    stack_scene,
     translucent_copy,
 )
 
@@ -32,6 +34,15 @@ from cg4render.scene import load_scene
 @pytest.fixture
 def with_oracle(monkeypatch):
     monkeypatch.setitem(hsr_registry.REGISTRY, "oracle", "transparency_oracle")
+
+
+def exr_planes(path) -> dict:
+    """{channel name: (h, w) float32} of an EXR file."""
+    import OpenImageIO as oiio
+
+    buf = oiio.ImageBuf(str(path))
+    pixels = buf.get_pixels(oiio.FLOAT)
+    return {name: pixels[..., c] for c, name in enumerate(buf.spec().channelnames)}
 
 
 def assert_agrees_with_oracle(path, hsr, shade, samples, aa, width=None, height=None):
@@ -148,18 +159,14 @@ def test_exr_is_premultiplied_with_the_most_layers(tmp_path):
     background), so RGB + (1 - A) background is the PNG's composite; `layers` is the
     most surfaces composited at one of the pixel's samples (2 all over the red quad's
     edge pixels on green)."""
-    import OpenImageIO as oiio
-
     from cg4render.render import render_to_file
 
     path = write_scene(tmp_path, quads_scene(TWO), "glass.yaml")
     options = dict(hsr="abuffer", shade="flat", samples=16)
     render_to_file(path, str(tmp_path / "glass.exr"), RenderOptions(**options))
-    buf = oiio.ImageBuf(str(tmp_path / "glass.exr"))
-    names = list(buf.spec().channelnames)
-    pixels = buf.get_pixels(oiio.FLOAT)
-    rgb = pixels[..., [names.index(n) for n in "RGB"]]
-    alpha, layers = pixels[..., names.index("A")], pixels[..., names.index("layers")]
+    planes = exr_planes(tmp_path / "glass.exr")
+    rgb = np.stack([planes[n] for n in "RGB"], axis=-1)
+    alpha, layers = planes["A"], planes["layers"]
     composite = render_scene(load_scene(path), RenderOptions(**options))
     np.testing.assert_allclose(alpha, composite.alpha, atol=1e-7)
     np.testing.assert_allclose(rgb + (1 - alpha[..., None]) * BG, composite.rgb, atol=1e-6)
@@ -198,30 +205,12 @@ def test_two_hundred_layers_with_samples_in_bounded_memory(tmp_path):
     """200 translucent full-width strips (kt 0.99) at 480x270 with 16 samples per pixel
     (1920x1080 samples), through the command line to EXR: peak RSS under 2 GiB, and the
     strip's centre is the 200-fold composite, A = 1 - 0.99^200, premultiplied RGB 0.5 A."""
-    import subprocess
-    import sys
-
     from cg4render.io.image import read_image
 
-    quads = "".join(
-        f"\n  - {{primitive: plane, size: 1, material: {{color: [0.5, 0.5, 0.5], ka: 1,"
-        f" kd: 0, ks: 0, opacity: 0.01}}, transform: {{scale: [8, 1, 1],"
-        f" rotate: [90, 0, 0], translate: [0, 0, {-k * 0.01:.2f}]}}}}" for k in range(200))
-    scene = write_scene(tmp_path, "image: {width: 480, height: 270, samples: 16, background:"
-                        " [0.1, 0.1, 0.1]}\ncamera: {eye: [0, 0, 5], look_at: [0, 0, 0],"
-                        " fov: 40}\nlights: [{type: ambient, color: [1, 1, 1]}]\nobjects:"
-                        + quads + "\n")
     out = tmp_path / "stack.exr"
-    wrapper = ("import sys\nfrom cg4render.cli import main\n"
-               "from cg4render.tools.stress import peak_rss_mb\n"
-               "try:\n    main(sys.argv[1:])\nexcept SystemExit as exc:\n    status = exc.code\n"
-               "print('peak-mib', peak_rss_mb(), file=sys.stderr)\nsys.exit(status)\n")
+    scene = stack_scene(tmp_path, 480, 270, samples=16)
     for hsr in ("abuffer", "zbuffer"):
-        proc = subprocess.run([sys.executable, "-c", wrapper, scene, "-o", str(out),
-                               "--shade", "flat", "--hsr", hsr, "-q"], capture_output=True,
-                              text=True, timeout=1200)
-        assert proc.returncode == 0, proc.stderr
-        peak_mib = float(proc.stderr.split("peak-mib")[1].split()[0])
+        peak_mib = cli_peak_mib(scene, "-o", str(out), "--shade", "flat", "--hsr", hsr, "-q")
         print(f"200 layers at 480x270 x 16 samples, {hsr}: peak RSS {peak_mib:.0f} MiB")
         assert peak_mib < 2048
         image = read_image(str(out))
