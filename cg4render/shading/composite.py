@@ -10,7 +10,11 @@ Front to back this is evaluated left to right as written (a running transmittanc
 back to front, as a painter blends, it is C <- (1 - kt_i) I_i + kt_i C from the
 background on: the same value up to float rounding. The loop runs over list positions
 (depth layers), each step vectorised over every pixel whose list is that long; never
-per pixel.
+per pixel. Coloured glass has a kt per channel, and the formula holds per channel.
+
+With k x k samples per pixel the formula holds per sample, and the pixel is the box
+filter's mean of its samples: from per-sample lists (`composite_samples`) or from the
+A-buffer's per-pixel lists with coverage masks (`composite_coverage`).
 """
 
 from __future__ import annotations
@@ -19,7 +23,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.hsr.layers import CoverageLists, Layers, by_position, mask_bits, rank_major
+from cg4render.hsr.layers import (
+    CoverageLists,
+    Layers,
+    by_position,
+    mask_bits,
+    rank_major,
+    segment_starts,
+)
 from cg4render.hsr.visibility import visibility_at_pixels
 from cg4render.pipeline.samples import pixel_of_sample, resolve_samples
 
@@ -29,8 +40,9 @@ class Composite:
     """The composited covered pixels of a row slice.
 
     pixels : (m,) int64 row-major index in the slice; rgb : (m, 3) colour over the
-    background; alpha : (m,) 1 - prod kt; face, depth : (m,) the nearest surface's id
-    and eye depth; layers : (m,) int64 surfaces composited
+    background; alpha : (m,) 1 - prod kt ((m, 3), one per channel, through coloured
+    glass); face, depth : (m,) the nearest surface's id and eye depth; layers : (m,)
+    int64 surfaces composited
 
     With k x k samples per pixel (`composite_samples`, `composite_coverage`): rgb is
     premultiplied, the mean over the pixel's samples of sum_i (prod_{j<i} kt_j)
@@ -164,8 +176,7 @@ def composite_coverage(lists: CoverageLists, shader, kt: np.ndarray, aa: str) ->
                               lists.perspective)
     colour = shader.shade_samples(vb, lists.screen, lists.rows, k, aa, lists.perspective)
     if aa == "ssaa":                                     # one fragment per sample
-        start = np.r_[np.flatnonzero(np.r_[True, p[1:] != p[:-1]]), len(p)] if len(p) \
-            else np.zeros(1, np.int64)
+        start = segment_starts(p)
         bits = np.zeros((len(slot), n), bool)
         bits[np.arange(len(slot)), slot] = True
         face = vb.pixel_face
