@@ -251,3 +251,16 @@ def test_streamed_halftone_of_glass_is_the_whole_image_halftone(tmp_path, sample
             pixels = oiio.ImageBuf(str(out)).get_pixels(oiio.FLOAT)
             layers = pixels[..., list(names).index("layers")]
             assert (layers[24, 32], layers[24, 21], layers[0, 0]) == (2, 1, 0)
+
+
+@pytest.mark.parametrize("hsr", ALGORITHMS)
+def test_same_bytes_whatever_the_threads_and_bands(tmp_path, hsr):
+    """Glass with 4 samples: one thread or two, whole bands or bands of 3 rows (many row
+    slices), run after run: the same bytes."""
+    scene = load_scene(spheres_scene(tmp_path, n=8))
+    images = [render_scene(scene, RenderOptions(hsr=hsr, samples=4, width=40, height=30,
+                                                threads=threads, band_pixels=band))
+              for threads, band in ((1, 40 * 30 * 4), (2, 40 * 3 * 4), (2, 40 * 3 * 4))]
+    for other in images[1:]:
+        for name in ("rgb", "alpha", "face", "depth"):
+            assert getattr(other, name).tobytes() == getattr(images[0], name).tobytes()
