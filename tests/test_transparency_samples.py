@@ -72,6 +72,13 @@ def test_piercing_and_cyclic_translucent_triangles(tmp_path, with_oracle, hsr, n
         assert_agrees_with_oracle(path, hsr, shade, samples, aa, 48, 48)
 
 
+@pytest.mark.parametrize("hsr", ["abuffer", "zbuffer"])
+def test_sixty_four_samples(tmp_path, with_oracle, hsr):
+    """N = 64: the A-buffer's masks use every bit of their uint64."""
+    path = translucent_copy(tmp_path, "pierce", 0.5)
+    assert_agrees_with_oracle(path, hsr, "phong", 64, "msaa", 24, 24)
+
+
 @pytest.mark.parametrize("hsr", ALGORITHMS)
 @pytest.mark.parametrize("samples, aa", [(4, "ssaa"), (16, "msaa")])
 def test_translucent_bunny(tmp_path, with_oracle, hsr, samples, aa):
