@@ -320,6 +320,52 @@ def test_subdivided_meshes(tmp_path):
     assert np.array_equal(same[0].faces, meshes[0].faces)
 
 
+def test_loop_subdivision_is_trimesh_s_on_a_closed_mesh():
+    """On a closed manifold mesh (no boundary rule involved) one step of loop_subdivide
+    gives trimesh's Loop subdivision: the same vertices, even ones first."""
+    import trimesh
+
+    from cg4render.geometry.subdivision import loop_subdivide
+
+    sphere = trimesh.creation.icosphere(2)
+    v, f = np.asarray(sphere.vertices), np.asarray(sphere.faces, np.int64)
+    mine, mine_faces = loop_subdivide(v, f)
+    theirs, _ = trimesh.remesh.subdivide_loop(v, f)
+    assert mine.shape == theirs.shape and len(mine_faces) == 4 * len(f)
+    assert np.abs(mine[:len(v)] - theirs[:len(v)]).max() < 1e-14
+    assert np.abs(np.sort(mine, axis=0) - np.sort(theirs, axis=0)).max() < 1e-14
+
+
+def test_loop_subdivision_keeps_seams_shut_and_boundaries_in_place():
+    """The teapot's patch seams (repeated vertices) are welded: every subdivided vertex
+    is an affine mix with non-negative weights of the file's, so it stays inside the
+    file's bounding box (seams treated as boundaries, with each boundary vertex mixed
+    with all its boundary-vertex neighbours, throw spikes far outside it). The boundary
+    rules by hand: on two boundary edges 3/4 v + 1/8 (b0 + b1), on four the vertex stays,
+    and a boundary edge's new vertex is its midpoint."""
+    from cg4render.geometry.mesh import load_object_mesh
+    from cg4render.scene import load_scene
+
+    scene = load_scene(os.path.join(REPO, "scenes", "teapot.yaml"))
+    meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    _, (teapot,) = subdivided(scene, meshes, 2)
+    lo, hi = meshes[0].vertices.min(axis=0), meshes[0].vertices.max(axis=0)
+    assert len(teapot.faces) == 16 * len(meshes[0].faces)
+    assert (teapot.vertices >= lo - 1e-12).all() and (teapot.vertices <= hi + 1e-12).all()
+
+    from cg4render.geometry.subdivision import loop_subdivide
+
+    # two triangles meeting at one vertex (a bowtie): each edge is a boundary edge
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], np.float64)
+    new, faces = loop_subdivide(v, np.array([[0, 1, 2], [0, 3, 4]]))
+    assert np.array_equal(new[0], v[0])                # four boundary edges: it stays
+    assert np.allclose(new[1], 0.75 * v[1] + 0.125 * (v[0] + v[2]))     # 3/4 v + 1/8 ...
+    assert np.allclose(new[2], 0.75 * v[2] + 0.125 * (v[0] + v[1]))
+    odd = {tuple(p) for p in new[5:].round(12)}       # odd vertices: the edge midpoints
+    assert odd == {tuple(p) for p in (0.5 * (v[[0, 1, 2, 0, 3, 4]] + v[[1, 2, 0, 3, 4, 0]]))}
+    assert len(faces) == 8
+
+
 # -- scale out ---------------------------------------------------------------------------
 
 def test_local_processes_give_the_same_figures(scene, tmp_path):
@@ -437,11 +483,8 @@ objects:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name, levels, reference", [
-    pytest.param("teapot", "0..2", "ssaa:8", marks=pytest.mark.xfail(
-        strict=True, reason="with the crease-angle vertex normals, Phong's interior error "
-        "at teapot level 1 is above Gouraud's (3.87e-3 against 3.74e-3 at 160x120); "
-        "levels 0 and 2 hold")),
-    ("icosphere", "0..4", "ssaa:8"), ("icosphere", "0..4", "analytic")])
+    ("teapot", "0..2", "ssaa:8"), ("icosphere", "0..4", "ssaa:8"),
+    ("icosphere", "0..4", "analytic")])
 def test_sweep_splits_shading_error_from_sampling_error(tmp_path, name, levels, reference):
     """Against the ssaa:8 reference (64 samples, Phong, the finest level) and the analytic
     one (the same on the ideal sphere; for the teapot, a mesh file, it would be the
