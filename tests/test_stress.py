@@ -204,6 +204,33 @@ def test_watertight_under_extreme_transforms(transform, mesh, precision):
     assert (w.cracks, w.double) == (0, 0), w
 
 
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("transform", ["sliver", "tiny and far", "rotated"])
+def test_watertight_at_every_sample(transform, precision):
+    """With 16 samples per pixel the parity is taken along the ray through every sample:
+    no crack, no double hit, and about 16 times the pixels' count of covered rays."""
+    text = (f"image: {{width: 64, height: 48}}\nobjects:\n  - primitive: icosphere\n"
+            f"    subdivisions: 3\n    transform: {TRANSFORMS[transform]}\n").encode()
+    scene = scene_from_bytes(text, os.path.join(STRESS, "x.yaml"))
+    meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    per_pixel = watertight_check(scene, meshes, precision, MAX_PIXELS, [True])
+    per_sample = watertight_check(scene, meshes, precision, MAX_PIXELS, [True], k=4)
+    assert per_sample.status == "ok" and (per_sample.cracks, per_sample.double) == (0, 0)
+    assert 15 * per_pixel.pixels < per_sample.pixels < 17 * per_pixel.pixels
+
+
+def test_check_command_with_samples(tmp_path):
+    """`cg4render check --samples 16 --aa ssaa` renders every case at 16 samples, counts
+    cracks per sample and says so; a closed mesh stays sound."""
+    proc = subprocess.run([sys.executable, "-m", "cg4render", "check",
+                           os.path.join(STRESS, "inside_out.yaml"), "--samples", "16",
+                           "--aa", "ssaa", "--shade", "flat", "--precision", "float64"],
+                          capture_output=True, text=True, cwd=REPO, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "x 16 samples per pixel (ssaa)" in proc.stdout
+    assert "no cracks, no double hits" in proc.stdout and " 0/0 " in proc.stdout
+
+
 def test_check_command_exit_status(tmp_path):
     """`cg4render check` exits 0 on sound scenes and prints both tables."""
     proc = subprocess.run([sys.executable, "-m", "cg4render", "check",
@@ -295,6 +322,8 @@ def test_watertight_check_sees_missing_and_extra_fragments(monkeypatch, fault):
     monkeypatch.setattr(raster, "rasterize_band", faulty)
     w = watertight_check(scene, meshes, "float64", MAX_PIXELS, [True])
     assert w.cracks + w.double > 50, w
+    w = watertight_check(scene, meshes, "float64", MAX_PIXELS, [True], k=2)   # per sample
+    assert w.cracks + w.double > 4 * 50, w
 
 
 def test_check_reports_a_crashing_render_and_goes_on(monkeypatch):

@@ -18,20 +18,28 @@ from cg4render.tools.stress import PRECISIONS, SHADINGS, run_check
               help="Shading model(s) (repeatable; default: flat, gouraud and phong).")
 @click.option("--precision", "precisions", multiple=True, type=click.Choice(PRECISIONS),
               help="Precision(s) (repeatable; default: float64 and float32).")
+@click.option("--samples", type=click.Choice(("1", "4", "16", "64")), default=None,
+              help="Samples per pixel of every render and of the crack count "
+                   "[default: the scene's image.samples, else 1].")
+@click.option("--aa", type=click.Choice(("msaa", "ssaa")), default="msaa", show_default=True,
+              help="With samples > 1: shade once per pixel and primitive (msaa) or at "
+                   "every sample (ssaa).")
 @click.option("--max-pixels", type=click.IntRange(min=1), default=16384 * 16384,
               show_default=True, help="Refuse images larger than this many pixels.")
 @click.option("-q", "--quiet", is_flag=True, help="Print only the per-scene table.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def check_cmd(scenes, hsrs, shadings, precisions, max_pixels, quiet, debug):
+def check_cmd(scenes, hsrs, shadings, precisions, samples, aa, max_pixels, quiet, debug):
     """Render SCENE... (files or folders of *.yaml) with every HSR, shading and precision.
 
     \b
     Prints, per render: NaN/Inf values (float64, float32), agreement of the visible face
     with the first HSR algorithm, float32 error against float64 (max channel error
     relative to max(1, |value|), share of pixels seeing another face) and seconds;
-    per scene: cracks/double hits of the closed meshes (culling off), signed volume and
-    peak RSS. Exit code 1 if any NaN/Inf, crack or double hit is found.
+    per scene: cracks/double hits of the closed meshes (culling off; with --samples, per
+    sample), signed volume and peak RSS. With --samples the face ids compared are each
+    pixel's central sample's. Exit code 1 if any NaN/Inf, crack or double hit is found.
     """
     status = run_check(scenes, list(hsrs), list(shadings or SHADINGS),
-                       list(precisions or PRECISIONS), max_pixels, quiet, echo=click.echo)
+                       list(precisions or PRECISIONS), max_pixels, quiet, echo=click.echo,
+                       samples=None if samples is None else int(samples), aa=aa)
     sys.exit(status)

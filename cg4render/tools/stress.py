@@ -3,8 +3,9 @@
 For each scene: renders with each HSR algorithm present (`cg4render.hsr.available()`,
 taken at run time), each shading model and both precisions, and measures what must
 hold on any input: no NaN or Inf anywhere; closed meshes watertight (per pixel, as many
-front-facing as back-facing fragments along the ray, with culling off); HSR algorithms
-agreeing on the visible face; float32 close to float64. Prints two tables and exits
+front-facing as back-facing fragments along the ray, with culling off; with samples
+per pixel, along the ray through every sample); HSR algorithms agreeing on the visible
+face; float32 close to float64. Prints two tables and exits
 non-zero when a NaN/Inf, a crack, a double hit or a crash is found. Also writes the
 suite's large generated meshes (never committed) when a scene needs them.
 """
@@ -168,19 +169,22 @@ class Watertight:
         return f"{self.cracks}/{self.double}"
 
 
-def watertight_check(scene, meshes, precision: str, max_pixels: int, closed) -> Watertight:
+def watertight_check(scene, meshes, precision: str, max_pixels: int, closed,
+                     k: int = 1) -> Watertight:
     """Count cracks and double hits of the scene's closed objects in one precision.
 
     Along the ray through a pixel centre, a closed surface seen from outside is entered
     as often as it is left: #front == #back fragments. A crack (a pixel centre on a
     shared edge that neither triangle covers) leaves #front < #back; a double hit
-    (both cover it) leaves #front > #back.
+    (both cover it) leaves #front > #back. With k > 1 the rays are those of the k x k
+    samples of every pixel (the sample image, as the renderer rasterises it), and the
+    counts are of samples.
     """
     from cg4render.geometry.mesh import apply_affine, recentred
     from cg4render.pipeline.cull import front_facing
     from cg4render.pipeline.raster import edge_table, image_bands, rasterize_band
     from cg4render.pipeline.screen import scene_to_screen
-    from cg4render.render import RenderOptions, image_size
+    from cg4render.render import RenderOptions, image_size, sample_screen
 
     if not any(closed):
         return Watertight("no closed mesh")
@@ -194,13 +198,13 @@ def watertight_check(scene, meshes, precision: str, max_pixels: int, closed) -> 
     if section_in_view(clip_v.astype(np.float64), g.faces[closed_face], camera.near,
                        camera.far):
         return Watertight("clipped")
-    screen = seen.screen.take(np.flatnonzero(closed_face[seen.screen.face]))
+    screen = sample_screen(seen.screen.take(np.flatnonzero(closed_face[seen.screen.face])), k)
     facing = front_facing(g.positions[g.faces[screen.face]], seen.eye)
     edges = edge_table(screen)
     ys = screen.xy[..., 1]
     y_lo, y_hi = ys.min(axis=1), ys.max(axis=1)
     result = Watertight("ok")
-    for band in image_bands(width, height):
+    for band in image_bands(k * width, k * height):
         # (k,) triangles whose rows can reach the band's pixel centres
         tri = np.flatnonzero((y_hi >= band.y0) & (y_lo <= band.y1))
         frags = rasterize_band(screen, edges, tri, band)
@@ -294,11 +298,12 @@ def count_nonfinite(result) -> int:
     return n
 
 
-def render_run(scene, meshes, hsr, shade, precision, max_pixels, keep) -> Run:
+def render_run(scene, meshes, hsr, shade, precision, max_pixels, keep, samples=None,
+               aa="msaa") -> Run:
     from cg4render.render import RenderOptions, Stats, render_scene
 
     options = RenderOptions(hsr=hsr, shade=shade, precision=precision, max_pixels=max_pixels,
-                            keep_buffers=keep)
+                            keep_buffers=keep, samples=samples, aa=aa)
     t0 = time.perf_counter()
     result = render_scene(scene, options, Stats(), meshes=meshes)
     seconds = time.perf_counter() - t0
@@ -309,10 +314,12 @@ def render_run(scene, meshes, hsr, shade, precision, max_pixels, keep) -> Run:
     return run
 
 
-def guarded_run(scene, meshes, hsr, shade, precision, max_pixels, keep) -> Run:
+def guarded_run(scene, meshes, hsr, shade, precision, max_pixels, keep, samples=None,
+                aa="msaa") -> Run:
     """render_run, but a crash (not a UserError) becomes a failed Run, not the end."""
     try:
-        return render_run(scene, meshes, hsr, shade, precision, max_pixels, keep)
+        return render_run(scene, meshes, hsr, shade, precision, max_pixels, keep, samples,
+                          aa)
     except UserError:
         raise
     except Exception as exc:   # noqa: BLE001 - reported in the table and the exit status
@@ -378,15 +385,21 @@ class SceneReport:
 
 
 def check_scene(path: str, hsrs, shadings, precisions, max_pixels: int,
-                echo=None) -> SceneReport:
-    """Render one scene every way asked for and measure it."""
+                echo=None, samples=None, aa="msaa") -> SceneReport:
+    """Render one scene every way asked for and measure it.
+
+    samples : samples per pixel (None: the scene's image.samples); aa : "msaa" or "ssaa".
+    The face ids compared are those of each pixel's central sample.
+    """
     from cg4render.geometry.mesh import load_object_mesh
-    from cg4render.render import RenderOptions, image_size
+    from cg4render.pipeline.samples import grid_side
+    from cg4render.render import RenderOptions, image_size, sample_count
     from cg4render.scene import load_scene
 
     scene = load_scene(path)
     ensure_generated(scene)
     width, height = image_size(scene, RenderOptions(max_pixels=max_pixels))
+    k = grid_side(sample_count(scene, RenderOptions(samples=samples, aa=aa)))
     meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     topology = [mesh_topology(m.vertices, m.faces) for m in meshes]
     closed = [c for c, _ in topology]
@@ -394,12 +407,12 @@ def check_scene(path: str, hsrs, shadings, precisions, max_pixels: int,
                          sum(len(m.faces) for m in meshes), topology, {})
     for precision in precisions:
         report.watertight[precision] = watertight_check(scene, meshes, precision,
-                                                        max_pixels, closed)
+                                                        max_pixels, closed, k)
     keep = width * height <= COMPARE_MAX_PIXELS
     reference = {}                        # (shade, precision) -> the first HSR's run
     for hsr in hsrs:
         for shade in shadings:
-            runs = {p: guarded_run(scene, meshes, hsr, shade, p, max_pixels, keep)
+            runs = {p: guarded_run(scene, meshes, hsr, shade, p, max_pixels, keep, samples, aa)
                     for p in precisions}
             report.runs += runs.values()
             row = {"scene": report.name, "hsr": hsr, "shade": shade}
@@ -487,9 +500,11 @@ def expand_scenes(paths) -> list:
 
 
 def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False,
-              echo=print) -> int:
+              echo=print, samples=None, aa="msaa") -> int:
     """Check every scene; print the tables with `echo`; return the exit status (0 = all
-    sound). quiet : print only the per-scene table, not a line per render."""
+    sound). quiet : print only the per-scene table, not a line per render; samples :
+    samples per pixel of every render and of the crack count (None: each scene's
+    image.samples); aa : "msaa" or "ssaa"."""
     from cg4render import hsr as hsr_registry
 
     available = hsr_registry.available()
@@ -501,7 +516,7 @@ def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False,
     progress = None if quiet else echo
     if progress:
         progress(run_header(precisions))
-    reports = [check_scene(p, hsrs, shadings, precisions, max_pixels, progress)
+    reports = [check_scene(p, hsrs, shadings, precisions, max_pixels, progress, samples, aa)
                for p in expand_scenes(scenes)]
     echo("")
     echo(scene_header(precisions))
@@ -511,8 +526,11 @@ def run_check(scenes, hsrs, shadings, precisions, max_pixels, quiet=False,
     total_nan = sum(r.nonfinite for r in reports)
     errors = sum(bool(run.error) for r in reports for run in r.runs)
     echo("")
+    sampling = "" if samples is None else f" x {samples} samples per pixel" + (
+        f" ({aa})" if samples > 1 else "")
     echo(f"{len(reports)} scenes, {sum(len(r.runs) for r in reports)} renders "
-               f"({', '.join(hsrs)} x {', '.join(shadings)} x {', '.join(precisions)}): "
+               f"({', '.join(hsrs)} x {', '.join(shadings)} x {', '.join(precisions)}"
+               f"{sampling}): "
                f"{total_nan} NaN/Inf values; {errors} internal errors; "
                + (f"FAILED: {', '.join(failed)}" if failed else "no cracks, no double hits"))
     return 1 if failed else 0
