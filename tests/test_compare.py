@@ -84,6 +84,24 @@ def test_reference_itself_gives_zero_errors(scene, tmp_path):
     assert [c["psnr"] for c in data["cases"] if c["shade"] == "phong"] == [None]
 
 
+def test_primitive_difference_with_samples_is_against_the_z_buffer_at_the_same_samples(
+        scene, tmp_path):
+    """prim_diff_share at N > 1 compares each pixel's central sample with the z-buffer's
+    central sample at the same N (a visibility pass at N when the matrix has no z-buffer
+    case there): the painter's agrees at 1 and at 16 samples, though the central sample
+    of 16 sees another face than the pixel centre at some pixels."""
+    from cg4render.render import RenderOptions, render_scene
+    from cg4render.scene import load_scene
+
+    report = run_compare([scene], hsr="painter", shade="flat", repeat=1, samples="1,16",
+                         output=str(tmp_path / "r"))
+    assert sorted((r["samples"], r["prim_diff_share"]) for r in report.rows) == [(1, 0.0),
+                                                                              (16, 0.0)]
+    faces = [render_scene(load_scene(scene), RenderOptions(shade="flat", samples=n)).face
+             for n in (1, 16)]
+    assert (faces[0] != faces[1]).any()
+
+
 def test_offset_block_reference_gives_hand_computed_figures(scene, tmp_path):
     first = run_compare([scene], hsr="zbuffer", shade="phong", repeat=1, reference="ssaa:1",
                         output=str(tmp_path / "a"))

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cg4render.io.image import write_bytes
+from cg4render.tools.compare.jobs import id_key
 from cg4render.tools.compare.metrics import (
     displayable,
     error_figures,
@@ -66,8 +67,8 @@ class Assembler:
     """Turns results into report rows as they arrive, so only references and z-buffer ids
     stay in memory, never every case's image.
 
-    A case is scored once its scene's reference and its (scene, level) z-buffer ids are
-    in (or known to have failed); its images are written into ``out_dir/images`` then.
+    A case is scored once its scene's reference and its (scene, level, samples) z-buffer
+    ids are in (or known to have failed); its images are written into ``out_dir/images`` then.
     """
 
     def __init__(self, cases, support, reference_kind, reference_image, out_dir):
@@ -83,14 +84,14 @@ class Assembler:
         self.refs, self.ids, self.pending, self.rows = {}, {}, {}, {}
         self.edges = {}         # scene -> (h, w) bool edge pixels of its reference
         self.references = []
-        # which job gives the z-buffer's primitive ids of each (scene, level)
+        # which job gives the z-buffer's primitive ids of each (scene, level, samples)
         self.id_source = {}
         for job in cases:
-            if job.hsr == "zbuffer" and job.precision == "float64" and job.samples == 1:
-                self.id_source.setdefault((job.label, job.subdivide), job.key)
+            if job.hsr == "zbuffer" and job.precision == "float64":
+                self.id_source.setdefault(id_key(job), job.key)
         for job in support:
             if job.kind == "visibility":
-                self.id_source.setdefault((job.label, job.subdivide), job.key)
+                self.id_source.setdefault(id_key(job), job.key)
         if reference_kind == "image":
             ref = displayable(reference_image)
             self.user_reference = ref
@@ -101,7 +102,7 @@ class Assembler:
 
     def add(self, job, res) -> None:
         """One result (from `run_job`) of a case, reference or visibility job."""
-        where = (job.label, job.subdivide)
+        where = id_key(job)
         if job.kind == "reference":
             self._add_reference(job, res)
         elif job.kind == "visibility":
@@ -132,7 +133,7 @@ class Assembler:
 
     def _ready(self, job) -> bool:
         ref_ready = self.reference_kind == "image" or job.label in self.refs
-        return ref_ready and (job.label, job.subdivide) in self.ids
+        return ref_ready and id_key(job) in self.ids
 
     def _flush(self, force: bool = False):
         for key, (job, res) in list(self.pending.items()):
@@ -176,8 +177,7 @@ class Assembler:
                                     srgb_encode(ref), srgb_encode(rgb))
             row["diff_image"] = f"images/{job.key}.diff.png"
             row["diff_gain"] = gain
-        row["prim_diff_share"] = primitive_difference(
-            res["face"], self.ids.get((job.label, job.subdivide)))
+        row["prim_diff_share"] = primitive_difference(res["face"], self.ids.get(id_key(job)))
         return row
 
     def finish(self) -> Report:

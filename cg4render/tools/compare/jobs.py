@@ -39,7 +39,7 @@ class Job:
 
     kind : "case" (timed `repeat` times, PNG written), "reference" (`ssaa` x `ssaa`
     samples per pixel, every one shaded, box-filtered) or "visibility" (the z-buffer's
-    primitive ids).
+    primitive ids at `samples` per pixel: each pixel's central sample's).
     subdivide : None, or the level of the convergence sweep (see `subdivided`).
     width, height : the image size (None: the scene's).
     samples, aa : a case's samples per pixel and anti-aliasing (msaa or ssaa).
@@ -69,7 +69,8 @@ class Job:
         if self.kind == "reference":
             return f"{self.label}{level}-reference"
         if self.kind == "visibility":
-            return f"{self.label}{level}-zbuffer-ids"
+            grid = f"-samples{self.samples}" if self.samples > 1 else ""
+            return f"{self.label}{level}-zbuffer-ids{grid}"
         parts = [self.label, self.hsr, self.shade]
         if self.precision != "float64":
             parts.append(self.precision)
@@ -169,8 +170,9 @@ def build_cases(scenes, labels, hsrs, shades, precisions, halftones, levels, wid
 
 
 def support_jobs(cases, reference_kind, ssaa, levels, threads) -> list:
-    """References (one per scene, at the finest level) and z-buffer id passes where no
-    z-buffer float64 case of the matrix already gives them."""
+    """References (one per scene, at the finest level) and z-buffer id passes, per scene,
+    level and samples per pixel, where no z-buffer float64 case of the matrix already
+    gives them."""
     jobs, seen = [], set()
     finest = levels[-1] if levels else None
     for c in cases:
@@ -179,11 +181,16 @@ def support_jobs(cases, reference_kind, ssaa, levels, threads) -> list:
             jobs.append(Job("reference", c.scene, c.label, "zbuffer", "phong", "float64", None,
                             finest, c.width, c.height, ssaa, 1, threads,
                             normals="ideal" if reference_kind == "analytic" else "mesh"))
-    have_ids = {(c.label, c.subdivide) for c in cases
-                if c.hsr == "zbuffer" and c.precision == "float64" and c.samples == 1}
+    have_ids = {id_key(c) for c in cases if c.hsr == "zbuffer" and c.precision == "float64"}
     for c in cases:
-        if (c.label, c.subdivide) not in have_ids and (c.label, c.subdivide, "ids") not in seen:
-            seen.add((c.label, c.subdivide, "ids"))
+        if id_key(c) not in have_ids and (id_key(c), "ids") not in seen:
+            seen.add((id_key(c), "ids"))
             jobs.append(Job("visibility", c.scene, c.label, "zbuffer", "flat", "float64", None,
-                            c.subdivide, c.width, c.height, 1, 1, threads))
+                            c.subdivide, c.width, c.height, 1, 1, threads, c.samples))
     return jobs
+
+
+def id_key(job: Job) -> tuple:
+    """(scene, level, samples per pixel): the cases whose primitive ids are compared with
+    the same z-buffer answer (visibility does not depend on shading, precision or aa)."""
+    return job.label, job.subdivide, job.samples

@@ -70,7 +70,11 @@ def split_errors(reference: np.ndarray, image: np.ndarray, edge: np.ndarray) -> 
 
 
 def primitive_difference(face: np.ndarray | None, zbuffer_face: np.ndarray | None):
-    """Share of pixels whose visible primitive id differs from the z-buffer's (None if unknown)."""
+    """Share of pixels whose visible primitive id differs from the z-buffer's (None if unknown).
+
+    face, zbuffer_face : (h, w) int64 ids of each pixel's central sample, both at the
+    same samples per pixel (-1: background).
+    """
     if face is None or zbuffer_face is None or face.shape != zbuffer_face.shape:
         return None
     return float(np.count_nonzero(face != zbuffer_face)) / face.size

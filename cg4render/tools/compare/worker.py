@@ -98,9 +98,8 @@ def _run_job(job: Job) -> dict:
     return {
         "key": job.key, "status": "ok", "error": "",
         "rgb": np.ascontiguousarray(rgb, dtype=np.float32),
-        # ids at pixel centres only (with samples, the central sample is another point)
-        "face": None if job.ssaa > 1 or job.samples > 1 or result.face is None
-        else result.face.astype(np.int64),
+        # each pixel's central sample's ids (with one sample, the pixel centre's)
+        "face": None if reference or result.face is None else result.face.astype(np.int64),
         "mixed": result.mixed if reference else None,
         "png": png, "repeats": repeats,
         "counts": dict(result.stats.counts), "notes": dict(result.stats.notes),
