@@ -13,8 +13,11 @@ __version__ = "0.1.0"
 def __getattr__(name):
     """The public face, imported on first use (PEP 562)."""
     if name in ("render", "Image"):
-        from cg4render import render  # a callable module: cg4render.render(scene, ...)
+        # import_module, not `from cg4render import render`: that asks this package for
+        # the attribute first, which lands here again before the submodule is loaded
+        import importlib
 
+        render = importlib.import_module("cg4render.render")   # a callable module
         return render if name == "render" else render.Image
     if name == "UserError":
         from cg4render.errors import UserError

@@ -140,3 +140,15 @@ def test_the_package_still_holds_its_modules():
 
     assert module.RenderOptions is RenderOptions and callable(cg4render.render)
     assert cg4render.Image.__name__ == "Image"
+
+
+def test_the_public_face_loads_in_a_fresh_interpreter(scene):
+    """`import cg4render; cg4render.render(...)` with nothing else imported first (the
+    README's first lines), and `cg4render.Image` likewise."""
+    code = ("import sys, cg4render\n"
+            "assert 'cg4render.render' not in sys.modules\n"
+            "image = cg4render.render(sys.argv[1], width=8, height=6)\n"
+            "assert isinstance(image, cg4render.Image) and image.rgb.shape == (6, 8, 3)\n")
+    r = subprocess.run([sys.executable, "-c", code, scene], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
