@@ -7,6 +7,7 @@ import sys
 import click
 
 from cg4render.cli.command import command
+from cg4render.cli.render import sampling_options
 from cg4render.tools.stress import PRECISIONS, SHADINGS, run_check
 
 
@@ -18,12 +19,7 @@ from cg4render.tools.stress import PRECISIONS, SHADINGS, run_check
               help="Shading model(s) (repeatable; default: flat, gouraud and phong).")
 @click.option("--precision", "precisions", multiple=True, type=click.Choice(PRECISIONS),
               help="Precision(s) (repeatable; default: float64 and float32).")
-@click.option("--samples", type=click.Choice(("1", "4", "16", "64")), default=None,
-              help="Samples per pixel of every render and of the crack count "
-                   "[default: the scene's image.samples, else 1].")
-@click.option("--aa", type=click.Choice(("msaa", "ssaa")), default="msaa", show_default=True,
-              help="With samples > 1: shade once per pixel and primitive (msaa) or at "
-                   "every sample (ssaa).")
+@sampling_options
 @click.option("--max-pixels", type=click.IntRange(min=1), default=16384 * 16384,
               show_default=True, help="Refuse images larger than this many pixels.")
 @click.option("-q", "--quiet", is_flag=True, help="Print only the per-scene table.")

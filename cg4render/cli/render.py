@@ -9,6 +9,17 @@ from cg4render.cli.command import command
 from cg4render.render import SHADE_MODELS as SHADE_CHOICES
 
 
+def sampling_options(f):
+    """--samples and --aa, as every command that renders one way takes them."""
+    f = click.option("--aa", type=click.Choice(("msaa", "ssaa")), default="msaa",
+                     show_default=True,
+                     help="With samples > 1: shade once per pixel and primitive (msaa) or "
+                          "at every sample (ssaa).")(f)
+    return click.option("--samples", type=click.Choice(("1", "4", "16", "64")), default=None,
+                        help="Samples per pixel on a stratified k x k grid, box-filtered "
+                             "[default: the scene's image.samples, else 1].")(f)
+
+
 @command("render")
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(),  # the loader names
                 metavar="SCENE...")                                    # folders in one line
@@ -35,12 +46,7 @@ from cg4render.render import SHADE_MODELS as SHADE_CHOICES
               help="Attribute interpolation: perspective-correct, or the textbook screen-space one.")
 @click.option("--precision", type=click.Choice(("float64", "float32")), default="float64",
               show_default=True, help="Floating-point precision of the core.")
-@click.option("--samples", type=click.Choice(("1", "4", "16", "64")), default=None,
-              help="Samples per pixel on a stratified k x k grid, box-filtered "
-                   "[default: the scene's image.samples, else 1].")
-@click.option("--aa", type=click.Choice(("msaa", "ssaa")), default="msaa", show_default=True,
-              help="With samples > 1: shade once per pixel and primitive (msaa) or at "
-                   "every sample (ssaa).")
+@sampling_options
 @click.option("--halftone", "halftone_method", default=None, metavar="METHOD",
               help="Halftone the shaded image: 2x2, 3x3, bayer2, bayer4, bayer8, "
                    "floyd-steinberg, cmyk. (--shade halftone defaults to 3x3.)")
