@@ -1,11 +1,13 @@
 """The renderer against an independent one: the multi-hit ray caster of tests/oracles.
 
 Meshes not used by the other tests (Suzanne, an open mesh with a duplicate face, and a
-torus), flat-shaded, at 16 and 64 samples per pixel: the ray caster's box-filtered image
-(tests/oracles/raycast.py: Moller-Trumbore per sample, no scanline core) gives the
-coverage of every pixel to 1/N (a sample exactly on an edge is a tie the two settle
-differently) and the colour to float32 rounding wherever both see the same surface; with
-glass (opacity < 1) every algorithm's composite is the ray caster's over operator.
+torus) at 16 and 64 samples per pixel, flat-shaded (where MSAA and SSAA are one
+computation) and Gouraud- and Phong-shaded with SSAA (every sample shaded, as the ray
+caster shades every hit): the ray caster's box-filtered image (tests/oracles/raycast.py:
+Moller-Trumbore per sample, no scanline core) gives the coverage of every pixel to 1/N
+(a sample exactly on an edge is a tie the two settle differently) and the colour to
+float32 rounding wherever both see the same surface; with glass (opacity < 1) every
+algorithm's composite is the ray caster's over operator.
 And a render at 8 times the size with one sample per pixel, averaged over 8 x 8 blocks,
 is the 64-sample render: the two sample grids are the same points.
 """
@@ -43,15 +45,16 @@ def held_out(tmp_path_factory):
     return write_scene(tmp_path_factory.mktemp("held_out"), OPAQUE)
 
 
-@pytest.mark.parametrize("samples", [16, 64])
-def test_every_algorithm_matches_the_ray_caster_per_sample(held_out, samples):
-    ray = raycast(held_out, W, H, samples)
+@pytest.mark.parametrize("samples, shade, aa", [
+    (16, "flat", "msaa"), (64, "flat", "msaa"), (16, "phong", "ssaa"), (64, "gouraud", "ssaa")])
+def test_every_algorithm_matches_the_ray_caster_per_sample(held_out, samples, shade, aa):
+    ray = raycast(held_out, W, H, samples, shade)
     covered = ray.alpha > 0
     edge = covered & (ray.alpha < 1)
     assert edge.sum() > 100 and covered.sum() > 400          # the comparison has content
     span = np.ptp(ray.rgb.reshape(-1, 3), axis=0).max()
     for name in hsr.available():
-        image = cg4render.render(held_out, hsr=name, shade="flat", samples=samples,
+        image = cg4render.render(held_out, hsr=name, shade=shade, samples=samples, aa=aa,
                                  threads=1)
         coverage = np.abs(image.alpha - ray.alpha)
         color = np.abs(image.rgb - ray.rgb).max(axis=2)
@@ -62,12 +65,13 @@ def test_every_algorithm_matches_the_ray_caster_per_sample(held_out, samples):
         assert np.count_nonzero(color > FLOAT32) <= 0.01 * covered.sum(), name
 
 
-def test_glass_composites_as_the_ray_caster_does(tmp_path):
+@pytest.mark.parametrize("shade", ["flat", "phong"])
+def test_glass_composites_as_the_ray_caster_does(tmp_path, shade):
     scene = write_scene(tmp_path, GLASS)
-    ray = raycast(scene, W, H, 1)
+    ray = raycast(scene, W, H, 1, shade)
     assert ray.hits.max() >= 4                    # several layers seen through each other
     for name in hsr.available():
-        image = cg4render.render(scene, hsr=name, shade="flat", threads=1)
+        image = cg4render.render(scene, hsr=name, shade=shade, threads=1)
         assert np.abs(image.alpha - ray.alpha).max() <= FLOAT32, name
         assert np.abs(image.rgb - ray.rgb).max() <= FLOAT32, name
 

@@ -12,8 +12,9 @@ then the N samples of each pixel averaged (the box filter). Hits are accepted be
 the near and far planes, edges inclusive (a sample exactly on an edge shared by two
 triangles hits both: the ties the scanline core's top-left rule settles). Opaque back
 faces are culled as the renderer culls them; transmitting faces are kept and lit from
-the side the eye sees. Only flat shading (one colour per face and side) is supported:
-the tests compare visibility, coverage and compositing, not interpolation.
+the side the eye sees. Each hit is shaded by cg4render's Shader (flat, Gouraud or
+Phong) at the barycentrics Moller-Trumbore gives it: the hit's own (1 - u - v, u, v) in
+world space, which is what perspective-correct interpolation recovers on the screen.
 
 Vectorised per screen tile: the triangles whose projected bounding box meets the tile
 (every triangle reaching behind the eye plane meets every tile), against all the tile's
@@ -63,15 +64,16 @@ class RayImage:
 
 
 def raycast(scene: Scene | str, width: int, height: int, samples: int = 1,
-            cull: bool = True) -> RayImage:
-    """Ray-cast `scene` at width x height pixels, `samples` (a square) rays per pixel."""
+            shade: str = "flat", cull: bool = True) -> RayImage:
+    """Ray-cast `scene` at width x height pixels, `samples` (a square) rays per pixel,
+    every hit shaded with `shade` (flat, gouraud or phong) at its own point."""
     if isinstance(scene, str):
         scene = load_scene(scene)
     k = int(round(samples ** 0.5))
     assert k * k == samples, samples
     meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     scene = recentred(scene, meshes)
-    g, normals = geometry_without_normals(scene, meshes, False, np.float64)
+    g, normals = geometry_without_normals(scene, meshes, shade != "flat", np.float64)
     face_normals, shading = normals()
     g.set_normals(face_normals, shading)
     camera, camera_from_world, _ = camera_matrices(scene, g.positions, width, height)
@@ -83,7 +85,8 @@ def raycast(scene: Scene | str, width: int, height: int, samples: int = 1,
     n = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     front = np.einsum("fc,fc->f", eye - corners[:, 0], n) > 0
     keep = np.flatnonzero(front | (kt > 0) | (not cull))
-    color = face_colors(g, scene, camera_from_world, eye, ~front & (kt > 0))
+    lights = default_lights(camera_from_world) if scene.default_lights else scene.lights
+    shader = Shader(shade, g, lights, eye, lit_behind=~front & (kt > 0))
 
     # (k h, k w, 3) world directions of the sample rays (camera looks down -z: depth = t)
     tan_y = np.tan(np.radians(camera.fov) / 2.0)
@@ -110,7 +113,8 @@ def raycast(scene: Scene | str, width: int, height: int, samples: int = 1,
             tris = keep[meets]
             rows, cols = slice(y0 * k, y1 * k), slice(x0 * k, x1 * k)
             d = direction[rows, cols].reshape(-1, 3)
-            ray, t, tri = all_hits(eye, d, corners[tris], camera.near, camera.far)
+            ray, t, tri, bary = all_hits(eye, d, corners[tris], camera.near, camera.far)
+            color = shader.shade_points(tris[tri], bary)                 # (hits, 3)
             shape = ((y1 - y0) * k, (x1 - x0) * k)
             tile_rgb, tile_alpha, tile_face, tile_hits = composite(
                 len(d), ray, t, tris[tri], kt, color, bg)
@@ -126,14 +130,6 @@ def box_filter(samples: np.ndarray, k: int) -> np.ndarray:
     """(h, w, ...) mean of each pixel's k x k block of a (k h, k w, ...) sample image."""
     kh, kw = samples.shape[:2]
     return samples.reshape(kh // k, k, kw // k, k, *samples.shape[2:]).mean(axis=(1, 3))
-
-
-def face_colors(g, scene, camera_from_world, eye, lit_behind):
-    """(f, 3) flat colour of each face, lit at its centroid on the side the eye sees."""
-    lights = default_lights(camera_from_world) if scene.default_lights else scene.lights
-    shader = Shader("flat", g, lights, eye, lit_behind=lit_behind)
-    faces = np.arange(len(g.faces))
-    return shader.shade_points(faces, np.full((len(faces), 3), 1.0 / 3.0))
 
 
 def screen_boxes(corners, camera_from_world, tan_y, width, height, near):
@@ -155,13 +151,14 @@ def all_hits(origin, direction, corners, near, far):
     """Every ray-triangle hit with near <= t <= far (Moller-Trumbore, edges inclusive).
 
     origin : (3,); direction : (r, 3); corners : (n, 3, 3).
-    Returns ray (h,) int64, t (h,) float64, tri (h,) int64 (index into corners).
+    Returns ray (h,) int64, t (h,) float64, tri (h,) int64 (index into corners) and
+    bary (h, 3) float64, the hit's barycentrics (1 - u - v, u, v) in its triangle.
     """
     e1 = corners[:, 1] - corners[:, 0]                               # (n, 3)
     e2 = corners[:, 2] - corners[:, 0]
     s = origin - corners[:, 0]
     q = np.cross(s, e1)                                              # (n, 3) ray-free
-    out = [], [], []
+    out = [], [], [], []
     step = max(1, CHUNK // max(1, len(corners)))
     for a in range(0, len(direction), step):
         d = direction[a:a + step]                                    # (r, 3)
@@ -177,17 +174,22 @@ def all_hits(origin, direction, corners, near, far):
         out[0].append(r + a)
         out[1].append(t[r, n])
         out[2].append(n)
-    return tuple(np.concatenate(part) if part else np.zeros(0) for part in out)
+        uv = np.stack([u[r, n], v[r, n]], axis=1)
+        out[3].append(np.concatenate([1.0 - uv.sum(axis=1, keepdims=True), uv], axis=1))
+    return tuple(np.concatenate(part) for part in out)
 
 
 def composite(rays, ray, t, face, kt, color, background):
     """The over operator along each ray, nearest hit first (ties: lower face first).
 
+    rays : how many rays; ray, t, face : (h,) each hit's ray, distance and face; kt :
+    (f,) transmission per face; color : (h, 3) each hit's shaded colour.
+
     Returns rgb (rays, 3), alpha (rays,), nearest face (rays,) (-1: none) and the number
     of surfaces composited (rays,), up to and including the first opaque one.
     """
     order = np.lexsort((face, t, ray))
-    ray, face = ray[order].astype(np.int64), face[order].astype(np.int64)
+    ray, face, color = ray[order].astype(np.int64), face[order].astype(np.int64), color[order]
     start = np.searchsorted(ray, np.arange(rays))
     count = np.bincount(ray, minlength=rays)
     rank = np.arange(len(ray)) - start[ray]
@@ -195,7 +197,7 @@ def composite(rays, ray, t, face, kt, color, background):
     kt_dense = np.ones((rays, depth))
     rgb_dense = np.zeros((rays, depth, 3))
     kt_dense[ray, rank] = kt[face]
-    rgb_dense[ray, rank] = color[face]
+    rgb_dense[ray, rank] = color
     rgb = np.zeros((rays, 3))
     through = np.ones(rays)                     # prod_{j<i} kt_j
     seen = np.zeros(rays, np.int64)
