@@ -147,9 +147,10 @@ def sampling_curves(rows) -> dict:
 
 def plot_convergence(rows, path: str, title: str, sweep: bool = True) -> bool:
     """convergence.png: with a sweep, RMSE against triangle count and against time, one
-    line per (scene, hsr, shade, samples) through the levels (Gouraud against Phong);
-    with two or more sample counts, edge RMSE against samples per pixel, the fitted
-    rate in each label (see `sampling_curves`)."""
+    line per (scene, hsr, shade, samples) through the levels (Gouraud against Phong),
+    and where the reference splits the error, interior RMSE (shading error) against
+    triangle count; with two or more sample counts, edge RMSE against samples per
+    pixel, the fitted rate in each label (see `sampling_curves`)."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -157,16 +158,18 @@ def plot_convergence(rows, path: str, title: str, sweep: bool = True) -> bool:
     except ImportError:
         return False
     curves = sampling_curves(rows)
-    n_panels = (2 if sweep else 0) + (1 if curves else 0)
+    ok = [r for r in rows if r["status"] == "ok" and r.get("rmse") is not None
+          and r.get("subdivide") is not None] if sweep else []
+    split = any(r.get("rmse_interior") is not None for r in ok)
+    n_panels = (2 + split if sweep else 0) + (1 if curves else 0)
     if not n_panels:
         return False
     fig, axes = plt.subplots(1, n_panels, figsize=(5.5 * n_panels, 4.5), dpi=100,
                              squeeze=False)
     axes = list(axes[0])
     if sweep:
-        ax1, ax2 = axes[0], axes[1]
-        ok = [r for r in rows if r["status"] == "ok" and r.get("rmse") is not None
-              and r.get("subdivide") is not None]
+        ax1, ax2 = axes[0], axes[1 + split]
+        ax_interior = axes[1] if split else None
         groups = {}
         for r in ok:
             groups.setdefault((r["scene"], r["hsr"], r["shade"], r["precision"],
@@ -181,11 +184,20 @@ def plot_convergence(rows, path: str, title: str, sweep: bool = True) -> bool:
             errs = [r["rmse"] for r in rs]
             ax1.plot(tris, errs, marker="o", label=label)
             ax2.plot(times, errs, marker="o", label=label)
-        for ax, xlabel in ((ax1, "triangles (log)"), (ax2, "median time per render, s (log)")):
+            if ax_interior is not None:
+                ax_interior.plot(tris, [r.get("rmse_interior") or np.nan for r in rs],
+                                 marker="o", label=label)
+        panels = [(ax1, "triangles (log)", "RMSE against the finest Phong reference"),
+                  (ax2, "median time per render, s (log)",
+                   "RMSE against the finest Phong reference")]
+        if ax_interior is not None:
+            panels.append((ax_interior, "triangles (log)",
+                           "interior RMSE (shading error; edge pixels left out)"))
+        for ax, xlabel, ylabel in panels:
             if ok:
                 log_seconds_axis(ax) if ax is ax2 else ax.set_xscale("log")
             ax.set_xlabel(xlabel)
-            ax.set_ylabel("RMSE against the finest Phong reference")
+            ax.set_ylabel(ylabel)
             ax.grid(True, which="both", alpha=0.3)
         ax1.legend(fontsize=7)
     if curves:
