@@ -362,6 +362,7 @@ def test_loop_subdivision_keeps_seams_shut_and_boundaries_in_place():
     rules by hand: on two boundary edges 3/4 v + 1/8 (b0 + b1), on four the vertex stays,
     and a boundary edge's new vertex is its midpoint."""
     from cg4render.geometry.mesh import load_object_mesh
+    from cg4render.geometry.subdivision import loop_subdivide
     from cg4render.scene import load_scene
 
     scene = load_scene(os.path.join(REPO, "scenes", "teapot.yaml"))
@@ -370,8 +371,6 @@ def test_loop_subdivision_keeps_seams_shut_and_boundaries_in_place():
     lo, hi = meshes[0].vertices.min(axis=0), meshes[0].vertices.max(axis=0)
     assert len(teapot.faces) == 16 * len(meshes[0].faces)
     assert (teapot.vertices >= lo - 1e-12).all() and (teapot.vertices <= hi + 1e-12).all()
-
-    from cg4render.geometry.subdivision import loop_subdivide
 
     # two triangles meeting at one vertex (a bowtie): each edge is a boundary edge
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], np.float64)

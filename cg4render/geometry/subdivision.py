@@ -1,8 +1,8 @@
 """Subdivision of a scene's meshes to a level: primitives re-tessellated, mesh files Loop-subdivided.
 
-Loop subdivision (Loop 1987) runs on the mesh as the renderer
-sees it: coincident vertices welded into one (a file's patch seams are one surface, as
-the vertex normals treat them), so a seam is neither a boundary nor a crack.
+Loop subdivision (Loop 1987) runs on the mesh as the renderer sees it: coincident
+vertices welded into one (a file's patch seams are one surface, as the vertex normals
+treat them), so a seam is subdivided as surface, not as two borders.
 """
 
 from __future__ import annotations
@@ -83,14 +83,14 @@ def loop_subdivide(vertices: np.ndarray, faces: np.ndarray):
 
     vertices : (v, 3) float64; faces : (f, 3) int64.
     Returns (v + e, 3) vertices (the v moved "even" vertices, then one "odd" vertex per
-    edge e) and (4 f, 3) faces. Masks (Loop 1987; Warren's beta):
+    edge e) and (4 f, 3) faces. Masks (Loop 1987):
 
     - odd, interior edge (two faces): 3/8 (a + b) + 1/8 (c + d), c and d opposite;
       boundary edge (one face, or a non-manifold one of three or more): (a + b) / 2;
-    - even, interior vertex of valence n: (1 - n beta) v + beta sum(neighbours), Loop's
-      beta = (5/8 - (3/8 + 1/4 cos(2 pi / n))^2) / n; on a boundary (two boundary edges): 3/4 v + 1/8
-      (b0 + b1), its two neighbours along the boundary; any other vertex on a boundary
-      edge (a corner where boundaries meet) stays where it is.
+    - even, interior vertex of valence n: (1 - n beta) v + beta sum(neighbours), with
+      beta = (5/8 - (3/8 + 1/4 cos(2 pi / n))^2) / n; on a boundary (two boundary
+      edges): 3/4 v + 1/8 (b0 + b1), b0 and b1 its neighbours along the boundary; any
+      other vertex on a boundary edge (where boundaries meet) stays where it is.
     """
     n_v = len(vertices)
     corner = np.asarray(faces, np.int64)

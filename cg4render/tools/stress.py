@@ -5,9 +5,9 @@ taken at run time), each shading model and both precisions, and measures what mu
 hold on any input: no NaN or Inf anywhere; closed meshes watertight (per pixel, as many
 front-facing as back-facing fragments along the ray, with culling off; with samples
 per pixel, along the ray through every sample); HSR algorithms agreeing on the visible
-face; float32 close to float64. Prints two tables and exits
-non-zero when a NaN/Inf, a crack, a double hit or a crash is found. Also writes the
-suite's large generated meshes (never committed) when a scene needs them.
+face; float32 close to float64. Prints two tables and exits non-zero when a NaN/Inf, a
+crack, a double hit or a crash is found. Also writes the suite's large generated meshes
+(never committed) when a scene needs them.
 """
 
 from __future__ import annotations
@@ -205,7 +205,7 @@ def watertight_check(scene, meshes, precision: str, max_pixels: int, closed,
     y_lo, y_hi = ys.min(axis=1), ys.max(axis=1)
     result = Watertight("ok")
     for band in image_bands(k * width, k * height):
-        # (k,) triangles whose rows can reach the band's pixel centres
+        # (m,) triangles whose rows can reach the band's pixel (sample) centres
         tri = np.flatnonzero((y_hi >= band.y0) & (y_lo <= band.y1))
         frags = rasterize_band(screen, edges, tri, band)
         n = band.shape[0] * band.shape[1]
