@@ -19,6 +19,10 @@ from oracles.raycast import raycast
 
 import cg4render.render
 from cg4render import hsr
+from cg4render.render import OPTION_CHOICES
+
+# the built-in algorithms (tests elsewhere register toy ones in the same registry)
+ALGORITHMS = [name for name in OPTION_CHOICES["hsr"] if name in hsr.available()]
 
 W, H = 48, 36
 HELD_OUT = """
@@ -53,7 +57,7 @@ def test_every_algorithm_matches_the_ray_caster_per_sample(held_out, samples, sh
     edge = covered & (ray.alpha < 1)
     assert edge.sum() > 100 and covered.sum() > 400          # the comparison has content
     span = np.ptp(ray.rgb.reshape(-1, 3), axis=0).max()
-    for name in hsr.available():
+    for name in ALGORITHMS:
         image = cg4render.render(held_out, hsr=name, shade=shade, samples=samples, aa=aa,
                                  threads=1)
         coverage = np.abs(image.alpha - ray.alpha)
@@ -70,7 +74,7 @@ def test_glass_composites_as_the_ray_caster_does(tmp_path, shade):
     scene = write_scene(tmp_path, GLASS)
     ray = raycast(scene, W, H, 1, shade)
     assert ray.hits.max() >= 4                    # several layers seen through each other
-    for name in hsr.available():
+    for name in ALGORITHMS:
         image = cg4render.render(scene, hsr=name, shade=shade, threads=1)
         assert np.abs(image.alpha - ray.alpha).max() <= FLOAT32, name
         assert np.abs(image.rgb - ray.rgb).max() <= FLOAT32, name
