@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from cg4render import hsr
 from cg4render.tools.golden import GoldenChecker, GoldenSettings
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -42,6 +43,8 @@ def test_the_docs_have_python_examples():
 
 @pytest.mark.parametrize("code", list(python_blocks()))
 def test_python_block_runs(code, tmp_path, monkeypatch):
+    # a block may register an HSR algorithm (docs/architecture.md's toy): undo it after
+    monkeypatch.setattr(hsr, "REGISTRY", dict(hsr.REGISTRY))
     (tmp_path / "scenes").symlink_to(ROOT / "scenes")
     monkeypatch.chdir(tmp_path)
     namespace: dict = {"__name__": "docs_example"}
