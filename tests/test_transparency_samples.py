@@ -271,3 +271,23 @@ def test_same_bytes_whatever_the_threads_and_bands(tmp_path, hsr):
     for other in images[1:]:
         for name in ("rgb", "alpha", "face", "depth"):
             assert getattr(other, name).tobytes() == getattr(images[0], name).tobytes()
+
+
+@pytest.mark.parametrize("shade, aa", [("flat", "msaa"), ("phong", "ssaa")])
+def test_glass_with_samples_composites_as_the_ray_caster_does(tmp_path, shade, aa):
+    """The held-out glass scene of tests/test_raycast_oracle.py (Suzanne and a torus,
+    opacity 0.5 and 0.3) at 16 samples: every algorithm's RGB and A equal the
+    independent multi-hit ray caster's box-filtered over operator at every pixel, to
+    float32 rounding."""
+    from oracles.raycast import raycast
+    from test_raycast_oracle import FLOAT32, GLASS, H, W
+
+    import cg4render.render
+
+    scene = write_scene(tmp_path, GLASS)
+    ray = raycast(scene, W, H, 16, shade)
+    assert ((ray.alpha > 0) & (ray.alpha < 1)).sum() > 100
+    for name in ALGORITHMS:
+        image = cg4render.render(scene, hsr=name, shade=shade, samples=16, aa=aa, threads=1)
+        assert np.abs(image.alpha - ray.alpha).max() <= FLOAT32, name
+        assert np.abs(image.rgb - ray.rgb).max() <= FLOAT32, name
