@@ -103,9 +103,13 @@ class GLReference:
     def __init__(self, ctx, geometry, lights, eye, clip_from_world, width, height):
         self.ctx, self.width, self.height = ctx, width, height
         self.program = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
-        vertices = np.hstack([geometry.positions, geometry.vertex_normals]).astype("f4")
+        # a vertex split along a crease is one GL vertex per side (its own normal)
+        split = geometry.normal_vertex is not None
+        positions = geometry.positions[geometry.normal_vertex] if split else geometry.positions
+        faces = geometry.normal_corners if split else geometry.faces
+        vertices = np.hstack([positions, geometry.vertex_normals]).astype("f4")
         self.vbo = ctx.buffer(vertices.tobytes())
-        self.ibo = ctx.buffer(geometry.faces.astype("i4").tobytes())
+        self.ibo = ctx.buffer(faces.astype("i4").tobytes())
         self.vao = ctx.vertex_array(self.program, [(self.vbo, "3f 3f", "in_position", "in_normal")],
                                     index_buffer=self.ibo, index_element_size=4)
         self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4, dtype="f4")],

@@ -15,7 +15,15 @@ import pytest
 from conftest import MESHES, render_text
 
 from cg4render.geometry.mesh import coincident_groups, face_normals, load_mesh_file
-from cg4render.geometry.normals import connected_labels, crease_normals
+from cg4render.geometry.normals import (
+    connected_labels,
+    crease_normals,
+    fan_labels,
+    fans_are_walks,
+    joined_corners,
+    shared_edges,
+    smooth_edges,
+)
 from cg4render.geometry.primitives import make_primitive, plane
 from cg4render.geometry.vector import unit
 from cg4render.render import RenderOptions, render_scene
@@ -103,6 +111,42 @@ def test_connected_labels_agree_with_a_union_find_oracle():
     label = connected_labels(n, a, b)
     # the same partition: equal labels exactly where the oracle's roots are equal
     assert np.array_equal(label[:, None] == label[None, :], oracle[:, None] == oracle[None, :])
+
+
+def walk_and_graph_labels(vertices, faces, angle):
+    """The fan walks' labels and the general components' labels of one mesh's corners."""
+    fn = face_normals(vertices[faces])
+    corner_position = coincident_groups(vertices)[faces]
+    e1, e2 = smooth_edges(*shared_edges(corner_position), fn, angle)
+    general = connected_labels(corner_position.size, *joined_corners(corner_position, e1, e2))
+    walks = fans_are_walks(corner_position, e1, e2)
+    return walks, (fan_labels(corner_position, e1, e2) if walks else None), general
+
+
+@pytest.mark.parametrize("name", ["bunny.obj", "teapot.obj", "spot.obj", "bracket.obj"])
+@pytest.mark.parametrize("angle", [180.0, 60.0, 20.0, 0.0])
+def test_fan_walks_find_the_components_the_general_graph_finds(name, angle):
+    """Closed, open (the bunny's holes) and creased meshes: the pointer-doubling walks
+    around each position label every corner as connected_labels does (lowest corner)."""
+    m = load_mesh_file(f"{MESHES}/{name}", "scene.yaml", 0)
+    walks, label, general = walk_and_graph_labels(m.vertices, m.faces, angle)
+    assert walks
+    assert np.array_equal(label, general)
+
+
+def test_meshes_that_are_not_walks_take_the_general_graph():
+    """An edge of three faces, or a neighbour wound the other way, is not a walk."""
+    vertices, faces = hinge(30.0)
+    fin = np.vstack([vertices, [[0.5, 0.0, 1.0]]])
+    three = np.vstack([faces, [[0, 1, 4]]])                    # edge 0-1 in three faces
+    assert not walk_and_graph_labels(fin, three, 180.0)[0]
+    flipped = np.array([[0, 1, 2], [0, 1, 3]])                 # face 1 wound against face 0
+    assert not walk_and_graph_labels(vertices, flipped, 180.0)[0]
+    assert walk_and_graph_labels(vertices, faces, 180.0)[0]
+    # either way the hinge's shared corners are one group per end
+    for v, f in ((vertices, flipped), (fin, three)):
+        s = crease_normals(v, f, face_normals(v[f]), 180.0)
+        assert len(s.normals) == len(v)
 
 
 def test_a_fan_of_4096_faces_is_one_group():

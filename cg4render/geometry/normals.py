@@ -81,46 +81,133 @@ def corner_groups(corner_position: np.ndarray, face_n: np.ndarray,
     """(3f,) int64 smoothing-group id of each face corner, numbered 0..g-1.
 
     Corners at one position are joined when their faces share an edge there whose
-    dihedral angle acos(N_1 . N_2) is at most `crease_angle`.
+    dihedral angle acos(N_1 . N_2) is at most `crease_angle`. Groups are numbered in the
+    order of their lowest corner index.
 
     corner_position : (f, 3) int, the welded position of each corner; face_n : (f, 3).
     """
-    n_faces = len(corner_position)
-    smooth_a, smooth_b = smooth_corner_pairs(corner_position, face_n, crease_angle)
-    label = connected_labels(3 * n_faces, smooth_a, smooth_b)
-    # a group is a component; corners at different positions are never joined
-    _, group = np.unique(label, return_inverse=True)
-    return group.reshape(-1).astype(np.int64)
+    n_corners = corner_position.size
+    e1, e2 = shared_edges(corner_position)
+    e1, e2 = smooth_edges(e1, e2, face_n, crease_angle)
+    if fans_are_walks(corner_position, e1, e2):
+        label = fan_labels(corner_position, e1, e2)
+    else:
+        a, b = joined_corners(corner_position, e1, e2)
+        label = connected_labels(n_corners, a, b)
+    # a component's label is its lowest corner (a root, label[c] == c); rank the roots
+    root = label == np.arange(n_corners)
+    return (np.cumsum(root) - 1)[label].astype(np.int64)
 
 
-def smooth_corner_pairs(corner_position: np.ndarray, face_n: np.ndarray,
-                        crease_angle: float):
-    """(a, b) int64 arrays of corner indices to join: both ends of every smooth edge.
+def edge_slots(corner_position: np.ndarray):
+    """(3f,) int64 welded endpoints (p, q) of every edge slot s = 3 face + k, which runs
+    from corner k to corner k + 1 (mod 3) of its face."""
+    return corner_position.reshape(-1), corner_position[:, [1, 2, 0]].reshape(-1)
 
-    An edge is the unordered pair of welded positions of two consecutive corners; faces
-    sharing it are found by sorting the edge keys (k faces on one edge: k - 1 pairs of
-    neighbours in the sort, so non-manifold edges join their faces in a chain).
+
+def next_corner(slot: np.ndarray) -> np.ndarray:
+    """The corner an edge slot runs to: corner k + 1 (mod 3) of the same face."""
+    return slot + np.where(slot % 3 == 2, -2, 1)
+
+
+def shared_edges(corner_position: np.ndarray):
+    """(e1, e2) int64 slot pairs of faces that share an edge, e1 < e2, in sorted order.
+
+    An edge is the unordered pair of welded positions of two consecutive corners; slots
+    are sorted by (lower, higher) position, ties by slot, and neighbours in that order
+    with equal keys are paired (k faces on one edge: k - 1 pairs, a chain). Collapsed
+    edges (both ends at one position) pair with nothing.
     """
-    n_faces = len(corner_position)
-    if n_faces == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    first = np.arange(n_faces)[:, None] * 3 + np.array([0, 1, 2])     # (f, 3) corner ids
-    second = np.roll(first, -1, axis=1)                               # the edge's other end
-    p, q = corner_position.reshape(-1), corner_position[:, [1, 2, 0]].reshape(-1)
-    lo, hi = np.minimum(p, q), np.maximum(p, q)                       # (3f,) edge keys
-    c_lo = np.where(p <= q, first.reshape(-1), second.reshape(-1))    # corner at lo
-    c_hi = np.where(p <= q, second.reshape(-1), first.reshape(-1))    # corner at hi
-    order = np.lexsort((hi, lo))
-    same = (lo[order][1:] == lo[order][:-1]) & (hi[order][1:] == hi[order][:-1])
-    same &= lo[order][1:] != hi[order][1:]                            # not a collapsed edge
-    e1, e2 = order[:-1][same], order[1:][same]                        # (s,) edge slots
+    p, q = edge_slots(corner_position)
+    lo, hi = np.minimum(p, q), np.maximum(p, q)
+    slot = np.arange(len(p))
+    collapsed = lo == hi
+    if collapsed.any():
+        slot = np.flatnonzero(~collapsed)
+        lo, hi = np.take(lo, slot), np.take(hi, slot)
+    n_positions = int(hi.max()) + 1 if len(hi) else 1
+    position_bits = (n_positions - 1).bit_length()
+    slot_bits = max(len(p) - 1, 1).bit_length()
+    if 2 * position_bits + slot_bits <= 63:
+        # one sort of packed (lo, hi, slot) keys: the order of a stable sort by (lo, hi)
+        key = lo * n_positions + hi
+        packed = np.sort((key << slot_bits) | slot)
+        key, slot = packed >> slot_bits, packed & ((1 << slot_bits) - 1)
+    else:
+        order = np.lexsort((hi, lo))
+        key, slot = lo[order] * n_positions + hi[order], slot[order]
+    same = np.flatnonzero(key[1:] == key[:-1])
+    return slot[same], slot[same + 1]
+
+
+def smooth_edges(e1: np.ndarray, e2: np.ndarray, face_n: np.ndarray, crease_angle: float):
+    """The slot pairs (e1, e2) whose faces' normals are within `crease_angle` degrees:
+    N_1 . N_2 >= cos(angle); a zero (degenerate) normal is smooth with any face."""
     f1, f2 = e1 // 3, e2 // 3
-    cos = np.einsum("si,si->s", face_n[f1].astype(np.float64), face_n[f2].astype(np.float64))
-    # within the angle: N_1 . N_2 >= cos(angle); a zero (degenerate) normal joins any face
-    smooth = (cos >= np.cos(np.radians(crease_angle)) - 1e-12) | \
-        ~np.any(face_n[f1] != 0, axis=1) | ~np.any(face_n[f2] != 0, axis=1)
-    e1, e2 = e1[smooth], e2[smooth]
-    return np.concatenate([c_lo[e1], c_hi[e1]]), np.concatenate([c_lo[e2], c_hi[e2]])
+    n1 = np.take(face_n, f1, axis=0).astype(np.float64, copy=False)
+    n2 = np.take(face_n, f2, axis=0).astype(np.float64, copy=False)
+    cos = np.einsum("si,si->s", n1, n2)
+    degenerate = ~np.any(face_n != 0, axis=1)                         # (f,)
+    smooth = cos >= np.cos(np.radians(crease_angle)) - 1e-12
+    smooth |= np.take(degenerate, f1)
+    smooth |= np.take(degenerate, f2)
+    return e1[smooth], e2[smooth]
+
+
+def joined_corners(corner_position: np.ndarray, e1: np.ndarray, e2: np.ndarray):
+    """(a, b) int64 corner pairs to join: for each slot pair, the corners at either end."""
+    p, q = edge_slots(corner_position)
+    first1, second1 = e1, next_corner(e1)
+    first2, second2 = e2, next_corner(e2)
+    lo1 = p[e1] < q[e1]
+    lo2 = p[e2] < q[e2]
+    at_lo1, at_hi1 = np.where(lo1, first1, second1), np.where(lo1, second1, first1)
+    at_lo2, at_hi2 = np.where(lo2, first2, second2), np.where(lo2, second2, first2)
+    return np.concatenate([at_lo1, at_hi1]), np.concatenate([at_lo2, at_hi2])
+
+
+def fans_are_walks(corner_position: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> bool:
+    """True when the corner graph is a set of walks around positions (see fan_labels):
+    no slot is paired twice (no edge of three faces or more) and paired slots run in
+    opposite directions (neighbouring faces wound the same way)."""
+    if len(e1) and (np.any(e1[1:] == e2[:-1])):   # a slot paired with both neighbours
+        return False
+    runs_up = np.less(*edge_slots(corner_position))                   # (3f,) p < q
+    return bool(np.all(np.take(runs_up, e1) != np.take(runs_up, e2)))
+
+
+def fan_labels(corner_position: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """(3f,) lowest corner index of each corner's component, for graphs that are walks.
+
+    Where each slot is paired once and neighbours are wound alike, a corner's two edges
+    through its position (the slot leaving it, the slot arriving at it) each lead to at
+    most one corner at the same position: leaving corner `first(e1)` across e1 arrives
+    at `second(e2)`, and the other way round. So every component is a path or a cycle
+    (the fan of faces around a position, cut at sharp edges), and `forward` steps along
+    it. Pointer doubling (forward := forward[forward], and the same backwards) takes the
+    minimum over 2^k steps either way after k rounds: ceil(log2(L)) rounds for walks of
+    at most L corners, and L is at most the number of corners at one position.
+    """
+    n = corner_position.size
+    index = np.int32 if n < 2 ** 31 else np.int64
+    forward = np.arange(n, dtype=index)
+    forward[e1], forward[e2] = next_corner(e2), next_corner(e1)
+    # every slot paired (a closed mesh without sharp edges): all walks are cycles, and
+    # steps forward alone reach every corner of one
+    steps = [forward]
+    if 2 * len(e1) < n:
+        backward = np.arange(n, dtype=index)
+        backward[next_corner(e2)], backward[next_corner(e1)] = e1, e2
+        steps.append(backward)
+    label = np.arange(n, dtype=index)
+    longest = int(np.bincount(corner_position.reshape(-1)).max()) if n else 1
+    rounds = max(longest - 1, 0).bit_length()
+    for r in range(rounds):
+        for step in steps:
+            np.minimum(label, np.take(label, step), out=label)
+        if r + 1 < rounds:
+            steps = [np.take(step, step) for step in steps]
+    return label.astype(np.int64)
 
 
 def connected_labels(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
