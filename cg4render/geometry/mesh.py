@@ -150,9 +150,9 @@ def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
 
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """V = sum a . (b x c) / 6 over the faces (a, b, c): the divergence theorem."""
-    corners = np.asarray(vertices, np.float64)[faces]                   # (f, 3, 3)
-    return float(np.einsum("fi,fi->", corners[:, 0],
-                           np.cross(corners[:, 1], corners[:, 2])) / 6.0)
+    v = np.asarray(vertices, np.float64)
+    a, b, c = (np.take(v, faces[:, k], axis=0) for k in range(3))        # (f, 3) each
+    return float(dot_rows3(a, cross_rows(b, c)).sum() / 6.0)
 
 
 def inside_out(mesh: Mesh) -> bool:

@@ -102,6 +102,14 @@ def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     return tuple(a.reshape(h, w) for a in (alpha, depth, face, obj))
 
 
+def fill_rows(rows: np.ndarray, value: np.ndarray) -> None:
+    """rows (h, w, c) set to value (c,): the first row by broadcast, the others copied
+    from it (a contiguous copy, several times faster than broadcasting (c,) to every pixel)."""
+    if len(rows):
+        rows[0] = value
+        rows[1:] = rows[0]
+
+
 class ImageAssembler:
     """Collects bands into whole-image arrays (rgb, alpha and, if kept, depth/face/obj).
 
@@ -124,8 +132,8 @@ class ImageAssembler:
 
     def put(self, bp: BandPixels):
         rows = slice(bp.band.y0, bp.band.y1)
+        fill_rows(self.rgb[rows], self.background)
         rgb = self.rgb[rows].reshape(-1, 3)        # views of the band's rows
-        rgb[:] = self.background
         rgb[bp.pixels] = bp.over(self.background)
         alpha = self.alpha[rows].reshape(-1)
         alpha[:] = 0.0

@@ -449,9 +449,15 @@ def fragment_bounds(edges: EdgeTable, tris: np.ndarray, band: Band) -> np.ndarra
     band times the columns of its x extent (inside the band's width)."""
     first = np.clip(np.take(edges.row_top, tris), band.y0, band.y1)
     end = np.clip(np.take(edges.row_bottom, tris), band.y0, band.y1)
-    x = np.take(edges.edge, tris, axis=0)[..., [PX, QX]]              # (k, 3, 2)
-    lo = np.clip(np.floor(x.min(axis=(1, 2))), 0, band.width)
-    hi = np.clip(np.ceil(x.max(axis=(1, 2))) + 1, 0, band.width)
+    # the corners' x: top and bottom (the long edge's ends) and middle (the upper
+    # edge's lower end), (k,) each
+    flat = edges.edge.reshape(-1, 5)
+    long_edge = np.take(flat, 3 * tris + LONG, axis=0)                  # (k, 5)
+    x_top, x_bottom = long_edge[:, PX], long_edge[:, QX]
+    x_mid = np.take(flat, 3 * tris + UPPER, axis=0)[:, QX]
+    lo = np.clip(np.floor(np.minimum(np.minimum(x_top, x_mid), x_bottom)), 0, band.width)
+    hi = np.clip(np.ceil(np.maximum(np.maximum(x_top, x_mid), x_bottom)) + 1, 0,
+                 band.width)
     return (end - first) * (hi - lo).astype(np.int64)
 
 
