@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from common import BUNNY, MESHES, ROOT, format_table, median_time  # noqa: E402
-from gl_reference import GLReference, create_context  # noqa: E402
+from gl_reference import GLReference, create_context, gl_inputs  # noqa: E402
 
 WIDTH, HEIGHT = 1920, 1080
 MATERIAL = {"color": [0.8, 0.5, 0.3], "ka": 0.1, "kd": 0.7, "ks": 0.25, "shininess": 32}
@@ -40,46 +40,43 @@ def icosphere_mesh(subdivisions: int = 8):
     return Mesh(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
 
 
-def lit_scene(mesh_path: str | None, mesh, rotate=(20.0, 30.0, 0.0)):
-    """A Scene of one object lit by ambient, directional and point lights near the object.
+def lit_document(mesh_path: str | None, mesh, rotate=(20.0, 30.0, 0.0)) -> dict:
+    """The scene document of one object lit by ambient, directional and point lights.
 
     The point light sits above the front-right of the object's bounding sphere, so every
     mesh, whatever its units, gets the same lighting.
     """
     from cg4render.geometry.mesh import apply_affine, world_from_object
 
-    def scene(point_light):
-        import yaml
+    def document(point_light):
+        return {"image": {"width": WIDTH, "height": HEIGHT},
+                "lights": [{"type": "ambient", "color": [0.1, 0.1, 0.1]},
+                           {"type": "directional", "direction": [-0.4, -0.6, -1.0],
+                            "color": [0.7, 0.7, 0.7]},
+                           {"type": "point", "position": point_light,
+                            "color": [0.6, 0.55, 0.5]}],
+                "objects": [{**({"mesh": mesh_path} if mesh_path else {"primitive": "cube"}),
+                             "material": MATERIAL, "transform": {"rotate": list(rotate)}}]}
 
-        from cg4render.scene import parse_yaml, scene_from_document
-
-        doc = {"image": {"width": WIDTH, "height": HEIGHT},
-               "lights": [{"type": "ambient", "color": [0.1, 0.1, 0.1]},
-                          {"type": "directional", "direction": [-0.4, -0.6, -1.0],
-                           "color": [0.7, 0.7, 0.7]},
-                          {"type": "point", "position": point_light, "color": [0.6, 0.55, 0.5]}],
-               "objects": [{**({"mesh": mesh_path} if mesh_path else {"primitive": "cube"}),
-                            "material": MATERIAL, "transform": {"rotate": list(rotate)}}]}
-        path = os.path.join(ROOT, "scenes", "bench.yaml")
-        return scene_from_document(parse_yaml(yaml.safe_dump(doc), path), path)
-
-    transform = scene([0.0, 0.0, 0.0]).objects[0].transform
+    transform = scene_of(document([0.0, 0.0, 0.0])).objects[0].transform
     world = apply_affine(world_from_object(transform), mesh.vertices)[:, :3]
     centre = (world.min(axis=0) + world.max(axis=0)) / 2
     radius = float(np.max(np.linalg.norm(world - centre, axis=1)))
-    return scene((centre + radius * np.array([1.2, 1.5, 2.0])).tolist())
+    return document((centre + radius * np.array([1.2, 1.5, 2.0])).tolist())
 
 
-def gl_inputs(scene, meshes):
-    """(Geometry with vertex normals, lights, eye, clip_from_world): cg4render's own stages."""
-    from cg4render.geometry.mesh import recentred
-    from cg4render.geometry.world import build_geometry
-    from cg4render.pipeline.screen import camera_matrices
+def scene_of(document: dict, path: str = os.path.join(ROOT, "scenes", "bench.yaml")):
+    """The Scene of a document, as if read from `path`."""
+    import yaml
 
-    scene = recentred(scene, meshes)
-    g = build_geometry(scene, meshes, True, np.float64)
-    camera, _, clip_from_world = camera_matrices(scene, g.positions, WIDTH, HEIGHT)
-    return g, scene.lights, np.asarray(camera.eye), clip_from_world
+    from cg4render.scene import parse_yaml, scene_from_document
+
+    return scene_from_document(parse_yaml(yaml.safe_dump(document), path), path)
+
+
+def lit_scene(mesh_path: str | None, mesh, rotate=(20.0, 30.0, 0.0)):
+    """The Scene of lit_document."""
+    return scene_of(lit_document(mesh_path, mesh, rotate))
 
 
 def image_difference(ours, ours_covered, theirs, theirs_covered) -> dict:
@@ -110,8 +107,9 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
            f"{ours_cpu * 1e3:.0f}"]
     if ctx is None:
         return row + ["", "", f"{ours_wall * 1e3:.0f}", "",
-                      f"{times[2, time.perf_counter] * 1e3:.0f}", "", ""]
-    gl = GLReference(ctx, *gl_inputs(scene, meshes), WIDTH, HEIGHT)
+                      f"{times[2, time.perf_counter] * 1e3:.0f}",
+                      f"{ours_wall / times[2, time.perf_counter]:.2f}", "", ""]
+    gl = GLReference(ctx, *gl_inputs(scene, meshes, WIDTH, HEIGHT), WIDTH, HEIGHT)
     gl_cpu, _ = median_time(gl.draw, repeat, clock=time.process_time)
     gl_wall, (_, gl_rgb, gl_covered) = median_time(gl.draw, repeat)
     gl.release()
@@ -120,13 +118,63 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
     return row + [f"{gl_cpu * 1e3:.0f}", f"{ours_cpu / gl_cpu:.2f}",
                   f"{ours_wall * 1e3:.0f}", f"{gl_wall * 1e3:.0f}",
                   f"{times[2, time.perf_counter] * 1e3:.0f}",
+                  f"{ours_wall / times[2, time.perf_counter]:.2f}",
                   f"{d['max']:.1e} / {d['p999']:.1e} / {d['mean']:.1e}",
                   f"{d['one side']} of {d['both']}"]
+
+
+def child_seconds(argv, repeat):
+    """(median wall s, median CPU s) of a child process `argv` (its user + system time)."""
+    import resource
+    import subprocess
+
+    walls, cpus = [], []
+    for _ in range(repeat + 1):              # the first run warms the file cache
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run(argv, check=True, capture_output=True)
+        walls.append(time.perf_counter() - t0)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return float(np.median(walls[1:])), float(np.median(cpus[1:]))
+
+
+def whole_process_rows(mesh_path, mesh, repeat):
+    """Rows of the whole command against the GL reference's whole process, bunny 1080p.
+
+    Both start Python, read the scene and the OBJ, render one thread and write the PNG:
+    `cg4render scene.yaml -o out.png --threads 1` against `gl_reference.py scene.yaml
+    out.png` (cg4render's loader, normals and PNG writer around the GL draw).
+    """
+    import tempfile
+
+    import yaml
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    command = os.path.join(os.path.dirname(sys.executable), "cg4render")
+    with tempfile.TemporaryDirectory() as tmp:
+        scene_path = os.path.join(tmp, "scene.yaml")
+        with open(scene_path, "w") as fh:
+            yaml.safe_dump(lit_document(mesh_path, mesh), fh)
+        ours = child_seconds([command, scene_path, "-o",
+                              os.path.join(tmp, "ours.png"), "--threads", "1"], repeat)
+        ours2 = child_seconds([command, scene_path, "-o",
+                               os.path.join(tmp, "ours.png"), "--threads", "2"], repeat)
+        gl = child_seconds([sys.executable, os.path.join(here, "gl_reference.py"),
+                            scene_path, os.path.join(tmp, "gl.png")], repeat)
+    return [["cg4render, 1 thread", f"{ours[0] * 1e3:.0f}", f"{ours[1] * 1e3:.0f}",
+             f"{ours[0] / gl[0]:.2f}", f"{ours[1] / gl[1]:.2f}"],
+            ["cg4render, 2 threads", f"{ours2[0] * 1e3:.0f}", f"{ours2[1] * 1e3:.0f}",
+             f"{ours2[0] / gl[0]:.2f}", f"{ours2[1] / gl[1]:.2f}"],
+            ["llvmpipe (gl_reference.py)", f"{gl[0] * 1e3:.0f}", f"{gl[1] * 1e3:.0f}",
+             "1.00", "1.00"]]
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--mesh", choices=("bunny", "nefertiti", "icosphere"), action="append",
+                        help="only these meshes (repeatable; default all three)")
     args = parser.parse_args(argv)
     repeat = 3 if args.quick else 5
     from cg4render.geometry.mesh import load_mesh_file
@@ -134,6 +182,9 @@ def main(argv=None):
     ctx, why = create_context()
     cases = [("Stanford bunny", BUNNY), ("Nefertiti", os.path.join(MESHES, "nefertiti.obj")),
              ("icosphere, 8 subdivisions", None)]
+    if args.mesh:
+        cases = [c for c, name in zip(cases, ("bunny", "nefertiti", "icosphere"))
+                 if name in args.mesh]
     rows = []
     for label, path in cases:
         mesh = load_mesh_file(path, path, None) if path else icosphere_mesh(8)
@@ -148,9 +199,16 @@ def main(argv=None):
           f"{parallel_probe():.2f}x faster than one right now (2.0 = a free second core)")
     print(format_table(["mesh", "triangles", "visible px", "cg4render CPU", "llvmpipe CPU",
                         "ratio", "cg4render wall", "llvmpipe wall", "cg4render 2 threads wall",
-                        "|RGB diff| max / 99.9% / mean", "px covered by one only"], rows))
+                        "1 / 2 threads", "|RGB diff| max / 99.9% / mean", "px covered by one only"], rows))
+    print()
     if ctx is None:
         print(f"llvmpipe: skipped: {why}")
+        return
+    print(f"whole process, bunny 1920x1080 to PNG (start-up, scene and OBJ read, normals, "
+          f"render, PNG write); median of {repeat} child processes, ms; two threads of "
+          f"np.sin run {parallel_probe():.2f}x faster than one right now")
+    print(format_table(["process", "wall", "CPU", "wall ratio", "CPU ratio"],
+                       whole_process_rows(BUNNY, load_mesh_file(BUNNY, BUNNY, None), repeat)))
 
 
 if __name__ == "__main__":

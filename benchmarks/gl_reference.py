@@ -9,6 +9,11 @@ before the first context is made.
     ctx = create_context()                       # None, with a reason, where GL is missing
     gl = GLReference(ctx, geometry, lights, eye, clip_from_world, width, height)
     seconds, rgb = gl.draw()                     # rgb : (h, w, 3) float32, row 0 at the top
+
+As a whole process (the side-by-side of whole commands in bench_llvmpipe.py): read the
+scene and its mesh with cg4render's loader, compute the normals, draw, write a PNG:
+
+    python benchmarks/gl_reference.py scene.yaml out.png
 """
 
 from __future__ import annotations
@@ -77,6 +82,18 @@ void main() {
     frag = vec4(intensity, 1.0);
 }
 """.replace("MAX_LIGHTS_VALUE", str(MAX_LIGHTS))
+
+
+def gl_inputs(scene, meshes, width, height):
+    """(Geometry with vertex normals, lights, eye, clip_from_world): cg4render's own stages."""
+    from cg4render.geometry.mesh import recentred
+    from cg4render.geometry.world import build_geometry
+    from cg4render.pipeline.screen import camera_matrices
+
+    scene = recentred(scene, meshes)
+    g = build_geometry(scene, meshes, True, np.float64)
+    camera, _, clip_from_world = camera_matrices(scene, g.positions, width, height)
+    return g, scene.lights, np.asarray(camera.eye), clip_from_world
 
 
 def create_context():
@@ -168,3 +185,29 @@ class GLReference:
     def release(self):
         for thing in (self.vao, self.vbo, self.ibo, self.fbo, self.program):
             thing.release()
+
+
+def main(argv=None):
+    """Render a scene file (one object, directional and point lights) to a PNG with GL."""
+    import os
+    import sys
+
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+    scene_path, output = (argv or sys.argv[1:])[:2]
+    from cg4render.geometry.mesh import load_object_mesh
+    from cg4render.io.image import write_png
+    from cg4render.scene import load_scene
+
+    scene = load_scene(scene_path)
+    meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    width, height = scene.image.width, scene.image.height
+    ctx, why = create_context()
+    if ctx is None:
+        raise SystemExit(why)
+    gl = GLReference(ctx, *gl_inputs(scene, meshes, width, height), width, height)
+    _, rgb, _ = gl.draw()
+    write_png(output, rgb)
+
+
+if __name__ == "__main__":
+    main()

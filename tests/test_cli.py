@@ -75,6 +75,20 @@ def test_same_scene_same_bytes(tmp_path):
         assert a.read_bytes() == b.read_bytes()
 
 
+def test_threads_change_the_time_not_the_bytes(tmp_path):
+    """640x480 is three bands of 2^17 pixels: the threads share them and the front end."""
+    scene = write_scene(tmp_path, f"""
+        image: {{width: 640, height: 480}}
+        objects:
+          - mesh: {MESHES}/spot.obj
+        """)
+    outputs = [tmp_path / f"t{n}.exr" for n in (1, 3)]
+    for n, out in zip((1, 3), outputs):
+        assert run(scene, "-o", out, "--threads", n).returncode == 0
+    assert outputs[0].read_bytes() == outputs[1].read_bytes()
+    assert run(scene, "-o", tmp_path / "x.png", "--threads", 0).returncode == 2
+
+
 def test_stats_name_the_stages_and_what_was_skipped(tmp_path):
     scene = write_scene(tmp_path, """
         image: {width: 40, height: 30}

@@ -55,13 +55,15 @@ from cg4render.render import SHADE_MODELS as SHADE_CHOICES
               help="Bits per channel in PNG files.")
 @click.option("--max-pixels", type=click.IntRange(min=1), default=16384 * 16384,
               show_default=True, help="Refuse images larger than this many pixels.")
+@click.option("--threads", type=click.IntRange(min=1), default=2, show_default=True,
+              help="Renderer threads per scene (the same image on any number).")
 @click.option("--stats", is_flag=True,
               help="Print timings per stage, triangle and fragment counts.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
 def render_cmd(scenes, output, jobs, scheduler, hsr, shade, width, height, no_cull, interp,
                precision, samples, aa, halftone_method, keep_size, linear, bit_depth,
-               max_pixels, stats, quiet, debug, separations):
+               max_pixels, threads, stats, quiet, debug, separations):
     """Render SCENE (a YAML file) to an image; several scenes make a batch.
 
     A batch pays start-up once, renders each scene exactly as alone, reports a failed
@@ -75,7 +77,7 @@ def render_cmd(scenes, output, jobs, scheduler, hsr, shade, width, height, no_cu
     options = RenderOptions(
         hsr=hsr, shade=shade, width=width, height=height, cull=not no_cull, interp=interp,
         precision=precision, halftone=halftone_method, keep_size=keep_size, linear=linear,
-        bit_depth=int(bit_depth), max_pixels=max_pixels,
+        bit_depth=int(bit_depth), max_pixels=max_pixels, threads=threads,
         samples=None if samples is None else int(samples), aa=aa)
     for line in [] if quiet else options.ineffective(output):
         click.echo(f"cg4render: warning: {line}", err=True)
