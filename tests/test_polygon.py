@@ -150,10 +150,24 @@ def test_the_numpy_obj_reader_agrees_with_trimesh(name):
                           np.asarray(theirs.vertices)[np.asarray(theirs.faces)])
 
 
+def test_faces_between_vertices_and_indices_written_as_floats(tmp_path):
+    """Face numbers are read apart from vertex numbers (as integers when they all are):
+    lines interleaved, `2.0` or `3e0` for an index, and a vertex after the faces."""
+    plain = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n"
+    mixed = b"v 0 0 0\nv 1 0 0\n# c 9 9\nv 0 1 0\nf 1 2.0 3e0\nv 1 1 0\nf 2 -1 3\n"
+    a = load_mesh_file(write(tmp_path, "a.obj", plain), "scene.yaml", 1)
+    b = load_mesh_file(write(tmp_path, "b.obj", mixed), "scene.yaml", 1)
+    assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.faces, b.faces)
+    assert a.faces.tolist() == [[0, 1, 2], [1, 3, 2]]
+
+
 @pytest.mark.parametrize("text, message", [
     (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3.5\n", "line 4: a face corner is not an integer"),
     (b"v 0 0 0\nv 1 0 0\nv 0 1 x\nf 1 2 3\n", "line 3: not a number"),
     (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "line 4: a face needs at least 3 corners"),
+    # the first bad line of the file, whether a face or a vertex line comes first
+    (b"v 0 0 0\nv 1 0 0\nf 1 2 y\nv 0 1 x\nf 1 2 3\n", "line 3: not a number"),
+    (b"v 0 0 0\nv 1 0 z\nf 1 2 y\nv 0 1 0\nf 1 2 3\n", "line 2: not a number"),
     (b"v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", "line 2: a vertex needs 3 coordinates"),
 ])
 def test_malformed_obj_lines_are_named(tmp_path, text, message):

@@ -8,6 +8,10 @@ size (triangulated by geometry.polygon). Everything else (`vt`, `o`, `g`, `s`, `
 `mtllib`, `l`, `p`, comments) is skipped. Tabs, CR line ends and a UTF-8 byte-order mark
 are whitespace. Every problem is an ObjError naming the 1-based line.
 
+Numbers are read by numpy's C parser in two passes: the `v` and `vn` lines' as floats,
+the `f` lines' (two thirds of a mesh's numbers) as integers, four times faster (as
+floats again, to name the line, when one of them is not an integer).
+
 Cost: the file is read once into one numpy buffer, blanked and parsed in place; at
 the peak a load holds about 6 bytes per byte of the file, most of it the int64 faces
 and float64 vertices (docs/stability.md).
@@ -61,9 +65,10 @@ def read_terminated(path: str) -> np.ndarray:
 
 
 def obj_tables(text: np.ndarray):
-    """(kind (l,), counts (l,), values (all numbers, float64), normal indices or None):
-    every line's keyword and number count, read from `text`, the file ending in a
-    newline (read_terminated), which is overwritten (whitespace and keywords blanked)."""
+    """(kind (l,), counts (l,), values (the numbers of v and vn lines, float64), face
+    values (the numbers of f lines, int64 or float64), normal indices or None): every
+    line's keyword and number count, read from `text`, the file ending in a newline
+    (read_terminated), which is overwritten (whitespace and keywords blanked)."""
     if text[:3].tobytes() == b"\xef\xbb\xbf":
         text = text[3:]
     check_text(text)
@@ -79,23 +84,43 @@ def obj_tables(text: np.ndarray):
     normal_index = corner_normals(text, starts, kind, first) if np.any(kind == ord("n")) \
         else None
     blank_all_but_numbers(text, starts, ends, kind, first)
-    counts, values = numbers_per_line(text, starts)
-    return kind, counts, values, normal_index
+    counts = tokens_per_line(text, starts)
+    # the face lines' numbers apart: integers parse several times faster than floats
+    face = kind == ord("f")
+    face_text = np.where(np.repeat(face, np.diff(np.append(starts, len(text)))), text,
+                         np.uint8(SPACE))
+    text[face_text != SPACE] = SPACE
+    text[-1] = face_text[-1] = NEWLINE
+    numbered = counts > 0
+    values = numbers_of(text, starts, ends, numbered & ~face, np.float64, counts[~face].sum())
+    face_values = numbers_of(face_text, starts, ends, face, np.int64, counts[face].sum())
+    if face_values is None or np.any(np.abs(face_values) >= 2 ** 53):
+        # not all integers (or absurdly large): as floats, for face_indices to name the line
+        face_values = numbers_of(face_text, starts, ends, face, np.float64,
+                                 counts[face].sum())
+    if values is None or face_values is None:
+        ends = np.append(starts[1:], len(text))
+        bad = min(first_bad_line(t, ends) for t, v in ((text, values), (face_text, face_values))
+                  if v is None)
+        raise ObjError(f"line {bad + 1}: not a number")
+    return kind, counts, values, face_values, normal_index
 
 
-def mesh_from_tables(kind, counts, values, normal_index):
+def mesh_from_tables(kind, counts, values, face_values, normal_index):
     """read_obj_file's result from obj_tables' tables."""
-    vertices = line_numbers(kind == ord("v"), counts, values, 3, "a vertex needs 3 "
+    face = kind == ord("f")
+    other_counts = np.where(face, 0, counts)                 # offsets into `values`
+    vertices = line_numbers(kind == ord("v"), other_counts, values, 3, "a vertex needs 3 "
                             "coordinates (truncated file?)")
-    normals = line_numbers(kind == ord("n"), counts, values, 3, "a normal needs 3 "
+    normals = line_numbers(kind == ord("n"), other_counts, values, 3, "a normal needs 3 "
                            "coordinates") if np.any(kind == ord("n")) else None
-    face_line = np.flatnonzero(kind == ord("f"))
+    face_line = np.flatnonzero(face)
     size = counts[face_line]
     if np.any(size < 3):
         raise ObjError(f"line {face_line[np.argmax(size < 3)] + 1}: a face needs at least "
                        "3 corners (truncated file?)")
-    corners = face_indices(face_line, size, counts, values)             # (c,)
-    del values
+    corners = face_indices(face_line, size, np.where(face, counts, 0), face_values)  # (c,)
+    del values, face_values
     if normal_index is not None and len(normal_index) != len(corners):
         normal_index = None                      # not every corner names a normal
     if np.any(corners <= 0):
@@ -196,20 +221,27 @@ def blank_fields(text, slash, start) -> None:
     text[np.cumsum(step[:-1], dtype=np.int8).view(bool)] = SPACE
 
 
-def numbers_per_line(text, starts):
-    """((l,) token count per line, all numbers in file order, float64)."""
+def tokens_per_line(text, starts) -> np.ndarray:
+    """(l,) token count per line."""
     blank = (text == SPACE) | (text == NEWLINE)
     token_start = ~blank
     token_start[1:] &= blank[:-1]
-    # tokens per line: token starts (one int per token) counted between line starts
-    counts = np.diff(np.searchsorted(np.flatnonzero(token_start),
-                                     np.append(starts, len(text))))
-    del blank, token_start
-    values = parse_chunked(text, starts)
-    if values is None or len(values) != int(counts.sum()):
-        ends = np.append(starts[1:], len(text))
-        raise ObjError(f"line {first_bad_line(text, ends) + 1}: not a number")
-    return counts, values
+    # token starts (one int per token) counted between line starts
+    return np.diff(np.searchsorted(np.flatnonzero(token_start),
+                                   np.append(starts, len(text))))
+
+
+def numbers_of(text, starts, ends, lines, dtype, count: int):
+    """All `count` numbers of `text` in file order, as `dtype`; None if a token is not
+    one (for int64: not an integer). Only the bytes from the first to the last of the
+    chosen `lines` (l,) bool are read: `text` is blank outside them."""
+    chosen = np.flatnonzero(lines)
+    if not len(chosen):
+        return np.zeros(0, dtype) if count == 0 else None
+    a, b = starts[chosen[0]], ends[chosen[-1]] + 1        # through the last line's newline
+    inside = starts[chosen[0]:chosen[-1] + 1] - a
+    values = parse_chunked(text[a:b], inside, dtype)
+    return values if values is not None and len(values) == count else None
 
 
 def line_numbers(lines, counts, values, need, message):
@@ -228,6 +260,8 @@ def face_indices(face_line, size, counts, values):
     at = np.repeat(first - np.concatenate([[0], np.cumsum(size)[:-1]]), size) + \
         np.arange(int(size.sum()))
     raw = values[at]
+    if raw.dtype.kind == "i":                      # parsed as integers
+        return raw
     whole = (raw == np.floor(raw)) & (np.abs(raw) < 2.0 ** 53)
     if not whole.all():
         bad = face_line[np.repeat(np.arange(len(size)), size)[np.argmax(~whole)]] + 1
@@ -260,6 +294,8 @@ def corner_normals(text, starts, kind, first) -> np.ndarray:
 
 def parse(text: np.ndarray, dtype):
     """All space-separated numbers of `text` (uint8), or None if a token is not one."""
+    if not len(text) or text.max() <= SPACE:  # blank (numpy would read one -1 from it)
+        return np.zeros(0, dtype)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
@@ -274,17 +310,18 @@ def parse(text: np.ndarray, dtype):
 PARSE_CHUNK = 1 << 20
 
 
-def parse_chunked(text: np.ndarray, starts: np.ndarray):
-    """parse(text, float64) in pieces of about PARSE_CHUNK bytes cut at line starts."""
-    cuts = np.unique(np.concatenate([[0], starts[np.searchsorted(
-        starts, np.arange(PARSE_CHUNK, len(text), PARSE_CHUNK))], [len(text)]]))
+def parse_chunked(text: np.ndarray, starts: np.ndarray, dtype=np.float64):
+    """parse(text, dtype) in pieces of about PARSE_CHUNK bytes cut at line starts."""
+    cuts = np.concatenate([[0], starts[np.searchsorted(
+        starts, np.arange(PARSE_CHUNK, len(text), PARSE_CHUNK))], [len(text)]])
+    cuts = cuts[np.append(True, cuts[1:] > cuts[:-1])]      # ascending, without repeats
     pieces = []
     for a, b in zip(cuts[:-1], cuts[1:]):     # one pass per MiB of the file
-        piece = parse(text[a:b], np.float64)
+        piece = parse(text[a:b], dtype)
         if piece is None:
             return None
         pieces.append(piece)
-    return np.concatenate(pieces) if pieces else np.zeros(0)
+    return np.concatenate(pieces) if pieces else np.zeros(0, dtype)
 
 
 def first_bad_line(text: np.ndarray, ends: np.ndarray) -> int:
