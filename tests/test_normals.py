@@ -23,6 +23,7 @@ from cg4render.geometry.normals import (
     joined_corners,
     shared_edges,
     smooth_edges,
+    unique_inverse,
 )
 from cg4render.geometry.primitives import make_primitive, plane
 from cg4render.geometry.vector import unit
@@ -147,6 +148,16 @@ def test_meshes_that_are_not_walks_take_the_general_graph():
     for v, f in ((vertices, flipped), (fin, three)):
         s = crease_normals(v, f, face_normals(v[f]), 180.0)
         assert len(s.normals) == len(v)
+
+
+@pytest.mark.parametrize("n, spread", [(1, 1), (7, 3), (5000, 400), (5000, 2 ** 50)])
+def test_unique_inverse_is_numpys(n, spread):
+    """Packed keys (small ones) and numpy's own path (keys too wide to pack) alike."""
+    key = np.random.default_rng(n).integers(0, spread, n)
+    unique, inverse = unique_inverse(key)
+    expected, expected_inverse = np.unique(key, return_inverse=True)
+    assert np.array_equal(unique, expected)
+    assert np.array_equal(inverse, expected_inverse.reshape(-1))
 
 
 def test_a_fan_of_4096_faces_is_one_group():

@@ -71,9 +71,28 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
         return ShadingNormals(normals, faces, np.arange(len(vertices), dtype=np.int64))
     # one new vertex per (mesh vertex, group) pair, in vertex order
     key = corner_vertex * n_groups + group
-    unique_key, row = np.unique(key, return_inverse=True)
+    unique_key, row = unique_inverse(key)
     return ShadingNormals(group_n[unique_key % n_groups], row.reshape(-1, 3).astype(np.int64),
                           (unique_key // n_groups).astype(np.int64))
+
+
+def unique_inverse(key: np.ndarray):
+    """np.unique(key, return_inverse=True) of (n,) non-negative int64 keys: the sorted
+    distinct keys and each key's rank among them. With key and index packed into one
+    int64 it is one sort of values (several times faster than numpy's argsort)."""
+    n = len(key)
+    index_bits = max(n - 1, 1).bit_length()
+    if n == 0 or int(key.max()).bit_length() + index_bits > 63:
+        unique, inverse = np.unique(key, return_inverse=True)
+        return unique, inverse.reshape(-1)
+    packed = np.sort((key << index_bits) | np.arange(n))
+    ranked = packed >> index_bits                                     # (n,) keys, sorted
+    new = np.empty(n, bool)
+    new[0] = True
+    np.not_equal(ranked[1:], ranked[:-1], out=new[1:])
+    inverse = np.empty(n, np.int64)
+    inverse[packed & ((1 << index_bits) - 1)] = np.cumsum(new) - 1
+    return ranked[new], inverse
 
 
 def corner_groups(corner_position: np.ndarray, face_n: np.ndarray,

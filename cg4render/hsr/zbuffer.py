@@ -53,20 +53,25 @@ def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixel
 
     pixel, tri, q : (m,) fragments. Returns two (k,) int64 arrays.
     """
-    _, winner = nearest_dense(pixel, tri, q, n_pixels)
-    covered = np.flatnonzero(winner >= 0)
+    _, winner = nearest_dense(pixel, tri, q, n_pixels, empty=NONE)
+    covered = np.flatnonzero(winner != NONE)
     return covered, winner[covered]
 
 
-def nearest_dense(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int):
-    """(n_pixels,) largest q (-inf: none) and its lowest-index triangle (-1: none)."""
+# the winner of a pixel no fragment covers, before it is reported as -1
+NONE = np.iinfo(np.int64).max
+
+
+def nearest_dense(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int,
+                  empty: int = -1):
+    """(n_pixels,) largest q (-inf: none) and its lowest-index triangle (`empty`: none)."""
     best_q = np.full(n_pixels, -np.inf, dtype=q.dtype)
     np.maximum.at(best_q, pixel, q)
-    nearest = q == best_q[pixel]
-    none = np.iinfo(np.int64).max
-    winner = np.full(n_pixels, none, dtype=np.int64)
+    nearest = q == np.take(best_q, pixel)
+    winner = np.full(n_pixels, NONE, dtype=np.int64)
     np.minimum.at(winner, pixel[nearest], tri[nearest])
-    winner[winner == none] = -1
+    if empty != NONE:
+        winner[winner == NONE] = empty
     return best_q, winner
 
 
