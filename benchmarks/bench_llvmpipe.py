@@ -175,6 +175,8 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--mesh", choices=("bunny", "nefertiti", "icosphere"), action="append",
                         help="only these meshes (repeatable; default all three)")
+    parser.add_argument("--no-whole", action="store_true",
+                        help="skip the whole-process table")
     args = parser.parse_args(argv)
     repeat = 3 if args.quick else 5
     from cg4render.geometry.mesh import load_mesh_file
@@ -203,6 +205,8 @@ def main(argv=None):
     print()
     if ctx is None:
         print(f"llvmpipe: skipped: {why}")
+        return
+    if args.no_whole:
         return
     print(f"whole process, bunny 1920x1080 to PNG (start-up, scene and OBJ read, normals, "
           f"render, PNG write); median of {repeat} child processes, ms; two threads of "
