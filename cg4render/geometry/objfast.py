@@ -98,10 +98,10 @@ def obj_tables(text: np.ndarray):
         # not all integers (or absurdly large): as floats, for face_indices to name the line
         face_values = numbers_of(face_text, starts, ends, face, np.float64,
                                  counts[face].sum())
-    if values is None or face_values is None:
-        ends = np.append(starts[1:], len(text))
-        bad = min(first_bad_line(t, ends) for t, v in ((text, values), (face_text, face_values))
-                  if v is None)
+    if values is None or face_values is None:   # the first line, of either text, that fails
+        stops = np.append(starts[1:], len(text))
+        bad = min(first_bad_line(t, stops) for t, v in ((text, values),
+                                                        (face_text, face_values)) if v is None)
         raise ObjError(f"line {bad + 1}: not a number")
     return kind, counts, values, face_values, normal_index
 
