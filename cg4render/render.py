@@ -41,7 +41,7 @@ from cg4render.hsr.contract import HsrContext
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.io.image import OUTPUT_FORMATS
 from cg4render.pipeline.raster import BAND_PIXELS, Band, ScreenTriangles, image_bands
-from cg4render.pipeline.samples import grid_side, resolve_samples
+from cg4render.pipeline.samples import grid_side, pixel_samples, resolve_samples
 from cg4render.pipeline.screen import scene_to_screen
 from cg4render.post.halftone import METHODS as HALFTONE_METHODS
 from cg4render.scene import Scene, load_scene
@@ -417,6 +417,23 @@ def finite_rgb(rgb: np.ndarray, repaired: list) -> np.ndarray:
     return np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max, neginf=0.0)
 
 
+def resolved_band(vb, band, hsr_band, k, shader, screen, aa, perspective, edges,
+                  repaired):
+    """(BandPixels, the time shading ended) of a band rendered with k x k samples per
+    pixel: vb (the sample image's VisibilityBuffer) gathered by pixel, shaded per sample
+    (ssaa) or per pixel and primitive (msaa), box-filtered to pixels; the edge pixels
+    are found too if `edges`."""
+    blocks = pixel_samples(vb.pixels, band.width, band.y1 - band.y0, k)
+    rgb, which = shader.shade_samples(vb, blocks, screen, hsr_band, k, aa, perspective)
+    rgb = finite_rgb(rgb.astype(np.float32), repaired)   # per shaded point, before the resolve
+    t2 = time.perf_counter()
+    face_object = shader.g.face_object
+    r = resolve_samples(blocks, k, rgb, which, vb.pixel_face,
+                        lambda rows: vb.interpolated_at(rows)[1],
+                        np.take(face_object, vb.pixel_face) if edges else None)
+    return BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage, r.mixed), t2
+
+
 def _render_bands(algorithm, state, context, shader, bands, options, sink, screen,
                   layered=None) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
@@ -431,6 +448,7 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
     """
     stats, pool = context.stats, context.pool
     repaired = []
+    edges = getattr(sink, "wants_edges", False)   # the edge pixels (samples.edge_pixels)
 
     def one_band(band):
         t0 = time.perf_counter()
@@ -445,21 +463,14 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
             vb = algorithm.resolve_band(state, hsr_band, context)
             t1 = time.perf_counter()
             if k == 1:
-                rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary)
+                rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
+                t2 = time.perf_counter()
+                finished = BandPixels(band, vb.pixels, finite_rgb(rgb, repaired),
+                                      vb.pixel_face, vb.pixel_depth)
             else:
-                rgb = shader.shade_samples(vb, screen, hsr_band, k, options.aa,
-                                           context.perspective)
-            rgb = rgb.astype(np.float32)
-            t2 = time.perf_counter()
-            rgb = finite_rgb(rgb, repaired)   # per sample, before the resolve
-            if k == 1:
-                finished = BandPixels(band, vb.pixels, rgb, vb.pixel_face, vb.pixel_depth)
-            else:
-                r = resolve_samples(band.width, band.y1 - band.y0, k, vb.pixels, rgb,
-                                    vb.pixel_face, vb.pixel_depth,
-                                    shader.g.face_object[vb.pixel_face])
-                finished = BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage,
-                                      r.mixed)
+                finished, t2 = resolved_band(vb, band, hsr_band, k, shader, screen,
+                                             options.aa, context.perspective, edges,
+                                             repaired)
             t3 = time.perf_counter()
         payload = sink.put(finished)
         if k > 1:

@@ -207,13 +207,13 @@ def test_scene_samples_key_is_used_and_the_option_overrides_it(scene_dir):
 def per_sample_visibility(monkeypatch, scene, **options):
     """(samples, face, depth) of every covered sample, by band, as the resolve sees them."""
     seen = {}
-    resolve = render_module.resolve_samples
+    resolved_band = render_module.resolved_band
 
-    def spy(width, rows, k, index, rgb, face, depth, obj):
-        seen[len(seen)] = (index.copy(), face.copy(), depth.copy())
-        return resolve(width, rows, k, index, rgb, face, depth, obj)
+    def spy(vb, band, *args):
+        seen[band.y0] = (vb.pixels.copy(), vb.pixel_face.copy(), vb.pixel_depth.copy())
+        return resolved_band(vb, band, *args)
 
-    monkeypatch.setattr(render_module, "resolve_samples", spy)
+    monkeypatch.setattr(render_module, "resolved_band", spy)
     render_scene(scene, RenderOptions(threads=1, **options))
     monkeypatch.undo()
     return [seen[b] for b in sorted(seen)]

@@ -21,11 +21,18 @@ class VisibilityBuffer:
     pixel_bary : (m, 3) float, barycentric coordinates in that face (for shading)
     pixel_tri : (m,) int64 index into the band's ScreenTriangles, or None (not known)
 
+    A buffer built from its winning triangles (`visibility_at_pixels`) computes depth and
+    barycentrics on first use, all at once (`pixel_depth`, `pixel_bary`) or for some
+    points only (`interpolated_at`): MSAA needs them at a few samples per pixel.
+
     With N samples per pixel the "pixels" are the samples of the band's sample image
     (see cg4render.pipeline.samples): every HSR algorithm answers per sample.
     """
 
     pixel_tri = None
+    _depth = _bary = None
+    # (screen, band, perspective) the depth and barycentrics are interpolated from
+    _source = None
 
     @classmethod
     def from_pixels(cls, shape, pixels: np.ndarray, face: np.ndarray, depth: np.ndarray,
@@ -34,12 +41,38 @@ class VisibilityBuffer:
         vb = cls()
         vb.pixel_tri = tri
         vb.shape = tuple(shape)
-        vb.pixels, vb.pixel_face, vb.pixel_depth, vb.pixel_bary = pixels, face, depth, bary
+        vb.pixels, vb.pixel_face, vb._depth, vb._bary = pixels, face, depth, bary
         return vb
 
     @property
+    def pixel_depth(self) -> np.ndarray:
+        if self._depth is None:
+            self._bary, self._depth = self.interpolated_at(slice(None))
+        return self._depth
+
+    @property
+    def pixel_bary(self) -> np.ndarray:
+        if self._bary is None:
+            self._bary, self._depth = self.interpolated_at(slice(None))
+        return self._bary
+
+    def interpolated_at(self, rows):
+        """((r, 3) barycentrics in the face, (r,) eye depth) of the covered pixels `rows`
+        (an index array or a slice into the m covered pixels): the same values as rows
+        of `pixel_bary` and `pixel_depth`."""
+        if self._bary is not None:
+            return self._bary[rows], self._depth[rows]
+        screen, band, perspective = self._source
+        pixels, tri = self.pixels[rows], self.pixel_tri[rows]
+        dtype = screen.xy.dtype
+        x = (pixels % band.width).astype(dtype) + 0.5
+        y = (pixels // band.width + band.y0).astype(dtype) + 0.5
+        b_face, q = face_barycentrics(screen, tri, x, y, perspective)
+        return b_face, 1.0 / q
+
+    @property
     def dtype(self):
-        return self.pixel_bary.dtype
+        return self._source[0].xy.dtype if self._bary is None else self._bary.dtype
 
 
 def visibility_from_winners(screen: ScreenTriangles, winner: np.ndarray, band: Band,
@@ -58,14 +91,11 @@ def visibility_at_pixels(screen: ScreenTriangles, pixels: np.ndarray, tri: np.nd
     """Build the buffer from the covered pixels (ascending) and their winning triangles.
 
     pixels, tri : (m,) int64, row-major index in the band and index into `screen`.
+    Depth and barycentrics are computed on first use (see VisibilityBuffer).
     """
-    h, w = band.shape
-    dtype = screen.xy.dtype
-    x = (pixels % w).astype(dtype) + 0.5
-    y = (pixels // w + band.y0).astype(dtype) + 0.5
-    b_face, q = face_barycentrics(screen, tri, x, y, perspective)
-    return VisibilityBuffer.from_pixels((h, w), pixels, screen.face[tri], 1.0 / q, b_face,
-                                        tri)
+    vb = VisibilityBuffer.from_pixels(band.shape, pixels, screen.face[tri], None, None, tri)
+    vb._source = (screen, band, perspective)
+    return vb
 
 
 def face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, x: np.ndarray,

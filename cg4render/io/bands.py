@@ -30,7 +30,8 @@ class BandPixels:
         (one sample per pixel). With coverage, rgb is premultiplied (colour times
         coverage, the box filter's sum over covered samples) and face/depth are the
         central sample's (-1 / +inf where it is not covered).
-    mixed : (m,) bool, with coverage: an edge pixel (see samples.resolve_samples)
+    mixed : (m,) bool, with coverage: an edge pixel (see samples.edge_pixels), None: not
+        computed (a sink whose `wants_edges` is false)
     alpha : (m,) float32 coverage (1 - prod kt with transmitting surfaces), None: all 1
     layers : (m,) int64 surfaces composited at each pixel, None: one each
     """
@@ -114,6 +115,7 @@ class ImageAssembler:
                  depth_dtype, object_face_start):
         self.background = np.asarray(background, np.float32)
         self.keep = keep_buffers
+        self.wants_edges = keep_buffers   # BandPixels.mixed is kept, so it is computed
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
         self.rgb = np.empty((height, width, 3), np.float32)
         self.alpha = np.empty((height, width), np.float32)

@@ -93,44 +93,134 @@ def box_resolve(values: np.ndarray, k: int) -> np.ndarray:
     return block_reduce(blocks, np.add) / (k * k)
 
 
-def resolve_samples(width: int, rows: int, k: int, index: np.ndarray, rgb: np.ndarray,
-                    face: np.ndarray, depth: np.ndarray, obj: np.ndarray):
-    """Box-resolve the covered samples of a band of `rows` x `width` pixels.
+@dataclass
+class PixelSamples:
+    """A band's covered samples gathered by pixel: each pixel's k x k block as one row.
 
-    index : (m,) int64 ascending covered samples, row-major in the (k rows, k width)
-        sample image; rgb : (m, 3) their colours; face : (m,) int64; depth : (m,) float
-        eye depth; obj : (m,) int64 object id.
-    Returns a ResolvedPixels over the p pixels with at least one covered sample.
+    pixels : (p,) int64 ascending row-major pixels of the band with a covered sample
+    sample : (p, N) int32 per slot s = j k + i, the sample's row in the band's compact
+        per-sample arrays (the VisibilityBuffer's), -1 where the sample sees nothing
     """
-    n_samples = rows * k * width * k
-    dense = np.zeros((n_samples, 3), np.float64)
-    dense[index] = rgb
-    resolved = box_resolve(dense.reshape(rows * k, width * k, 3), k).reshape(-1, 3)
-    face_s = np.full(n_samples, -1, np.int64)
-    face_s[index] = face
-    blocks = face_s.reshape(rows, k, width, k)                  # (h, j, w, i)
-    count = block_reduce((blocks >= 0).astype(np.int16), np.add).reshape(-1)
-    pixels = np.flatnonzero(count)
+
+    pixels: np.ndarray
+    sample: np.ndarray
+
+    def of(self, values: np.ndarray, empty) -> np.ndarray:
+        """(p, N) per-sample `values` (m,) in the block layout, `empty` where not covered."""
+        out = np.take(values, self.sample)
+        out[self.sample < 0] = empty
+        return out
+
+
+def pixel_samples(index: np.ndarray, width: int, rows: int, k: int) -> PixelSamples:
+    """The block layout of the covered samples `index` (m,) int64 ascending, row-major in
+    the (k rows, k width) sample image of a band of `rows` x `width` pixels."""
+    pixel, slot = pixel_of_sample(index, width, k)
+    table = np.full((rows * width, k * k), -1, np.int32)
+    table[pixel, slot] = np.arange(len(index), dtype=np.int32)
+    covered = np.zeros(rows * width, bool)
+    covered[pixel] = True
+    pixels = np.flatnonzero(covered)
+    return PixelSamples(pixels, table[pixels])
+
+
+def sample_positions(blocks: PixelSamples, band, k: int, dtype):
+    """(p, N) x and (p, N) y of every slot of `blocks`, in coordinates of the sample
+    image (pixel centres of the sample image: k x + i + 0.5, k y + j + 0.5) whose band
+    (rows band.y0 .. band.y1 of the sample image, band.width columns) it covers."""
+    width = band.width // k
+    row, col = np.divmod(blocks.pixels, width)
+    j, i = np.divmod(np.arange(k * k), k)
+    x = (k * col[:, None] + i).astype(dtype) + 0.5
+    y = (k * row[:, None] + j + band.y0).astype(dtype) + 0.5
+    return x, y
+
+
+def face_groups(face: np.ndarray):
+    """The shading groups of MSAA: the samples of one pixel that see one face.
+
+    face : (p, N) int64 face per sample, -1 where empty (PixelSamples.of).
+    Returns group : (p, N) int64 each sample's group (-1: empty), in the order (pixel,
+    face ascending); first : (g,) int64 flat index into (p, N) of each group's lowest
+    slot (its first sample in row-major order); count : (g,) int64 its samples.
+    """
+    p, n = face.shape
+    order = np.argsort(face, axis=1, kind="stable")                 # (p, N) slots by face
+    ranked = np.take_along_axis(face, order, axis=1)
+    start = np.empty((p, n), bool)
+    start[:, 0] = True
+    np.not_equal(ranked[:, 1:], ranked[:, :-1], out=start[:, 1:])
+    start &= ranked >= 0
+    start = start.reshape(-1)
+    group_ranked = np.cumsum(start) - 1
+    group_ranked[ranked.reshape(-1) < 0] = -1
+    flat = (order + (np.arange(p) * n)[:, None]).reshape(-1)       # ranked -> flat slot
+    group = np.empty(p * n, np.int64)
+    group[flat] = group_ranked
+    first = flat[start]
+    count = np.bincount(group_ranked[group_ranked >= 0], minlength=len(first))
+    return group.reshape(p, n), first, count
+
+
+def pairwise_block_sum(values: np.ndarray, k: int) -> np.ndarray:
+    """(p, c) sum over each pixel's k x k samples of (p, N, c) values in slot order.
+
+    The same pairwise tree as `box_resolve` (within each sample row first, then over the
+    rows), so the sums carry the same bits as the sample-image reduction.
+    """
+    p, _, c = values.shape
+    return block_reduce(values.reshape(p, k, 1, k, c), np.add)[:, 0]   # (p, j, 1, i, c)
+
+
+def resolve_samples(blocks: PixelSamples, k: int, rgb: np.ndarray, which: np.ndarray,
+                    face: np.ndarray, depth_at, obj: np.ndarray | None = None):
+    """Box-resolve a band's covered pixels.
+
+    blocks : the band's PixelSamples; rgb : (g, 3) float32 colours, `which` : (p, N)
+        int64 the row of rgb each sample takes (-1: empty); face : (m,) int64 per
+        covered sample; depth_at : rows (r,) -> (r,) eye depth of those covered samples
+    obj : (m,) int64 object id per covered sample, to find the edge pixels (`mixed`);
+        None: `mixed` is not computed.
+    Returns a ResolvedPixels over the p pixels of `blocks`.
+    """
+    n = k * k
+    colour = np.zeros((len(rgb) + 1, 3), np.float64)              # row 0: an empty sample
+    colour[1:] = rgb
+    resolved = pairwise_block_sum(np.take(colour, which + 1, axis=0), k) / n
+    covered = blocks.sample >= 0
+    count = np.count_nonzero(covered, axis=1)
     # the central sample (see central_sample): row j = k // 2, column i = k // 2
-    centre_face = blocks[:, k // 2, :, k // 2].reshape(-1)
-    depth_s = np.full(n_samples, np.inf, depth.dtype)
-    depth_s[index] = depth
-    depth_blocks = depth_s.reshape(rows, k, width, k)
-    centre_depth = depth_blocks[:, k // 2, :, k // 2].reshape(-1).copy()
-    # an edge pixel: a sample sees nothing, or two objects, or one object at two depths
-    # (one part of it in front of another)
-    obj_s = np.full(n_samples, -1, np.int64)
-    obj_s[index] = obj
-    obj_blocks = obj_s.reshape(rows, k, width, k)
-    near = block_reduce(depth_blocks, np.minimum)
-    depth_s[depth_s == np.inf] = -np.inf                        # empty samples: -inf
-    far = block_reduce(depth_blocks, np.maximum)
-    mixed = ((count < k * k).reshape(rows, width)
-             | (block_reduce(obj_blocks, np.minimum) != block_reduce(obj_blocks, np.maximum))
-             | (far - near > EDGE_DEPTH_RTOL * near)).reshape(-1)
-    return ResolvedPixels(pixels, resolved[pixels].astype(np.float32),
-                          (count[pixels] / (k * k)).astype(np.float32),
-                          centre_face[pixels], centre_depth[pixels], mixed[pixels])
+    centre = blocks.sample[:, central_sample(n)]
+    seen = np.flatnonzero(centre >= 0)
+    centre_face = np.full(len(centre), -1, np.int64)
+    centre_face[seen] = np.take(face, centre[seen])
+    seen_depth = depth_at(centre[seen])
+    centre_depth = np.full(len(centre), np.inf, seen_depth.dtype)
+    centre_depth[seen] = seen_depth
+    mixed = None
+    if obj is not None:
+        mixed = edge_pixels(blocks, count, obj, depth_at)
+    return ResolvedPixels(blocks.pixels, resolved.astype(np.float32),
+                          (count / n).astype(np.float32), centre_face, centre_depth, mixed)
+
+
+def edge_pixels(blocks: PixelSamples, count: np.ndarray, obj: np.ndarray,
+                depth_at) -> np.ndarray:
+    """(p,) bool edge pixels: a sample sees nothing, or two objects, or one object at
+    two depths (one part of it in front of another).
+
+    count : (p,) covered samples; obj : (m,) per covered sample; depth_at : rows (r,) ->
+    (r,) eye depth of those covered samples.
+    """
+    full = np.flatnonzero(count == blocks.sample.shape[1])
+    rows = blocks.sample[full]                                    # (f, N) all covered
+    obj_s = np.take(obj, rows)
+    depth_s = depth_at(rows.reshape(-1)).reshape(rows.shape)
+    near, far = depth_s.min(axis=1), depth_s.max(axis=1)
+    mixed = np.ones(len(count), bool)
+    mixed[full] = ((obj_s.min(axis=1) != obj_s.max(axis=1))
+                   | (far - near > EDGE_DEPTH_RTOL * near))
+    return mixed
 
 
 @dataclass
@@ -142,7 +232,8 @@ class ResolvedPixels:
     coverage : (p,) float32 covered samples / N
     face, depth : (p,) the central sample's id and depth (-1 / +inf: not covered)
     mixed : (p,) bool, an edge pixel: its samples see a surface and the background, two
-        objects, or one object at depths more than EDGE_DEPTH_RTOL apart
+        objects, or one object at depths more than EDGE_DEPTH_RTOL apart; None: not
+        computed
     """
 
     pixels: np.ndarray
@@ -150,4 +241,4 @@ class ResolvedPixels:
     coverage: np.ndarray
     face: np.ndarray
     depth: np.ndarray
-    mixed: np.ndarray
+    mixed: np.ndarray | None

@@ -14,7 +14,7 @@ from cg4render.geometry.mesh import ideal_surface
 from cg4render.geometry.vector import unit
 from cg4render.geometry.world import Geometry
 from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
-from cg4render.pipeline.samples import pixel_of_sample
+from cg4render.pipeline.samples import PixelSamples, face_groups, sample_positions
 from cg4render.shading.light import Material, Surface, illuminate, illuminate_rows, unit_rows
 
 SHADINGS = ("flat", "gouraud", "phong")
@@ -89,13 +89,16 @@ class Shader:
             return np.zeros((0, 3), dtype=bary.dtype)
         return getattr(self, "_" + self.model)(face, bary)
 
-    def shade_samples(self, vb: VisibilityBuffer, screen, band, k: int, aa: str,
-                      perspective: bool = True) -> np.ndarray:
-        """(m, 3) linear RGB of the m covered samples of a band's sample image.
+    def shade_samples(self, vb: VisibilityBuffer, blocks: PixelSamples, screen, band,
+                      k: int, aa: str, perspective: bool = True):
+        """Colours of the covered samples of a band's sample image, and which sample
+        takes which colour.
 
-        vb : the band's per-sample VisibilityBuffer (with pixel_tri); screen : the
-        ScreenTriangles it indexes, in sample-image coordinates; band : the band of the
-        sample image; k : samples per pixel side.
+        vb : the band's per-sample VisibilityBuffer (with pixel_tri); blocks : its
+        covered samples by pixel; screen : the ScreenTriangles it indexes, in
+        sample-image coordinates; band : the band of the sample image; k : samples per
+        pixel side. Returns rgb (g, 3) and which (p, N) int64, the row of rgb each sample
+        of `blocks` takes (-1: empty).
 
         ssaa shades every sample. msaa shades once per (pixel, primitive), at the
         centroid of the primitive's covered samples in that pixel, and gives every one
@@ -104,28 +107,25 @@ class Shader:
         (for a face that only grazes the pixel).
         """
         if aa == "ssaa":
-            return self.shade_points(vb.pixel_face, vb.pixel_bary)
+            return self.shade_points(vb.pixel_face, vb.pixel_bary), blocks.sample.astype(np.int64)
         if aa not in AA_MODES:
             raise ValueError(f"unknown anti-aliasing {aa!r}")
         if len(vb.pixels) == 0:
-            return np.zeros((0, 3), dtype=vb.dtype)
-        pixel, _ = pixel_of_sample(vb.pixels, band.width // k, k)
-        # one group per (pixel, face); samples are listed ascending, so each group's
-        # first sample (return_index) is its first in row-major order
-        key = pixel * len(self.g.faces) + vb.pixel_face
-        _, first, group = np.unique(key, return_index=True, return_inverse=True)
-        group = group.reshape(-1)
-        count = np.bincount(group)
-        dtype = vb.dtype
-        x = (vb.pixels % band.width).astype(dtype) + 0.5
-        y = (vb.pixels // band.width + band.y0).astype(dtype) + 0.5
-        centroid_x = np.bincount(group, x) / count
-        centroid_y = np.bincount(group, y) / count
+            return np.zeros((0, 3), dtype=vb.dtype), np.full(blocks.sample.shape, -1)
+        group, first, count = face_groups(blocks.of(vb.pixel_face, -1))
+        sample = blocks.sample.reshape(-1)[first]        # (g,) each group's first sample
+        # sums of sample positions (half-integers) are exact in float64, so the centroid
+        # does not depend on the order of the sum
+        x, y = sample_positions(blocks, band, k, vb.dtype)
+        valid = group >= 0
+        centroid_x = np.bincount(group[valid], x[valid], len(first)) / count
+        centroid_y = np.bincount(group[valid], y[valid], len(first)) / count
         # barycentrics at the centroid, in the screen triangle of the group's first
         # sample (for a face cut by clipping, clamped to that piece: still on the face)
-        bary, _ = face_barycentrics(screen, vb.pixel_tri[first], centroid_x.astype(dtype),
-                                    centroid_y.astype(dtype), perspective)
-        return self.shade_points(vb.pixel_face[first], bary)[group]
+        bary, _ = face_barycentrics(screen, vb.pixel_tri[sample],
+                                    centroid_x.astype(vb.dtype), centroid_y.astype(vb.dtype),
+                                    perspective)
+        return self.shade_points(vb.pixel_face[sample], bary), group
 
     def toward_eye(self, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
         """(m, 3) normals of faces `face` (m,), flipped where the face is lit from behind."""
