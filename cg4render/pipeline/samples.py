@@ -61,10 +61,13 @@ def pixel_of_sample(index: np.ndarray, width: int, k: int):
     """(pixel, slot) of samples at row-major `index` in a (k h, k w) sample image.
 
     pixel : (m,) int64 row-major in the (h, w) pixel image; slot : (m,) int64 j k + i.
+    k is a power of two, so the divisions by k are shifts and masks.
     """
-    row, col = np.divmod(index, k * width)
-    pixel = (row // k) * width + col // k
-    slot = (row % k) * k + col % k
+    shift = k.bit_length() - 1
+    row = index // (k * width)
+    col = index - row * (k * width)
+    pixel = (row >> shift) * width + (col >> shift)
+    slot = ((row & (k - 1)) << shift) | (col & (k - 1))
     return pixel, slot
 
 
@@ -140,25 +143,29 @@ def face_groups(face: np.ndarray):
     """The shading groups of MSAA: the samples of one pixel that see one face.
 
     face : (p, N) int64 face per sample, -1 where empty (PixelSamples.of).
-    Returns group : (p, N) int64 each sample's group (-1: empty), in the order (pixel,
-    face ascending); first : (g,) int64 flat index into (p, N) of each group's lowest
-    slot (its first sample in row-major order); count : (g,) int64 its samples.
+    Returns group : (p, N) int64 each sample's group (-1: empty), numbered in the order
+    (pixel, face ascending); first : (g,) int64 flat index into (p, N) of each group's
+    lowest slot (its first sample in row-major order); count : (g,) int64 its samples.
     """
     p, n = face.shape
-    order = np.argsort(face, axis=1, kind="stable")                 # (p, N) slots by face
-    ranked = np.take_along_axis(face, order, axis=1)
-    start = np.empty((p, n), bool)
+    shift = n.bit_length() - 1
+    # per pixel, the slots ranked by (face, slot): one sort of face N + slot per row
+    # (an empty slot's key is negative, so it ranks first)
+    key = face * n + np.arange(n)
+    key.sort(axis=1)
+    ranked = key >> shift                                   # (p, N) face, -1: empty
+    start = np.empty((p, n), bool)                          # a group's first sample
     start[:, 0] = True
     np.not_equal(ranked[:, 1:], ranked[:, :-1], out=start[:, 1:])
     start &= ranked >= 0
     start = start.reshape(-1)
-    group_ranked = np.cumsum(start) - 1
-    group_ranked[ranked.reshape(-1) < 0] = -1
-    flat = (order + (np.arange(p) * n)[:, None]).reshape(-1)       # ranked -> flat slot
+    ranked_group = np.cumsum(start) - 1
+    ranked_group[ranked.reshape(-1) < 0] = -1
+    flat = ((key & (n - 1)) + (np.arange(p) * n)[:, None]).reshape(-1)   # ranked -> flat
     group = np.empty(p * n, np.int64)
-    group[flat] = group_ranked
+    group[flat] = ranked_group
     first = flat[start]
-    count = np.bincount(group_ranked[group_ranked >= 0], minlength=len(first))
+    count = np.bincount(ranked_group[ranked_group >= 0], minlength=len(first))
     return group.reshape(p, n), first, count
 
 
@@ -184,9 +191,15 @@ def resolve_samples(blocks: PixelSamples, k: int, rgb: np.ndarray, which: np.nda
     Returns a ResolvedPixels over the p pixels of `blocks`.
     """
     n = k * k
+    # a pixel whose samples all take one colour c resolves to c: the pairwise sum of N
+    # equal values is N c exactly (c + c = 2 c, ...), and N c / N = c
+    whole = (which[:, 0] >= 0) & (which.min(axis=1) == which.max(axis=1))
+    resolved = np.empty((len(which), 3), np.float32)
+    resolved[whole] = np.take(rgb, which[whole, 0], axis=0)
+    part = np.flatnonzero(~whole)
     colour = np.zeros((len(rgb) + 1, 3), np.float64)              # row 0: an empty sample
     colour[1:] = rgb
-    resolved = pairwise_block_sum(np.take(colour, which + 1, axis=0), k) / n
+    resolved[part] = pairwise_block_sum(np.take(colour, which[part] + 1, axis=0), k) / n
     covered = blocks.sample >= 0
     count = np.count_nonzero(covered, axis=1)
     # the central sample (see central_sample): row j = k // 2, column i = k // 2
@@ -200,7 +213,7 @@ def resolve_samples(blocks: PixelSamples, k: int, rgb: np.ndarray, which: np.nda
     mixed = None
     if obj is not None:
         mixed = edge_pixels(blocks, count, obj, depth_at)
-    return ResolvedPixels(blocks.pixels, resolved.astype(np.float32),
+    return ResolvedPixels(blocks.pixels, resolved,
                           (count / n).astype(np.float32), centre_face, centre_depth, mixed)
 
 
