@@ -18,8 +18,11 @@ from cg4render import render as render_module
 from cg4render.pipeline.samples import (
     box_resolve,
     central_sample,
+    face_groups,
     grid_side,
     pixel_of_sample,
+    pixel_samples,
+    resolve_samples,
     sample_offsets,
 )
 from cg4render.render import RenderOptions, render_scene
@@ -91,6 +94,56 @@ def test_box_resolve_is_the_block_mean_and_exact_on_constants():
     assert np.allclose(box_resolve(values, 4), values.reshape(2, 4, 3, 4, 3).mean(axis=(1, 3)))
     constant = np.full((16, 16, 3), 0.1)             # 0.1 + 0.1 + 0.1 is not 0.3 in binary
     assert np.array_equal(box_resolve(constant, 8), np.full((2, 2, 3), 0.1))
+
+
+@pytest.mark.parametrize("k", [2, 4, 8])
+def test_block_layout_resolve_is_the_sample_image_resolve_bit_for_bit(k):
+    """The resolve over each covered pixel's k x k block (samples gathered by pixel)
+    gives the bits of box_resolve over the whole (k h, k w) sample image: random
+    coverage and colours, some pixels whole (one colour at every sample), some empty."""
+    rng = np.random.default_rng(k)
+    rows, width, n = 5, 7, k * k
+    shade = rng.random((rows * k, width * k, 3)).astype(np.float32)
+    covered = rng.random((rows * k, width * k)) < 0.6
+    blocks = shade.reshape(rows, k, width, k, 3)
+    blocks[1] = blocks[1, :1, :, :1]                 # row 1: one colour per pixel
+    cover = covered.reshape(rows, k, width, k)
+    cover[1], cover[2, :, 3] = True, False           # row 1 whole; pixel (2, 3) empty
+    index = np.flatnonzero(covered)                  # ascending, row-major
+    layout = pixel_samples(index, width, rows, k)
+    dense = np.where(covered[..., None], shade, 0.0).astype(np.float64)
+    expected = box_resolve(dense, k).reshape(-1, 3).astype(np.float32)
+    count = cover.sum(axis=(1, 3)).reshape(-1)
+    assert np.array_equal(layout.pixels, np.flatnonzero(count))
+    rgb = shade.reshape(-1, 3)[index]                # one colour per covered sample
+    which = layout.sample.astype(np.int64)
+    face = np.arange(len(index))
+    r = resolve_samples(layout, k, rgb, which, face, lambda rows: np.ones(len(rows)))
+    assert np.array_equal(r.rgb, expected[layout.pixels])
+    assert np.array_equal(r.coverage, (count[layout.pixels] / n).astype(np.float32))
+    whole = np.searchsorted(layout.pixels, np.arange(width, 2 * width))   # row 1
+    assert np.array_equal(r.rgb[whole], blocks[1, 0, :, 0])
+
+
+@pytest.mark.parametrize("n", [4, 16, 64])
+def test_face_groups_are_the_distinct_pixel_face_pairs(n):
+    """MSAA's groups against np.unique of (pixel, face) keys: the same groups, in the
+    same order, each with its first slot and its sample count."""
+    rng = np.random.default_rng(n)
+    p = 300
+    face = rng.integers(-1, 5, (p, n))
+    face[:100] = rng.integers(0, 5, (100, 1))        # pixels that see one face
+    face[(face < 0).all(axis=1)] = 9                 # every pixel has a covered sample
+    group, first, count = face_groups(face)
+    pixel, flat = np.repeat(np.arange(p), n), face.reshape(-1)
+    seen = flat >= 0
+    _, at, inverse, counts = np.unique(pixel[seen] * 10 + flat[seen], return_index=True,
+                                       return_inverse=True, return_counts=True)
+    expected = np.full(p * n, -1)
+    expected[seen] = inverse
+    assert np.array_equal(group.reshape(-1), expected)
+    assert np.array_equal(first, np.flatnonzero(seen)[at])
+    assert np.array_equal(count, counts)
 
 
 # ---------------------------------------------------------------------------------------
@@ -253,6 +306,29 @@ def test_same_bytes_at_any_thread_count_and_band_size(scene_dir, samples):
         assert np.array_equal(runs[0].rgb, other.rgb)
         assert np.array_equal(runs[0].alpha, other.alpha)
         assert np.array_equal(runs[0].face, other.face)
+
+
+@pytest.mark.parametrize("aa", ["msaa", "ssaa"])
+def test_streamed_exr_holds_the_assembled_render(tmp_path, aa):
+    """The file path (bands streamed, no edge pixels computed, depth only at the central
+    sample) and the in-memory path agree bit for bit: RGB over the background, A, Z and
+    the ids, with 16 samples on the teapot."""
+    from cg4render.io.image import read_pixels
+    from cg4render.render import render_to_file
+
+    path = os.path.join(SCENES, "teapot.yaml")
+    options = dict(samples=16, aa=aa, width=96, height=72, precision="float32")
+    memory = render_scene(load_scene(path), RenderOptions(**options))
+    render_to_file(path, str(tmp_path / "t.exr"), RenderOptions(**options))
+    pixels, spec = read_pixels(tmp_path / "t.exr")
+    channel = {name: pixels[..., c] for c, name in enumerate(spec.channelnames)}
+    rgb = np.stack([channel[c] for c in "RGB"], axis=-1)
+    alpha, depth, primid = channel["A"], channel["Z"], channel["primid"]
+    background = np.asarray(load_scene(path).image.background, np.float32)
+    assert 0 < np.count_nonzero((alpha > 0) & (alpha < 1))
+    assert np.array_equal(rgb + (1.0 - alpha)[..., None] * background, memory.rgb)
+    assert np.array_equal(alpha, memory.alpha) and np.array_equal(depth, memory.depth)
+    assert np.array_equal(primid, memory.primid)
 
 
 def test_mixed_pixels_are_the_edges_of_surfaces():
