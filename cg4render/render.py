@@ -417,19 +417,19 @@ def finite_rgb(rgb: np.ndarray, repaired: list) -> np.ndarray:
     return np.nan_to_num(rgb, nan=0.0, posinf=np.finfo(np.float32).max, neginf=0.0)
 
 
-def resolved_band(vb, band, hsr_band, k, shader, screen, aa, perspective, edges,
+def resolved_band(vb, band, hsr_band, k, shader, screen, aa, perspective, depth, edges,
                   repaired):
     """(BandPixels, the time shading ended) of a band rendered with k x k samples per
     pixel: vb (the sample image's VisibilityBuffer) gathered by pixel, shaded per sample
-    (ssaa) or per pixel and primitive (msaa), box-filtered to pixels; the edge pixels
-    are found too if `edges`."""
+    (ssaa) or per pixel and primitive (msaa), box-filtered to pixels; the central
+    sample's depth is computed if `depth`, the edge pixels too if `edges` as well."""
     blocks = pixel_samples(vb.pixels, band.width, band.y1 - band.y0, k)
     rgb, which = shader.shade_samples(vb, blocks, screen, hsr_band, k, aa, perspective)
     rgb = finite_rgb(rgb.astype(np.float32), repaired)   # per shaded point, before the resolve
     t2 = time.perf_counter()
     face_object = shader.g.face_object
     r = resolve_samples(blocks, k, rgb, which, vb.pixel_face,
-                        lambda rows: vb.interpolated_at(rows)[1],
+                        (lambda rows: vb.interpolated_at(rows)[1]) if depth else None,
                         np.take(face_object, vb.pixel_face) if edges else None)
     return BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage, r.mixed), t2
 
@@ -448,7 +448,10 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
     """
     stats, pool = context.stats, context.pool
     repaired = []
-    edges = getattr(sink, "wants_edges", False)   # the edge pixels (samples.edge_pixels)
+    # what the sink reads besides colour and coverage: the central sample's depth, the
+    # edge pixels (samples.edge_pixels)
+    depth = getattr(sink, "wants_depth", True)
+    edges = getattr(sink, "wants_edges", False)
 
     def one_band(band):
         t0 = time.perf_counter()
@@ -469,8 +472,8 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
                                       vb.pixel_face, vb.pixel_depth)
             else:
                 finished, t2 = resolved_band(vb, band, hsr_band, k, shader, screen,
-                                             options.aa, context.perspective, edges,
-                                             repaired)
+                                             options.aa, context.perspective, depth,
+                                             edges, repaired)
             t3 = time.perf_counter()
         payload = sink.put(finished)
         if k > 1:

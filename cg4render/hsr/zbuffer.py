@@ -19,6 +19,7 @@ from cg4render.pipeline.raster import (
     Band,
     ScreenTriangles,
     bands_of_rows,
+    column_extent,
     edge_table,
     fragment_chunks,
     rasterize_band,
@@ -31,6 +32,7 @@ class Prepared:
     def __init__(self, screen: ScreenTriangles, bands, pool=None, workers: int = 1):
         self.screen = screen
         self.edges = edge_table(screen, pool, workers)
+        self.extent = column_extent(self.edges)   # for the fragment bound of each band
         self.bins = bands_of_rows(self.edges, bands) if len(screen) else \
             {b.y0: np.zeros(0, np.int64) for b in bands}
         screen.setup(pool, workers)  # once here, not raced for by the first bands
@@ -75,7 +77,8 @@ def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> Visibil
     fragment count (see raster.fragment_chunks); each chunk's nearest is merged into the
     running one, so the answer is the one all fragments at once would give."""
     n_pixels = band.shape[0] * band.shape[1]
-    chunks = fragment_chunks(prepared.edges, prepared.bins[band.y0], band)
+    chunks = fragment_chunks(prepared.edges, prepared.bins[band.y0], band,
+                             extent=prepared.extent)
     best_q = winner = None
     for tris in chunks:
         frags = rasterize_band(prepared.screen, prepared.edges, tris, band)

@@ -25,7 +25,8 @@ class BandPixels:
     """A finished band, compact over its m covered pixels.
 
     pixels : (m,) int64 ascending row-major index in the band
-    rgb : (m, 3) float32 linear colour; face : (m,) int64; depth : (m,) float (w)
+    rgb : (m, 3) float32 linear colour; face : (m,) int64; depth : (m,) float (w), None:
+        not computed (with coverage, for a sink whose `wants_depth` is false)
     coverage : (m,) float32 covered fraction of each pixel's samples, None: all covered
         (one sample per pixel). With coverage, rgb is premultiplied (colour times
         coverage, the box filter's sum over covered samples) and face/depth are the
@@ -115,7 +116,8 @@ class ImageAssembler:
                  depth_dtype, object_face_start):
         self.background = np.asarray(background, np.float32)
         self.keep = keep_buffers
-        self.wants_edges = keep_buffers   # BandPixels.mixed is kept, so it is computed
+        # BandPixels.depth and .mixed are kept, so they are computed (samples > 1)
+        self.wants_depth = self.wants_edges = keep_buffers
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
         self.rgb = np.empty((height, width, 3), np.float32)
         self.alpha = np.empty((height, width), np.float32)
@@ -242,6 +244,9 @@ class ScanlineWriter:
 
         self.format = format_of(path)
         self.layers = layers and self.format.aovs
+        # an EXR holds the depth (BandPixels.depth, computed only if wanted); no file
+        # holds the edge pixels
+        self.wants_depth, self.wants_edges = self.format.aovs, False
         self._rows = RowWriter(path, output_spec(width, height, self.format, bit_depth,
                                                  self.layers))
         self._background_code = None

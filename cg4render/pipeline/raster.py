@@ -444,26 +444,43 @@ def rasterize_band(screen: ScreenTriangles, edges: EdgeTable, tris: np.ndarray,
     return Fragments(pixel, np.repeat(pair_tri, counts), q)
 
 
-def fragment_bounds(edges: EdgeTable, tris: np.ndarray, band: Band) -> np.ndarray:
+def column_extent(edges: EdgeTable):
+    """(n,) float first and (n,) float end column (exclusive) bounding each triangle's
+    x extent: floor of the smallest corner x, ceil of the largest plus one."""
+    x = edges.edge[..., [PX, QX]]                                     # (n, 3, 2)
+    return (np.floor(x.min(axis=(1, 2), initial=np.inf)),
+            np.ceil(x.max(axis=(1, 2), initial=-np.inf)) + 1)
+
+
+def fragment_bounds(edges: EdgeTable, tris: np.ndarray, band: Band,
+                    extent=None) -> np.ndarray:
     """(k,) int64 upper bound of each triangle's fragments in `band`: its rows in the
-    band times the columns of its x extent (inside the band's width)."""
+    band times the columns of its x extent (inside the band's width).
+
+    extent : column_extent(edges), if already computed (else it is, for `tris` only).
+    """
     first = np.clip(np.take(edges.row_top, tris), band.y0, band.y1)
     end = np.clip(np.take(edges.row_bottom, tris), band.y0, band.y1)
-    x = np.take(edges.edge, tris, axis=0)[..., [PX, QX]]              # (k, 3, 2)
-    lo = np.clip(np.floor(x.min(axis=(1, 2))), 0, band.width)
-    hi = np.clip(np.ceil(x.max(axis=(1, 2))) + 1, 0, band.width)
+    if extent is None:
+        x = np.take(edges.edge, tris, axis=0)[..., [PX, QX]]          # (k, 3, 2)
+        x_lo, x_hi = np.floor(x.min(axis=(1, 2))), np.ceil(x.max(axis=(1, 2))) + 1
+    else:
+        x_lo, x_hi = np.take(extent[0], tris), np.take(extent[1], tris)
+    lo = np.clip(x_lo, 0, band.width)
+    hi = np.clip(x_hi, 0, band.width)
     return (end - first) * (hi - lo).astype(np.int64)
 
 
 def fragment_chunks(edges: EdgeTable, tris: np.ndarray, band: Band,
-                    per_sample: int = FRAGMENTS_PER_SAMPLE) -> list:
+                    per_sample: int = FRAGMENTS_PER_SAMPLE, extent=None) -> list:
     """`tris` cut, in order, into runs of at most per_sample * band samples fragments.
 
     Each run's bound is under the limit plus one triangle's (a triangle is never cut).
+    extent : column_extent(edges), if already computed.
     Returns a list of (j,) int64 arrays whose concatenation is `tris`.
     """
     limit = per_sample * band.shape[0] * band.shape[1]
-    bound = fragment_bounds(edges, tris, band)
+    bound = fragment_bounds(edges, tris, band, extent)
     if len(tris) == 0 or bound.sum() <= limit:
         return [tris]
     chunk = (np.cumsum(bound) - bound) // max(limit, 1)       # run of each triangle

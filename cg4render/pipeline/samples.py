@@ -185,7 +185,8 @@ def resolve_samples(blocks: PixelSamples, k: int, rgb: np.ndarray, which: np.nda
 
     blocks : the band's PixelSamples; rgb : (g, 3) float32 colours, `which` : (p, N)
         int64 the row of rgb each sample takes (-1: empty); face : (m,) int64 per
-        covered sample; depth_at : rows (r,) -> (r,) eye depth of those covered samples
+        covered sample; depth_at : rows (r,) -> (r,) eye depth of those covered samples,
+        or None: the depth is not computed (nor `mixed`)
     obj : (m,) int64 object id per covered sample, to find the edge pixels (`mixed`);
         None: `mixed` is not computed.
     Returns a ResolvedPixels over the p pixels of `blocks`.
@@ -207,11 +208,13 @@ def resolve_samples(blocks: PixelSamples, k: int, rgb: np.ndarray, which: np.nda
     seen = np.flatnonzero(centre >= 0)
     centre_face = np.full(len(centre), -1, np.int64)
     centre_face[seen] = np.take(face, centre[seen])
-    seen_depth = depth_at(centre[seen])
-    centre_depth = np.full(len(centre), np.inf, seen_depth.dtype)
-    centre_depth[seen] = seen_depth
+    centre_depth = None
+    if depth_at is not None:
+        seen_depth = depth_at(centre[seen])
+        centre_depth = np.full(len(centre), np.inf, seen_depth.dtype)
+        centre_depth[seen] = seen_depth
     mixed = None
-    if obj is not None:
+    if obj is not None and depth_at is not None:
         mixed = edge_pixels(blocks, count, obj, depth_at)
     return ResolvedPixels(blocks.pixels, resolved,
                           (count / n).astype(np.float32), centre_face, centre_depth, mixed)
@@ -243,7 +246,8 @@ class ResolvedPixels:
     pixels : (p,) int64 ascending row-major in the band
     rgb : (p, 3) float32 premultiplied: the sum of the covered samples' colours / N
     coverage : (p,) float32 covered samples / N
-    face, depth : (p,) the central sample's id and depth (-1 / +inf: not covered)
+    face, depth : (p,) the central sample's id and depth (-1 / +inf: not covered);
+        depth None: not computed
     mixed : (p,) bool, an edge pixel: its samples see a surface and the background, two
         objects, or one object at depths more than EDGE_DEPTH_RTOL apart; None: not
         computed
