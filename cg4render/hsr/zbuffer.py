@@ -54,10 +54,15 @@ def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixel
     """The covered pixels (ascending) and each one's winner: largest q, then lowest index.
 
     pixel, tri, q : (m,) fragments. Returns two (k,) int64 arrays.
+    The depth buffer spans the fragments' pixels only, first to last (the rows of a band
+    that a mesh covers), not all n_pixels.
     """
-    _, winner = nearest_dense(pixel, tri, q, n_pixels)
+    if len(pixel) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    first = int(pixel.min())
+    _, winner = nearest_dense(pixel - first, tri, q, int(pixel.max()) + 1 - first)
     covered = np.flatnonzero(winner >= 0)
-    return covered, winner[covered]
+    return covered + first, winner[covered]
 
 
 def nearest_dense(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int):

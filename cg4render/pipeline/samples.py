@@ -118,13 +118,18 @@ class PixelSamples:
 def pixel_samples(index: np.ndarray, width: int, rows: int, k: int) -> PixelSamples:
     """The block layout of the covered samples `index` (m,) int64 ascending, row-major in
     the (k rows, k width) sample image of a band of `rows` x `width` pixels."""
+    if len(index) == 0:
+        return PixelSamples(np.zeros(0, np.int64), np.zeros((0, k * k), np.int32))
     pixel, slot = pixel_of_sample(index, width, k)
-    table = np.full((rows * width, k * k), -1, np.int32)
+    first = int(pixel.min())              # the table spans the covered pixels' range only
+    span = int(pixel.max()) + 1 - first
+    pixel -= first
+    table = np.full((span, k * k), -1, np.int32)
     table[pixel, slot] = np.arange(len(index), dtype=np.int32)
-    covered = np.zeros(rows * width, bool)
+    covered = np.zeros(span, bool)
     covered[pixel] = True
     pixels = np.flatnonzero(covered)
-    return PixelSamples(pixels, table[pixels])
+    return PixelSamples(pixels + first, table[pixels])
 
 
 def sample_positions(blocks: PixelSamples, band, k: int, dtype):
