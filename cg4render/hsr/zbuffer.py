@@ -53,9 +53,9 @@ def nearest_per_pixel(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray,
 def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int):
     """The covered pixels (ascending) and each one's winner: largest q, then lowest index.
 
-    pixel, tri, q : (m,) fragments. Returns two (k,) int64 arrays.
-    The depth buffer spans the fragments' pixels only, first to last (the rows of a band
-    that a mesh covers), not all n_pixels.
+    pixel, tri, q : (m,) fragments of a band of n_pixels pixels. Returns two (k,) int64
+    arrays. The depth buffer spans the fragments' pixels only, first to last (the rows
+    of the band that a mesh covers), not all n_pixels.
     """
     if len(pixel) == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)

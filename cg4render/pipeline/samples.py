@@ -206,8 +206,7 @@ def resolve_samples(blocks: PixelSamples, k: int, rgb: np.ndarray, which: np.nda
     colour = np.zeros((len(rgb) + 1, 3), np.float64)              # row 0: an empty sample
     colour[1:] = rgb
     resolved[part] = pairwise_block_sum(np.take(colour, which[part] + 1, axis=0), k) / n
-    covered = blocks.sample >= 0
-    count = np.count_nonzero(covered, axis=1)
+    count = np.count_nonzero(blocks.sample >= 0, axis=1)           # covered samples
     # the central sample (see central_sample): row j = k // 2, column i = k // 2
     centre = blocks.sample[:, central_sample(n)]
     seen = np.flatnonzero(centre >= 0)
