@@ -19,7 +19,6 @@ from cg4render.pipeline.raster import (
     Band,
     ScreenTriangles,
     bands_of_rows,
-    column_extent,
     edge_table,
     fragment_chunks,
     rasterize_band,
@@ -32,7 +31,6 @@ class Prepared:
     def __init__(self, screen: ScreenTriangles, bands, pool=None, workers: int = 1):
         self.screen = screen
         self.edges = edge_table(screen, pool, workers)
-        self.extent = column_extent(self.edges)   # for the fragment bound of each band
         self.bins = bands_of_rows(self.edges, bands) if len(screen) else \
             {b.y0: np.zeros(0, np.int64) for b in bands}
         screen.setup(pool, workers)  # once here, not raced for by the first bands
@@ -60,20 +58,26 @@ def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixel
     if len(pixel) == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     first = int(pixel.min())
-    _, winner = nearest_dense(pixel - first, tri, q, int(pixel.max()) + 1 - first)
-    covered = np.flatnonzero(winner >= 0)
+    _, winner = nearest_dense(pixel - first, tri, q, int(pixel.max()) + 1 - first,
+                              empty=NONE)
+    covered = np.flatnonzero(winner != NONE)
     return covered + first, winner[covered]
 
 
-def nearest_dense(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int):
-    """(n_pixels,) largest q (-inf: none) and its lowest-index triangle (-1: none)."""
+# the winner of a pixel no fragment covers, before it is reported as -1
+NONE = np.iinfo(np.int64).max
+
+
+def nearest_dense(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int,
+                  empty: int = -1):
+    """(n_pixels,) largest q (-inf: none) and its lowest-index triangle (`empty`: none)."""
     best_q = np.full(n_pixels, -np.inf, dtype=q.dtype)
     np.maximum.at(best_q, pixel, q)
-    nearest = q == best_q[pixel]
-    none = np.iinfo(np.int64).max
-    winner = np.full(n_pixels, none, dtype=np.int64)
+    nearest = q == np.take(best_q, pixel)
+    winner = np.full(n_pixels, NONE, dtype=np.int64)
     np.minimum.at(winner, pixel[nearest], tri[nearest])
-    winner[winner == none] = -1
+    if empty != NONE:
+        winner[winner == NONE] = empty
     return best_q, winner
 
 
@@ -82,8 +86,7 @@ def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> Visibil
     fragment count (see raster.fragment_chunks); each chunk's nearest is merged into the
     running one, so the answer is the one all fragments at once would give."""
     n_pixels = band.shape[0] * band.shape[1]
-    chunks = fragment_chunks(prepared.edges, prepared.bins[band.y0], band,
-                             extent=prepared.extent)
+    chunks = fragment_chunks(prepared.edges, prepared.bins[band.y0], band)
     best_q = winner = None
     for tris in chunks:
         frags = rasterize_band(prepared.screen, prepared.edges, tris, band)
