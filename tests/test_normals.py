@@ -17,12 +17,14 @@ from conftest import MESHES, render_text
 from cg4render.geometry.mesh import coincident_groups, face_normals, load_mesh_file
 from cg4render.geometry.normals import (
     connected_labels,
+    corner_groups,
     crease_normals,
     fan_labels,
     fans_are_walks,
     joined_corners,
     shared_edges,
     smooth_edges,
+    twin_slots,
     unique_inverse,
 )
 from cg4render.geometry.primitives import make_primitive, plane
@@ -148,6 +150,62 @@ def test_meshes_that_are_not_walks_take_the_general_graph():
     for v, f in ((vertices, flipped), (fin, three)):
         s = crease_normals(v, f, face_normals(v[f]), 180.0)
         assert len(s.normals) == len(v)
+
+
+def general_groups(corner_position, face_n, angle):
+    """The oracle: the ranked components of the general corner graph over shared_edges."""
+    e1, e2 = smooth_edges(*shared_edges(corner_position), face_n, angle)
+    n = corner_position.size
+    label = connected_labels(n, *joined_corners(corner_position, e1, e2))
+    return (np.cumsum(label == np.arange(n)) - 1)[label]
+
+
+def unordered_pairs(e1, e2):
+    return np.unique(np.stack([np.minimum(e1, e2), np.maximum(e1, e2)], axis=1), axis=0)
+
+
+@pytest.mark.parametrize("name, closed", [("armadillo.obj", True), ("nefertiti.obj", True),
+                                          ("spot.obj", True), ("bracket.obj", True),
+                                          ("bunny.obj", False), ("teapot.obj", False)])
+@pytest.mark.parametrize("angle", [180.0, 60.0, 0.0])
+def test_closed_meshes_pair_twin_slots_and_group_as_the_general_graph(name, closed, angle):
+    """A closed mesh wound alike pairs each slot with its twin, the pairs shared_edges
+    finds; open ones (the bunny's holes) fall back; either way corner_groups numbers the
+    corners exactly as the general graph does."""
+    m = load_mesh_file(f"{MESHES}/{name}", "scene.yaml", 0)
+    fn = face_normals(m.vertices[m.faces])
+    corner_position = coincident_groups(m.vertices)[m.faces]
+    twins = twin_slots(corner_position)
+    assert (twins is not None) == closed
+    if closed:
+        assert np.array_equal(unordered_pairs(*twins),
+                              unordered_pairs(*shared_edges(corner_position)))
+    assert np.array_equal(corner_groups(corner_position, fn, angle),
+                          general_groups(corner_position, fn, angle))
+
+
+def test_twin_slots_refuse_open_fins_flipped_and_keep_a_pinched_vertex_split():
+    """An open hinge, an edge of three faces and a face wound the other way have no
+    twins; two tetrahedra touching at one vertex are closed and wound alike, so they
+    pair, yet that vertex's two fans stay two groups even at 180 degrees."""
+    vertices, faces = hinge(30.0)
+    corner = coincident_groups(vertices)[faces]
+    assert twin_slots(corner) is None
+    assert twin_slots(np.vstack([corner, [[0, 1, 3], [1, 0, 3]]])) is None   # 3 faces on 0-1
+    tet = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    assert twin_slots(tet) is not None
+    flipped = tet.copy()
+    flipped[3] = flipped[3, ::-1]
+    assert twin_slots(flipped) is None
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    vertices = np.vstack([points, -points[1:]])                  # vertex 0 shared
+    faces = np.vstack([tet, np.where(tet == 0, 0, tet + 3)[:, ::-1]])
+    corner = coincident_groups(vertices)[faces]
+    assert twin_slots(corner) is not None
+    fn = face_normals(vertices[faces])
+    assert np.array_equal(corner_groups(corner, fn, 180.0), general_groups(corner, fn, 180.0))
+    s = crease_normals(vertices, faces, fn, 180.0)
+    assert len(s.normals) == len(vertices) + 1 and np.sum(s.vertex == 0) == 2
 
 
 @pytest.mark.parametrize("n, spread", [(1, 1), (7, 3), (5000, 400), (5000, 2 ** 50)])

@@ -65,9 +65,10 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     vertex_group = np.zeros(len(vertices), np.int64)
     vertex_group[corner_vertex] = group
     if np.array_equal(vertex_group[corner_vertex], group):            # nothing to split
+        normals = np.take(group_n, vertex_group, axis=0)              # (v, 3)
         used = np.zeros(len(vertices), bool)
         used[corner_vertex] = True
-        normals = np.where(used[:, None], group_n[vertex_group], 0.0).astype(face_n.dtype)
+        normals[~used] = 0.0
         return ShadingNormals(normals, faces, np.arange(len(vertices), dtype=np.int64))
     # one new vertex per (mesh vertex, group) pair, in vertex order
     key = corner_vertex * n_groups + group
@@ -106,16 +107,19 @@ def corner_groups(corner_position: np.ndarray, face_n: np.ndarray,
     corner_position : (f, 3) int, the welded position of each corner; face_n : (f, 3).
     """
     n_corners = corner_position.size
-    e1, e2 = shared_edges(corner_position)
-    e1, e2 = smooth_edges(e1, e2, face_n, crease_angle)
-    if fans_are_walks(corner_position, e1, e2):
+    twins = twin_slots(corner_position)     # a closed mesh wound alike: its fans are walks
+    e1, e2 = smooth_edges(*(shared_edges(corner_position) if twins is None else twins),
+                          face_n, crease_angle)
+    if twins is not None or fans_are_walks(corner_position, e1, e2):
         label = fan_labels(corner_position, e1, e2)
     else:
         a, b = joined_corners(corner_position, e1, e2)
         label = connected_labels(n_corners, a, b)
     # a component's label is its lowest corner (a root, label[c] == c); rank the roots
-    root = label == np.arange(n_corners)
-    return (np.cumsum(root) - 1)[label].astype(np.int64)
+    root = label == np.arange(n_corners, dtype=label.dtype)
+    rank = np.cumsum(root, dtype=np.int64)
+    rank -= 1
+    return np.take(rank, label)
 
 
 def edge_slots(corner_position: np.ndarray):
@@ -126,7 +130,8 @@ def edge_slots(corner_position: np.ndarray):
 
 def next_corner(slot: np.ndarray) -> np.ndarray:
     """The corner an edge slot runs to: corner k + 1 (mod 3) of the same face."""
-    return slot + np.where(slot % 3 == 2, -2, 1)
+    one, minus_two = slot.dtype.type(1), slot.dtype.type(-2)
+    return slot + np.where(slot % 3 == 2, minus_two, one)
 
 
 def shared_edges(corner_position: np.ndarray):
@@ -159,6 +164,37 @@ def shared_edges(corner_position: np.ndarray):
     return slot[same], slot[same + 1]
 
 
+def twin_slots(corner_position: np.ndarray):
+    """(e1, e2) int64 slot pairs of a closed mesh wound alike, or None for any other.
+
+    Where every edge joins exactly two faces that run along it in opposite directions,
+    each slot p -> q with p < q has one twin q -> p: the slots running up, sorted by
+    (p, q), and those running down, sorted by (q, p), list the same keys once each, and
+    pair index by index. Two sorts of half the slots, against shared_edges' one sort of
+    all of them and the walk test; the pairs are shared_edges' (each pair's slots may
+    come in the other order, which neither smooth_edges nor fan_labels tells apart).
+    """
+    p, q = edge_slots(corner_position)
+    n = len(p)
+    up, down = np.flatnonzero(p < q), np.flatnonzero(p > q)
+    if n == 0 or 2 * len(up) != n or len(down) != len(up):   # collapsed, or unmatched
+        return None
+    n_positions = int(corner_position.max()) + 1
+    position_bits = (n_positions - 1).bit_length()
+    slot_bits = (n - 1).bit_length()
+    if 2 * position_bits + slot_bits > 63:
+        return None
+    # packed (first, second, slot) keys: one sort each orders them by edge, then slot
+    up_key = np.sort(((np.take(p, up) * n_positions + np.take(q, up)) << slot_bits) | up)
+    down_key = np.sort(((np.take(q, down) * n_positions + np.take(p, down)) << slot_bits)
+                       | down)
+    edge = up_key >> slot_bits
+    if not np.array_equal(edge, down_key >> slot_bits) or np.any(edge[1:] == edge[:-1]):
+        return None
+    mask = (1 << slot_bits) - 1
+    return up_key & mask, down_key & mask
+
+
 def smooth_edges(e1: np.ndarray, e2: np.ndarray, face_n: np.ndarray, crease_angle: float):
     """The slot pairs (e1, e2) whose faces' normals are within `crease_angle` degrees:
     N_1 . N_2 >= cos(angle); a zero (degenerate) normal is smooth with any face."""
@@ -166,10 +202,13 @@ def smooth_edges(e1: np.ndarray, e2: np.ndarray, face_n: np.ndarray, crease_angl
     n1 = np.take(face_n, f1, axis=0).astype(np.float64, copy=False)
     n2 = np.take(face_n, f2, axis=0).astype(np.float64, copy=False)
     cos = np.einsum("si,si->s", n1, n2)
-    degenerate = ~np.any(face_n != 0, axis=1)                         # (f,)
     smooth = cos >= np.cos(np.radians(crease_angle)) - 1e-12
-    smooth |= np.take(degenerate, f1)
-    smooth |= np.take(degenerate, f2)
+    if smooth.all():
+        return e1, e2
+    degenerate = (face_n[:, 0] == 0) & (face_n[:, 1] == 0) & (face_n[:, 2] == 0)  # (f,)
+    if degenerate.any():
+        smooth |= np.take(degenerate, f1)
+        smooth |= np.take(degenerate, f2)
     return e1[smooth], e2[smooth]
 
 
@@ -209,6 +248,7 @@ def fan_labels(corner_position: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> n
     """
     n = corner_position.size
     index = np.int32 if n < 2 ** 31 else np.int64
+    e1, e2 = e1.astype(index, copy=False), e2.astype(index, copy=False)
     forward = np.arange(n, dtype=index)
     forward[e1], forward[e2] = next_corner(e2), next_corner(e1)
     # every slot paired (a closed mesh without sharp edges): all walks are cycles, and
@@ -218,15 +258,15 @@ def fan_labels(corner_position: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> n
         backward = np.arange(n, dtype=index)
         backward[next_corner(e2)], backward[next_corner(e1)] = e1, e2
         steps.append(backward)
-    label = np.arange(n, dtype=index)
     longest = int(np.bincount(corner_position.reshape(-1)).max()) if n else 1
     rounds = max(longest - 1, 0).bit_length()
+    label = np.arange(n, dtype=index)
     for r in range(rounds):
-        for step in steps:
-            np.minimum(label, np.take(label, step), out=label)
+        for step in steps:     # the first round's label[step] is step itself
+            np.minimum(label, np.take(label, step) if r else step, out=label)
         if r + 1 < rounds:
             steps = [np.take(step, step) for step in steps]
-    return label.astype(np.int64)
+    return label
 
 
 def connected_labels(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
