@@ -43,7 +43,7 @@ from cg4render.io.image import OUTPUT_FORMATS
 from cg4render.pipeline.raster import BAND_PIXELS, Band, ScreenTriangles, image_bands
 from cg4render.pipeline.samples import grid_side, pixel_samples, resolve_samples
 from cg4render.pipeline.screen import scene_to_screen
-from cg4render.post.halftone import METHODS as HALFTONE_METHODS
+from cg4render.post import HALFTONE_CELL_METHODS, HALFTONE_METHODS
 from cg4render.scene import Scene, load_scene
 from cg4render.shading.light import default_lights
 from cg4render.shading.shader import AA_MODES, Shader
@@ -76,10 +76,8 @@ class RenderOptions:
 
     def ineffective(self, output: str) -> list[str]:
         """One line for each option that would change nothing when writing `output`."""
-        from cg4render.post.halftone import CELL_METHODS
-
         lines = []
-        if self.keep_size and self.halftone_method not in CELL_METHODS:
+        if self.keep_size and self.halftone_method not in HALFTONE_CELL_METHODS:
             lines.append("--keep-size does nothing without a 2x2 or 3x3 halftone")
         ext = os.path.splitext(output)[1].lower()
         fmt = OUTPUT_FORMATS.get(ext)

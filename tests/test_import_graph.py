@@ -121,3 +121,23 @@ def test_the_checks_see_a_violation(tmp_path, monkeypatch):
     assert "cg4render.render" in found["cg4render.color.a"][0]
     assert [(m, d) for m, (deps, _) in found.items() for d in deps
             if layer(d) > layer(m)] == [("cg4render.color.a", "cg4render.render")]
+
+
+def test_a_png_render_imports_only_what_it_runs(tmp_path):
+    """`cg4render scene.yaml -o out.png` loads no halftone, compare, colour science or
+    trimesh code (a plain OBJ), though the render options name the halftone methods."""
+    import subprocess
+    import sys
+
+    scene = PACKAGE.parent / "scenes" / "default.yaml"
+    code = (
+        "import sys\n"
+        "from cg4render.cli import main\n"
+        f"sys.argv = ['cg4render', {str(scene)!r}, '-o', {str(tmp_path / 'out.png')!r}, '-q']\n"
+        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+        "heavy = [m for m in ('cg4render.post.halftone', 'cg4render.tools.compare', "
+        "'cg4render.color.cie', 'trimesh', 'scipy') if m in sys.modules]\n"
+        "assert not heavy, heavy\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path)
+    assert (tmp_path / "out.png").stat().st_size > 0

@@ -8,7 +8,7 @@ import click
 import numpy as np
 
 from cg4render.cli.command import command
-from cg4render.post.halftone import METHODS
+from cg4render.post import HALFTONE_METHODS as METHODS
 
 # the render command's --max-pixels default (16384 x 16384)
 DEFAULT_MAX_PIXELS = 16384 * 16384

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from cg4render.errors import UserError
+from cg4render.post import HALFTONE_CELL_METHODS, HALFTONE_METHODS
 from cg4render.post.halftone.cmyk import (
     CMYK_ANGLES,
     CMYK_PERIOD,
@@ -61,9 +62,8 @@ from cg4render.post.halftone.ordered import (
     tile_patterns,
 )
 
-METHODS = ("2x2", "3x3", "bayer2", "bayer4", "bayer8", "floyd-steinberg", "cmyk")
-#: The pattern-cell methods: each pixel grows into a cell unless keep_size.
-CELL_METHODS = ("2x2", "3x3")
+METHODS = HALFTONE_METHODS
+CELL_METHODS = HALFTONE_CELL_METHODS
 
 __all__ = [
     "METHODS", "CELL_METHODS", "apply_halftone", "output_shape", "check_method", "bilevel_rgb",
