@@ -40,10 +40,16 @@ from cg4render.pipeline.raster import (
 
 # grid cells used to find candidate pairs: MIN..MAX pixels on a side
 MIN_CELL, MAX_CELL = 2.0, 512.0
-# candidate pairs generated and tested at a time, and (triangle, row) pairs scanned at a
-# time for coverage: they bound the memory of the pair search
+# candidate pairs generated and tested at a time, (triangle, row) pairs scanned at a
+# time for coverage, and (triangle, grid cell) entries at most (cells grow to fit): they
+# bound the memory of the pair search
 PAIR_CHUNK = 1 << 20
 ROW_CHUNK = 1 << 21
+CELL_ENTRIES = 1 << 20
+# candidate pairs a scene may have for all to be tested; past this many (a deep scene),
+# pairs whose depth ranges are apart are not listed but follow the depth sort (checked
+# once the order is known), so a stack of n layers needs no n^2 / 2 pairs
+PAIR_LIMIT = 1 << 22
 # cycles up to this long are searched for any member straddling any other's plane
 MAX_CYCLE_SEARCH = 64
 # splitting budget: rounds, and surfaces per triangle; past it cycles are cut by the
@@ -107,10 +113,12 @@ def surfaces_of(screen: ScreenTriangles) -> Surfaces:
 def depth_sort(s: Surfaces) -> np.ndarray:
     """(n,) position of each surface when sorted farthest first.
 
-    Key: the farthest point (smallest q), then the nearest point, then the index.
+    Key: the farthest point (smallest q), then the nearest point, then the index
+    descending, so of surfaces at one depth the lower index is painted last (the
+    z-buffer's tie rule, as `pair_tests` orders coplanar pairs).
     """
     qlo, qhi = s.extents()[:2]
-    order = np.lexsort((np.arange(len(s)), qhi, qlo))
+    order = np.lexsort((-np.arange(len(s)), qhi, qlo))
     position = np.empty(len(s), np.int64)
     position[order] = np.arange(len(s))
     return position
@@ -168,11 +176,81 @@ def covered_centres(screen: ScreenTriangles, edges, width: int, height: int):
     return tuple(np.concatenate(a) for a in zip(*parts))
 
 
-def grid_cell(lo: np.ndarray, hi: np.ndarray, width: int, height: int) -> int:
-    """Side of the grid cells (pixels): the median box's extent, so a typical triangle
-    falls in one to four cells and a cell holds only its near neighbours."""
+def grid_cells(lo: np.ndarray, hi: np.ndarray, width: int, height: int):
+    """The grid of the pair search: the cells' side (pixels), and per box its first
+    cell (n, 2) and its cells across, nx and ny (n,).
+
+    The side is the median box's extent, so a typical triangle falls in one to four
+    cells and a cell holds only its near neighbours; it doubles while the boxes would
+    make more than CELL_ENTRIES (triangle, cell) entries (many large triangles among
+    small ones), up to one cell for the whole image, where there is one entry per box.
+    """
     extent = float(np.median((hi - lo + 1).max(axis=1)))
-    return int(np.clip(extent, MIN_CELL, min(MAX_CELL, max(width, height))))
+    cell = int(np.clip(extent, MIN_CELL, min(MAX_CELL, max(width, height))))
+    while True:
+        c_lo, c_hi = lo // cell, hi // cell                              # (n, 2)
+        nx, ny = c_hi[:, 0] - c_lo[:, 0] + 1, c_hi[:, 1] - c_lo[:, 1] + 1
+        if int((nx * ny).sum()) <= CELL_ENTRIES or cell >= max(width, height):
+            return cell, c_lo, nx, ny
+        cell *= 2
+
+
+@dataclass
+class CellEntries:
+    """One entry per (triangle, grid cell its box reaches), sorted by cell.
+
+    tri, cx, cy : (e,) int64 the triangle and the cell's column and row; group_end :
+    (e,) int64 one past the last entry of the entry's cell; c_lo : (n, 2) int64 the
+    first cell of each triangle's box.
+    """
+
+    tri: np.ndarray
+    cx: np.ndarray
+    cy: np.ndarray
+    group_end: np.ndarray
+    c_lo: np.ndarray
+
+
+def cell_entries(lo: np.ndarray, hi: np.ndarray, width: int, height: int,
+                 key: np.ndarray | None = None) -> CellEntries:
+    """The (triangle, cell) entries of the boxes lo, hi (n, 2); within a cell by
+    triangle index, or by `key` (n,) if given."""
+    n = len(lo)
+    cell, c_lo, nx, ny = grid_cells(lo, hi, width, height)
+    ncx = max(1, -(-width // cell))
+    per = nx * ny
+    # the k-th cell of a triangle is (k % nx, k // nx) from its first
+    tri = np.repeat(np.arange(n), per)
+    k = expand_runs(np.zeros(n, np.int64), per)
+    cx = c_lo[tri, 0] + k % nx[tri]
+    cy = c_lo[tri, 1] + k // nx[tri]
+    cell_id = cy * ncx + cx
+    del k
+    # entries come by triangle, so a stable sort keeps index order within a cell
+    order = np.argsort(cell_id, kind="stable") if key is None else \
+        np.lexsort((key[tri], cell_id))
+    tri, cell_id, cx, cy = tri[order], cell_id[order], cx[order], cy[order]
+    del order
+    starts = np.flatnonzero(np.r_[True, cell_id[1:] != cell_id[:-1]])
+    sizes = np.diff(np.r_[starts, len(cell_id)])
+    return CellEntries(tri, cx, cy, np.repeat(starts + sizes, sizes), c_lo)
+
+
+def entry_pairs(e: CellEntries, first: np.ndarray, count: np.ndarray, chunk: int):
+    """Entry i paired with entries first[i] .. first[i] + count[i] - 1 of its cell,
+    about `chunk` pairs at a time, each pair of triangles once: a pair shares a
+    rectangle of cells and is kept only in its first (top-left) one, so no sort of the
+    pairs is needed. Yields (a, b) pairs of (p,) int64 triangle arrays, a from entry i."""
+    bounds = chunk_starts(count, chunk)
+    for e0, e1 in zip(bounds[:-1], bounds[1:]):
+        c = count[e0:e1]
+        one = np.repeat(np.arange(e0, e1), c)
+        other = expand_runs(first[e0:e1], c)
+        a, b = e.tri[one], e.tri[other]
+        once = (e.cx[one] == np.maximum(e.c_lo[a, 0], e.c_lo[b, 0])) & \
+            (e.cy[one] == np.maximum(e.c_lo[a, 1], e.c_lo[b, 1]))
+        if once.any():
+            yield a[once], b[once]
 
 
 def candidate_pairs(lo: np.ndarray, hi: np.ndarray, width: int, height: int,
@@ -186,41 +264,134 @@ def candidate_pairs(lo: np.ndarray, hi: np.ndarray, width: int, height: int,
     (each cell's entries pair with the later entries of the cell), so memory stays
     bounded however many triangles share a cell. Yields pairs of (p,) int64 arrays.
     """
-    n = len(lo)
-    if n < 2:
+    if len(lo) < 2:
         return
+    e = cell_entries(lo, hi, width, height)
+    i = np.arange(len(e.tri))
+    yield from entry_pairs(e, i + 1, e.group_end - i - 1,
+                           PAIR_CHUNK if chunk is None else chunk)
+
+
+def candidate_count(lo: np.ndarray, hi: np.ndarray, width: int, height: int) -> int:
+    """How many pairs `candidate_pairs` generates before keeping each once (an upper
+    bound on the pairs it yields)."""
+    if len(lo) < 2:
+        return 0
+    e = cell_entries(lo, hi, width, height)
+    return int((e.group_end - np.arange(len(e.tri)) - 1).sum())
+
+
+def first_where(holds, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Per item, the first index k in [lo, hi) where holds(k, item) (a condition that,
+    once true, stays true up to hi), else hi: a bisection of all items at once.
+
+    holds : function of (k (m,) indices, items (m,) their items) -> (m,) bool.
+    """
+    lo, hi = lo.copy(), hi.copy()
+    items = np.arange(len(lo))
+    open_ = np.flatnonzero(lo < hi)
+    while len(open_):
+        mid = (lo[open_] + hi[open_]) // 2
+        yes = holds(mid, items[open_])
+        hi[open_[yes]] = mid[yes]
+        lo[open_[~yes]] = mid[~yes] + 1
+        open_ = open_[lo[open_] < hi[open_]]
+    return lo
+
+
+@dataclass
+class TriangleDepths:
+    """The triangles' depth ranges (k,) and depth sort, as the pair search began."""
+
+    qlo: np.ndarray
+    qhi: np.ndarray
+    position: np.ndarray
+    eps: float
+
+
+@dataclass
+class DepthWindows:
+    """The pair search by depth, for deep scenes: cell entries sorted by the depth sort,
+    and per entry i (triangle p) the ranges of the later entries of its cell (q, by
+    the sort at or nearer than p):
+
+    - [i + 1, overlap): q's depth range overlaps p's (not test 0): tested, as usual;
+    - [overlap, end): separated (test 0 passes, the farther painted first), except in
+      [coplanar, flat_end), where both are flat at one depth within the tolerance and
+      not of equal extents: there the lower index is painted last, so those pairs are
+      tested too. Equal extents (copies) follow the sort, whose ties put the higher
+      index first.
+
+    All are (e,) int64, with the entries' depth ranges qlo, qhi (e,) and triangle index.
+    """
+
+    entries: CellEntries
+    overlap: np.ndarray
+    coplanar: np.ndarray
+    flat_end: np.ndarray
+
+
+def depth_windows(lo, hi, width: int, height: int, triangles: TriangleDepths) -> DepthWindows:
+    e = cell_entries(lo, hi, width, height, key=triangles.position)
+    qlo, qhi, eps = triangles.qlo[e.tri], triangles.qhi[e.tri], triangles.eps
+    i = np.arange(len(e.tri))
+    # qlo ascends within a cell (the sort's first key): each bound is a bisection
+    overlap = first_where(lambda k, j: qlo[k] >= qhi[j] - eps, i + 1, e.group_end)
+    same_end = first_where(lambda k, j: (qlo[k] > qlo[j]) | (qhi[k] > qhi[j]), i + 1,
+                           e.group_end)
+    coplanar = np.maximum(overlap, same_end)
+    flat_end = first_where(lambda k, j: qlo[k] > qlo[j] + eps, coplanar, e.group_end)
+    return DepthWindows(e, overlap, coplanar, flat_end)
+
+
+def layered_pairs(w: DepthWindows, triangles: TriangleDepths, chunk: int | None = None):
+    """The pairs a deep scene tests (see DepthWindows): those whose depth ranges overlap,
+    and flat coplanar ones where the lower index is the farther by the sort. Yields
+    (a, b) pairs of (p,) int64 arrays, a chunk at a time."""
     chunk = PAIR_CHUNK if chunk is None else chunk
-    cell = grid_cell(lo, hi, width, height)
-    ncx = max(1, -(-width // cell))
-    c_lo, c_hi = lo // cell, hi // cell                                  # (n, 2)
-    nx, ny = c_hi[:, 0] - c_lo[:, 0] + 1, c_hi[:, 1] - c_lo[:, 1] + 1
-    per = nx * ny
-    # one entry per (triangle, covered cell): k-th cell of a triangle is (k % nx, k // nx)
-    tri = np.repeat(np.arange(n), per)
-    k = expand_runs(np.zeros(n, np.int64), per)
-    cx = c_lo[tri, 0] + k % nx[tri]
-    cy = c_lo[tri, 1] + k // nx[tri]
-    cell_id = cy * ncx + cx
-    order = np.argsort(cell_id, kind="stable")        # entries come by triangle: stays so
-    tri, cell_id, cx, cy = tri[order], cell_id[order], cx[order], cy[order]
-    del order, k
-    # within a cell group [g0, g0 + size), entry p pairs with entries p + 1 .. end - 1
-    starts = np.flatnonzero(np.r_[True, cell_id[1:] != cell_id[:-1]])
-    sizes = np.diff(np.r_[starts, len(cell_id)])
-    group_end = np.repeat(starts + sizes, sizes)
-    partners = group_end - np.arange(len(cell_id)) - 1
-    bounds = chunk_starts(partners, chunk)
-    for e0, e1 in zip(bounds[:-1], bounds[1:]):
-        count = partners[e0:e1]
-        first = np.repeat(np.arange(e0, e1), count)
-        second = expand_runs(np.arange(e0, e1) + 1, count)
-        a, b = tri[first], tri[second]
-        # a pair shares a rectangle of cells; keep it only in that rectangle's first cell
-        # (its top-left), so each pair is listed once without sorting the pairs
-        once = (cx[first] == np.maximum(c_lo[a, 0], c_lo[b, 0])) & \
-            (cy[first] == np.maximum(c_lo[a, 1], c_lo[b, 1]))
-        if once.any():
-            yield a[once], b[once]
+    i = np.arange(len(w.entries.tri))
+    yield from entry_pairs(w.entries, i + 1, w.overlap - i - 1, chunk)
+    for a, b in entry_pairs(w.entries, w.coplanar, w.flat_end - w.coplanar, chunk):
+        tie = (triangles.qhi[b] <= triangles.qlo[a] + triangles.eps) & (a < b)
+        if tie.any():
+            yield a[tie], b[tie]
+
+
+def separated_violations(w: DepthWindows, triangles: TriangleDepths, first_rank: np.ndarray,
+                         last_rank: np.ndarray, chunk: int | None = None):
+    """Separated pairs left out of the graph that an order breaks: (u, v) (k,) int64
+    triangles, u to be painted first (the farther), yet some surface of u is painted
+    after some surface of v. first_rank, last_rank : (n,) the first and last paint rank
+    of each triangle's surfaces. A suffix minimum of first_rank over each cell finds the
+    entries with a broken pair at once; only their pairs are listed."""
+    chunk = PAIR_CHUNK if chunk is None else chunk
+    e = w.entries
+    first = first_rank[e.tri]
+    # suffix minimum within each cell, vectorised: reversed, cell g (counted from the
+    # end) is shifted down by g * R (R = more than any rank), so a running minimum over
+    # the whole array never reaches back into the cell before
+    rev_group = np.cumsum(np.r_[True, e.group_end[::-1][1:] != e.group_end[::-1][:-1]])
+    big = len(first_rank) + 1
+    shifted = first[::-1] - rev_group * big
+    suffix = np.minimum.accumulate(shifted)[::-1] + rev_group[::-1] * big
+    suffix = np.r_[suffix, len(first_rank)]                # suffix[k]: min over [k, end)
+    start = np.maximum(w.overlap, np.arange(len(e.tri)) + 1)
+    at = np.minimum(start, e.group_end)
+    broken = np.flatnonzero((start < e.group_end) &
+                            (suffix[np.where(at < e.group_end, at, len(first))]
+                             < last_rank[e.tri]))
+    found = [(np.zeros(0, np.int64),) * 2]
+    if len(broken):
+        count = np.zeros(len(e.tri), np.int64)
+        count[broken] = e.group_end[broken] - start[broken]
+        for u, v in entry_pairs(e, start, count, chunk):
+            bad = last_rank[u] > first_rank[v]
+            # the tested flat coplanar ties are edges of the graph, not separated pairs
+            tie = (triangles.qhi[v] <= triangles.qlo[u] + triangles.eps) & (u < v)
+            bad &= ~tie
+            if bad.any():
+                found.append((u[bad], v[bad]))
+    return tuple(np.concatenate(f) for f in zip(*found))
 
 
 # ---------------------------------------------------------------------------------------
@@ -567,10 +738,16 @@ class PainterStats:
         self.rounds = 0
         self.levels = 0
         self.unseen = 0
+        self.layered = False
 
     def count(self, verdict: PairVerdict):
         self.pairs += len(verdict.settled)
         self.tests += np.bincount(verdict.settled, minlength=len(TEST_NAMES))
+
+    def count_separated(self, n: int):
+        """Pairs that test 0 settled and that were not tested further."""
+        self.pairs += n
+        self.tests[0] += n
 
     def report(self, stats, n_tri: int, n_pieces: int):
         if stats is None:
@@ -587,7 +764,8 @@ class PainterStats:
         stats.note("painter order", f"{n_tri} triangles ({self.unseen} cover no pixel "
                                     f"centre) -> {n_pieces} surfaces painted, "
                                     f"{self.levels} topological levels, {self.rounds} "
-                                    f"split rounds")
+                                    f"split rounds"
+                                    + (", pairs by depth windows" if self.layered else ""))
 
 
 def depth_sort_order(screen: ScreenTriangles, width: int, height: int, tally: PainterStats,
@@ -613,12 +791,21 @@ def depth_sort_order(screen: ScreenTriangles, width: int, height: int, tally: Pa
     s = surfaces_of(screen)
     planes = depth_planes(screen)
     position = depth_sort(s)                  # recomputed whenever surfaces are added
+    triangles = TriangleDepths(*(e.copy() for e in s.extents()[:2]), position, eps)
+    windows = None
+    if len(seen) < 2 or candidate_count(lo, hi, width, height) <= PAIR_LIMIT:
+        pairs = candidate_pairs(lo, hi, width, height)
+    else:       # deep: the pairs of separated depth ranges follow the depth sort
+        windows = depth_windows(lo, hi, width, height, triangles)
+        pairs = layered_pairs(windows, triangles)
+        tally.layered = True
     # candidate pairs, a chunk at a time: only the pairs that got an edge are kept
-    tested = [_test_pairs(s, planes, pa, pb, eps, tol, position, tally)
-              for pa, pb in candidate_pairs(lo, hi, width, height)]
+    tested = [_test_pairs(s, planes, pa, pb, eps, tol, position, tally)[:4]
+              for pa, pb in pairs]
     none = np.zeros(0, np.int64)
     pair_p, pair_q, p_first, q_first = [np.concatenate(f) for f in zip(*tested)] if tested \
         else (none, none, none.astype(bool), none.astype(bool))
+    explicit = none                   # separated triangle pairs tested since, as keys
     budget = MAX_PIECES_PER_TRIANGLE * len(screen) + 4096
     while True:
         src = np.concatenate([pair_p[p_first], pair_q[q_first]])
@@ -626,7 +813,30 @@ def depth_sort_order(screen: ScreenTriangles, width: int, height: int, tally: Pa
         order, levels = topological_order(len(s), s.alive, src, dst, position)
         tally.levels = levels
         if len(order) == int(s.alive.sum()):
-            return seen, s, order
+            if windows is None or not len(src):
+                # every pair was tested, or no edge at all: then the order is the depth
+                # sort itself, which every separated pair follows
+                return seen, s, order
+            tri = s.orig[order]
+            first_rank = np.full(len(seen), len(order), np.int64)
+            last_rank = np.full(len(seen), -1, np.int64)
+            np.minimum.at(first_rank, tri, np.arange(len(order)))
+            np.maximum.at(last_rank, tri, np.arange(len(order)))
+            u, v = separated_violations(windows, triangles, first_rank, last_rank)
+            key = np.minimum(u, v) * len(seen) + np.maximum(u, v)
+            new = ~np.isin(key, explicit)
+            if not new.any():
+                return seen, s, order
+            # the separated pairs the order breaks get their edges, as tested pairs
+            explicit = sorted_unique(np.concatenate([explicit, key[new]]))
+            sa, sb = surface_pairs(s, len(seen), u[new], v[new])
+            new_p, new_q, new_pf, new_qf, _ = _test_pairs(s, planes, sa, sb, eps, tol,
+                                                          position, None)
+            pair_p = np.concatenate([pair_p, new_p])
+            pair_q = np.concatenate([pair_q, new_q])
+            p_first = np.concatenate([p_first, new_pf])
+            q_first = np.concatenate([q_first, new_qf])
+            continue
         left = s.alive.copy()
         left[order] = False
         core = cyclic_core(len(s), left, src, dst)
@@ -687,8 +897,8 @@ def depth_sort_order(screen: ScreenTriangles, width: int, height: int, tally: Pa
         pair_p, pair_q, p_first, q_first = (pair_p[keep], pair_q[keep], p_first[keep],
                                             q_first[keep])
         position = depth_sort(s)
-        new_p, new_q, new_pf, new_qf = _test_pairs(s, planes, na, nb, eps, tol, position,
-                                                   tally)
+        new_p, new_q, new_pf, new_qf, _ = _test_pairs(s, planes, na, nb, eps, tol,
+                                                      position, tally)
         pair_p = np.concatenate([pair_p, new_p])
         pair_q = np.concatenate([pair_q, new_q])
         p_first = np.concatenate([p_first, new_pf])
@@ -702,16 +912,38 @@ def _drop_edge(pair_p, pair_q, p_first, q_first, u: int, v: int):
 
 
 def _test_pairs(s: Surfaces, planes: DepthPlanes, a: np.ndarray, b: np.ndarray, eps: float,
-                tol: float, position: np.ndarray, tally: PainterStats):
-    """Orient pairs (p farther by the depth sort), test them, count; (p, q, p_first,
-    q_first) of the pairs that got an edge."""
-    swap = position[a] > position[b]
-    p, q = np.where(swap, b, a), np.where(swap, a, b)
+                tol: float, position: np.ndarray, tally: PainterStats | None):
+    """Orient pairs (p farther by the depth sort), test them, count (unless tally is
+    None); (p, q, p_first, q_first, separated) of the pairs that got an edge, separated
+    where test 0 settled the pair."""
+    p, q = oriented(position, a, b)
     verdict = pair_tests(s, planes, p, q, eps, tol)
-    tally.count(verdict)
+    if tally is not None:
+        tally.count(verdict)
     # only pairs with an edge matter again: a piece can overlap only what its parent does
     keep = verdict.p_first | verdict.q_first
-    return p[keep], q[keep], verdict.p_first[keep], verdict.q_first[keep]
+    return (p[keep], q[keep], verdict.p_first[keep], verdict.q_first[keep],
+            verdict.settled[keep] == 0)
+
+
+def oriented(position: np.ndarray, a: np.ndarray, b: np.ndarray):
+    """The pairs (a, b) as (p, q), p the farther by the depth sort `position`."""
+    swap = position[a] > position[b]
+    return np.where(swap, b, a), np.where(swap, a, b)
+
+
+def surface_pairs(s: Surfaces, n_tri: int, u: np.ndarray, v: np.ndarray):
+    """Every pair (surface of triangle u, surface of triangle v) of live surfaces:
+    two (k,) int64 arrays."""
+    alive = np.flatnonzero(s.alive)
+    by_tri = alive[np.argsort(s.orig[alive], kind="stable")]
+    start = np.searchsorted(s.orig[by_tri], np.arange(n_tri + 1))
+    nu, nv = start[u + 1] - start[u], start[v + 1] - start[v]
+    count = nu * nv
+    pair = np.repeat(np.arange(len(u)), count)
+    k = expand_runs(np.zeros(len(u), np.int64), count)
+    return (by_tri[start[u][pair] + k // nv[pair]],
+            by_tri[start[v][pair] + k % nv[pair]])
 
 
 def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
