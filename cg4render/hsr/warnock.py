@@ -2,7 +2,10 @@
 
 Trade-off: the textbook recursion makes one call per area; here a level's areas and
 their (area, triangle) pairs are arrays, classified together, and only the undecided
-areas are split into the next level's arrays (in batches, so memory stays bounded).
+areas are split into the next level's arrays. Each band is subdivided on its own, from
+the band's rectangle, depth first over batches of at most MAX_BATCH_PAIRS pairs whose
+children are made a batch at a time, so memory is bounded by the band and the batch
+whatever the depth complexity.
 Decisions that fill pixels reuse the scanline core's coverage rule and its q
 arithmetic, so wherever Warnock decides, it decides exactly what the z-buffer would.
 
@@ -53,10 +56,9 @@ DISJOINT, INTERSECTING, CONTAINED, SURROUNDING = 0, 1, 2, 3
 # the whole area
 DECISIONS = ("empty", "lone surround", "lone inside", "front surround", "pixel", "split",
              "ordered")
-# (area, triangle) pairs per batch: a level larger than this is processed in pieces
-MAX_BATCH_PAIRS = 1 << 21
-# the open areas a level needs before its batches are shared among the threads
-PARALLEL_AREAS = 64
+# (area, triangle) pairs per batch: a level larger than this is processed in pieces,
+# and a batch's children are made from areas of at most a quarter of this many pairs
+MAX_BATCH_PAIRS = 1 << 17
 
 
 @dataclass
@@ -238,47 +240,50 @@ class LevelTally:
         stats.note("warnock per level", "; ".join(lines))
 
 
-class Subdivision:
-    """The whole-image state: triangles, their tables, and the winner of every pixel."""
+class BandWinner:
+    """The winner of every pixel of a band, written with the image's pixel indices
+    (row * width + column) by the fill helpers; int32 while triangle indices fit."""
 
-    def __init__(self, screen: ScreenTriangles, width: int, height: int):
-        self.screen = screen
-        self.width, self.height = width, height
-        self.table = triangle_table(screen)
-        self.edges = edge_table(screen)
-        self.planes = depth_planes(screen)
-        self.eps = depth_tolerance(screen)
-        # the winner of every pixel; int32 while triangle indices fit (half the memory)
-        small = len(screen) < np.iinfo(np.int32).max
-        self.winner = np.full(width * height, -1, np.int32 if small else np.int64)
+    def __init__(self, band: Band, n_tri: int):
+        self.offset = band.y0 * band.width
+        small = n_tri < np.iinfo(np.int32).max
+        self.array = np.full(band.shape[0] * band.shape[1], -1,
+                             np.int32 if small else np.int64)
+
+    def __setitem__(self, pixel, tri):
+        self.array[np.asarray(pixel) - self.offset] = tri
+
+
+class Subdivision:
+    """The subdivision of one band: the triangles' tables, and the winner of its pixels."""
+
+    def __init__(self, prepared: Prepared, band: Band):
+        self.screen, self.table, self.edges = prepared.screen, prepared.table, prepared.edges
+        self.planes, self.eps = prepared.planes, prepared.eps
+        self.width, self.band = band.width, band
+        self.winner = BandWinner(band, len(prepared.screen))
         self.tally = LevelTally()
 
-    def run(self, context: HsrContext):
-        """Level by level from the whole image; once a level has areas enough, its
-        batches are shared among the context's threads (they write disjoint pixels)."""
-        threads = context.threads if context.pool is not None else 1
-        root = Areas(np.array([[0, 0, self.width, self.height]], np.int64))
-        tri = np.arange(len(self.screen), dtype=np.int64)
-        batch = (0, root, np.zeros(len(tri), np.int64), tri)
-        while threads > 1:
-            children = self.decide(*batch)
-            if children is None:
-                return
-            batch = (batch[0] + 1, *children)
-            if len(children[0]) >= PARALLEL_AREAS:
-                limit = min(MAX_BATCH_PAIRS, -(-len(children[1]) // threads))
-                parts = list(batches(*batch, limit=max(limit, 1)))
-                context.map(lambda part: self.run_stack([part]), parts)
-                return
-        self.run_stack([batch])
+    def resolve(self, tris: np.ndarray):
+        """Subdivide the band from its rectangle, its triangles `tris` (k,)."""
+        b = self.band
+        root = Areas(np.array([[0, b.y0, b.width, b.y1]], np.int64))
+        self.run_stack((0, root, np.zeros(len(tris), np.int64), tris))
 
-    def run_stack(self, stack: list):
-        """Depth first over batches, each batch a whole level of its areas."""
-        while stack:   # one entry per (level, batch): each is decided with array ops
-            level, areas, area, tri = stack.pop()
-            children = self.decide(level, areas, area, tri)
-            if children is not None:
-                stack.extend(reversed(list(batches(level + 1, *children))))
+    def run_stack(self, root: tuple):
+        """Depth first over batches, each batch (level, areas, area, tri) decided with
+        array ops. The stack holds per level one generator of the children still to
+        come: it keeps its parent batch's split areas and makes their children a
+        batch at a time, so the stack holds at most a batch per level."""
+        stack = [iter([root])]
+        while stack:
+            batch = next(stack[-1], None)
+            if batch is None:
+                stack.pop()
+                continue
+            split = self.decide(*batch)
+            if split is not None:
+                stack.append(child_batches(self.table, batch[0] + 1, *split))
 
     def decide(self, level: int, areas: Areas, area: np.ndarray, tri: np.ndarray):
         """Classify, decide what can be decided, return the children of the rest."""
@@ -321,7 +326,7 @@ class Subdivision:
         split = decision == 5
         if not split.any():
             return None
-        return split_areas(self.table, areas, split, area, tri)
+        return areas, split, area, tri
 
     def surrounding_in_front(self, areas: Areas, area, tri, surrounding, candidate):
         """Areas (a,) bool where a surrounding triangle is nearer than every other plane at
@@ -381,6 +386,21 @@ def split_areas(table: TriangleTable, areas: Areas, split: np.ndarray, area: np.
     return Areas(kids[valid]), child_id[s[pair], j], t[pair]
 
 
+def child_batches(table: TriangleTable, level: int, areas: Areas, split: np.ndarray,
+                  area: np.ndarray, tri: np.ndarray):
+    """The next level's batches from the areas marked `split` (a,) bool and their pairs:
+    the split areas are taken in runs of at most MAX_BATCH_PAIRS / 4 pairs, quartered
+    (`split_areas`), and cut into batches (`batches`), one run at a time."""
+    moving = split[area]
+    parents = Areas(areas.rect[split])
+    index = np.cumsum(split) - 1
+    area, tri = index[area[moving]], tri[moving]
+    for _, sub, sub_area, sub_tri in batches(level, parents, area, tri,
+                                             limit=max(MAX_BATCH_PAIRS // 4, 1)):
+        children = split_areas(table, sub, np.ones(len(sub), bool), sub_area, sub_tri)
+        yield from batches(level, *children)
+
+
 def batches(level: int, areas: Areas, area: np.ndarray, tri: np.ndarray,
             limit: int | None = None):
     """Cut a level into batches of about `limit` (default MAX_BATCH_PAIRS) pairs at most,
@@ -406,26 +426,53 @@ def batches(level: int, areas: Areas, area: np.ndarray, tri: np.ndarray,
 
 @dataclass
 class Prepared:
+    """The whole-image state: the triangles' tables and bins; the subdivision itself
+    runs per band (`resolve_band`), so memory is bounded by the band."""
+
     screen: ScreenTriangles
-    winner: np.ndarray
-    width: int
+    table: TriangleTable
+    edges: object
+    planes: object
+    eps: float
+    bins: dict
+    bands: int = 1
+    tally: LevelTally = field(default_factory=LevelTally)
+    done: list = field(default_factory=list)      # bands subdivided (under tally.lock)
+    kt: np.ndarray | None = None      # (n,) kt of each triangle (transmitting scenes)
 
 
 def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
-    """Subdivide the whole image, from one area down to pixels where needed."""
-    width, height = bands[0].width, bands[-1].y1
-    sub = Subdivision(screen, width, height)
-    sub.run(context)
-    if context.stats is not None:
-        sub.tally.report(context.stats)
-    return Prepared(screen, sub.winner, width)
+    """The triangles' tables and bins (no subdivision yet)."""
+    edges = edge_table(screen)
+    bins = bands_of_rows(edges, bands) if len(screen) else \
+        {b.y0: np.zeros(0, np.int64) for b in bands}
+    return Prepared(screen, triangle_table(screen), edges, depth_planes(screen),
+                    depth_tolerance(screen), bins, len(bands))
+
+
+def band_triangles(prepared: Prepared, band: Band, rows: Band | None = None) -> np.ndarray:
+    """The triangles binned to `band` whose pixel-centre rows reach `rows` (a slice of
+    the band; default all of it)."""
+    rows = band if rows is None else rows
+    tris = prepared.bins[band.y0]
+    first, end = triangle_rows(prepared.screen, tris)
+    return tris[(end > rows.y0) & (first < rows.y1)]
 
 
 def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
-    """The band's rows of the subdivision's answer, as a VisibilityBuffer."""
-    w = prepared.width
-    winner = prepared.winner[band.y0 * w:band.y1 * w]
-    return visibility_from_winners(prepared.screen, winner, band, context.perspective)
+    """Subdivide the band, from its rectangle down to pixels where needed; the last
+    band done reports the levels of all."""
+    sub = Subdivision(prepared, band)
+    sub.resolve(band_triangles(prepared, band))
+    for level, counts in sub.tally.per_level.items():
+        prepared.tally.add(level, counts)
+    with prepared.tally.lock:
+        prepared.done.append(band.y0)
+        last = len(prepared.done) == prepared.bands
+    if last and context.stats is not None:
+        prepared.tally.report(context.stats)
+    return visibility_from_winners(prepared.screen, sub.winner.array, band,
+                                   context.perspective)
 
 
 # ---------------------------------------------------------------------------------------
@@ -462,10 +509,10 @@ class LayerSubdivision(Subdivision):
     sorted by depth (largest q first, then the lowest index).
     """
 
-    def __init__(self, prepared: LayeredPrepared, rows: Band):
+    def __init__(self, prepared: Prepared, rows: Band):
         self.screen, self.table, self.edges = prepared.screen, prepared.table, prepared.edges
         self.planes, self.eps, self.kt = prepared.planes, prepared.eps, prepared.kt
-        self.width, self.rows = rows.width, rows
+        self.width, self.band = rows.width, rows
         self.tally = LevelTally()
         self.pairs = PairSink()
 
@@ -522,7 +569,7 @@ class LayerSubdivision(Subdivision):
         split = decision == 5
         if not split.any():
             return None
-        return split_areas(self.table, areas, split, area, tri)
+        return areas, split, area, tri
 
     def ordered_surround(self, areas: Areas, area, tri, candidate):
         """Areas (a,) bool whose polygons (all surrounding) have a strict depth order at
@@ -548,48 +595,27 @@ class LayerSubdivision(Subdivision):
         seen = up_to_first_opaque(s_area, self.kt[s_tri] == 0)
         return ordered, s_area[seen], s_tri[seen], position[seen]
 
-    def resolve(self, bins: np.ndarray) -> tuple:
+    def resolve(self, tris: np.ndarray) -> tuple:
         """Subdivide the slice; (pixel, tri) in each pixel's order, pixel in the slice."""
-        r = self.rows
-        root = Areas(np.array([[0, r.y0, r.width, r.y1]], np.int64))
-        self.run_stack([(0, root, np.zeros(len(bins), np.int64), bins)])
+        super().resolve(tris)
         pixel, tri, key = self.pairs.arrays()
         order = np.lexsort((key, pixel))
-        return pixel[order] - r.y0 * r.width, tri[order]
-
-
-@dataclass
-class LayeredPrepared:
-    """The whole-image state for transmitting scenes: tables and bins; the subdivision
-    itself runs per row slice (`resolve_layers`), so memory is bounded by the slice."""
-
-    screen: ScreenTriangles
-    table: TriangleTable
-    edges: object
-    planes: object
-    eps: float
-    kt: np.ndarray
-    bins: dict
+        return pixel[order] - self.band.y0 * self.band.width, tri[order]
 
 
 def prepare_layers(screen: ScreenTriangles, bands, context: HsrContext,
-                   kt: np.ndarray) -> LayeredPrepared:
-    """The triangles' tables and bins, and every triangle's kt (no subdivision yet)."""
-    edges = edge_table(screen)
-    bins = bands_of_rows(edges, bands) if len(screen) else \
-        {b.y0: np.zeros(0, np.int64) for b in bands}
-    return LayeredPrepared(screen, triangle_table(screen), edges, depth_planes(screen),
-                           depth_tolerance(screen), tri_kt(screen, kt), bins)
+                   kt: np.ndarray) -> Prepared:
+    """`prepare`, and every triangle's kt; the subdivision runs per row slice."""
+    prepared = prepare(screen, bands, context)
+    prepared.kt = tri_kt(screen, kt)
+    return prepared
 
 
-def resolve_layers(prepared: LayeredPrepared, band: Band, rows: Band,
+def resolve_layers(prepared: Prepared, band: Band, rows: Band,
                    context: HsrContext) -> Layers:
     """Subdivide the rows, then each pixel's list up to its first opaque surface."""
-    tris = prepared.bins[band.y0]
-    first, end = triangle_rows(prepared.screen, tris)
-    tris = tris[(end > rows.y0) & (first < rows.y1)]
     sub = LayerSubdivision(prepared, rows)
-    pixel, tri = sub.resolve(tris)
+    pixel, tri = sub.resolve(band_triangles(prepared, band, rows))
     stats = context.stats
     if stats is not None:
         total = sum(sub.tally.per_level.values(), np.zeros(len(DECISIONS), np.int64))
