@@ -12,7 +12,7 @@ import sys
 import click
 
 from cg4render import __version__
-from cg4render.cli.command import CONTEXT_SETTINGS
+from cg4render.cli.command import CONTEXT_SETTINGS, reader_gone
 from cg4render.errors import one_line
 
 # name -> "module:attribute" of a click command, imported on first use
@@ -54,6 +54,9 @@ class DefaultRenderGroup(click.Group):
             return super().main(args, prog_name, complete_var, False, **extra)
         try:
             code = super().main(args, prog_name, complete_var, False, **extra)
+            sys.stdout.flush()           # --help, --version: a reader gone shows here
+        except BrokenPipeError:
+            reader_gone(None)
         except click.UsageError as exc:
             where = exc.ctx.command_path if exc.ctx is not None else "cg4render"
             click.echo(f"cg4render: {one_line(exc.format_message())} "

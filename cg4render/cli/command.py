@@ -2,13 +2,19 @@
 
 Every cg4render command is a `Command` (made with the `command` decorator): a
 UserError raised anywhere below it prints "cg4render: FILE:LINE: message" and exits
-with code 2; Ctrl-C exits 130 (SIGTERM and SIGHUP: 128 + the signal's number); any
+with code 2; Ctrl-C exits 130 (SIGTERM and SIGHUP: 128 + the signal's number); a
+reader of stdout that goes away (`cg4render color red | head -1`) ends the command
+quietly with 141 (128 + SIGPIPE), as Unix tools end; any
 other exception is a bug (unless an ending signal came first, which a library may have
 swallowed and then failed on: that is still an interruption), printed as one line that points at `--debug`, which shows
 the traceback instead.
 """
 
 from __future__ import annotations
+
+import os
+import signal
+import sys
 
 import click
 
@@ -26,7 +32,12 @@ class Command(click.Command):
     def invoke(self, ctx: click.Context):
         debug = bool(ctx.params.get("debug"))
         try:
-            return super().invoke(ctx)
+            try:
+                return super().invoke(ctx)
+            finally:
+                sys.stdout.flush()       # a reader gone shows here, not at exit
+        except BrokenPipeError:
+            reader_gone(ctx)
         except (click.exceptions.Exit, click.ClickException, click.Abort):
             raise                        # click's own: usage errors, ctx.exit, --help
         except UserError as exc:
@@ -45,6 +56,20 @@ class Command(click.Command):
             click.echo(f"cg4render: internal error: {type(exc).__name__}: {one_line(exc)} "
                        "(run with --debug for the traceback)", err=True)
             ctx.exit(INTERNAL_ERROR_EXIT_CODE)
+
+
+def reader_gone(ctx: click.Context | None):
+    """stdout's reader has gone: nothing more to say. stdout is pointed at /dev/null
+    (what is still buffered must not fail again at exit), then exit 128 + SIGPIPE."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):   # not a file descriptor (a test runner's stream)
+        pass
+    code = 128 + signal.SIGPIPE
+    if ctx is None:
+        sys.exit(code)
+    ctx.exit(code)
 
 
 def interrupted(ctx: click.Context, exc: KeyboardInterrupt):
