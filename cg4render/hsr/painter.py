@@ -371,10 +371,10 @@ def separated_violations(w: DepthWindows, triangles: TriangleDepths, first_rank:
     # end) is shifted down by g * R (R = more than any rank), so a running minimum over
     # the whole array never reaches back into the cell before
     rev_group = np.cumsum(np.r_[True, e.group_end[::-1][1:] != e.group_end[::-1][:-1]])
-    big = len(first_rank) + 1
+    big = int(first_rank.max(initial=0)) + 1
     shifted = first[::-1] - rev_group * big
     suffix = np.minimum.accumulate(shifted)[::-1] + rev_group[::-1] * big
-    suffix = np.r_[suffix, len(first_rank)]                # suffix[k]: min over [k, end)
+    suffix = np.r_[suffix, big]                            # suffix[k]: min over [k, end)
     start = np.maximum(w.overlap, np.arange(len(e.tri)) + 1)
     at = np.minimum(start, e.group_end)
     broken = np.flatnonzero((start < e.group_end) &
@@ -827,15 +827,16 @@ def depth_sort_order(screen: ScreenTriangles, width: int, height: int, tally: Pa
             new = ~np.isin(key, explicit)
             if not new.any():
                 return seen, s, order
-            # the separated pairs the order breaks get their edges, as tested pairs
+            # the separated pairs the order breaks get their edges, farther first, with
+            # no test: their pieces are as far apart in depth, and an edge is right
+            # even where the projections only touch (a pixel centre on a shared edge
+            # can fall to both by rounding: the depth order then decides it)
             explicit = sorted_unique(np.concatenate([explicit, key[new]]))
             sa, sb = surface_pairs(s, len(seen), u[new], v[new])
-            new_p, new_q, new_pf, new_qf, _ = _test_pairs(s, planes, sa, sb, eps, tol,
-                                                          position, None)
-            pair_p = np.concatenate([pair_p, new_p])
-            pair_q = np.concatenate([pair_q, new_q])
-            p_first = np.concatenate([p_first, new_pf])
-            q_first = np.concatenate([q_first, new_qf])
+            pair_p = np.concatenate([pair_p, sa])
+            pair_q = np.concatenate([pair_q, sb])
+            p_first = np.concatenate([p_first, np.ones(len(sa), bool)])
+            q_first = np.concatenate([q_first, np.zeros(len(sa), bool)])
             continue
         left = s.alive.copy()
         left[order] = False
