@@ -263,3 +263,14 @@ def test_warnock_threads_and_batches_give_the_same_answer(tmp_path, monkeypatch,
     np.testing.assert_array_equal(ref.face, other.face)
     for name in warnock.DECISIONS:
         assert stats.counts[f"warnock {name}"] == ref_stats.counts[f"warnock {name}"]
+
+
+def test_warnock_bands_of_any_height_give_the_same_answer(tmp_path):
+    """Each band is subdivided from its own rectangle; every decision is exact, so bands
+    of 7 rows (areas cut anywhere) give the face ids of one band for the whole image."""
+    from hsr_scenes import mesh_scene, render_file
+    path = mesh_scene(tmp_path, "teapot", 160, 120)
+    whole, _ = render_file(path, "warnock", band_pixels=160 * 120)
+    thin, stats = render_file(path, "warnock", band_pixels=160 * 7)
+    np.testing.assert_array_equal(whole.face, thin.face)
+    assert stats.counts["warnock split"] > 0
