@@ -86,3 +86,22 @@ def test_color_reads_numbers_as_a_scene_does():
     result = CliRunner().invoke(main, ["color", "{kelvin: 1e6}"])
     assert result.exit_code == 0, result.stderr
     assert "linear RGB" in result.stdout
+
+
+@pytest.mark.parametrize("command", ["diff", "halftone"])
+def test_a_cut_png_is_one_line_with_no_libpng_lines(tmp_path, command):
+    """libpng prints its own "libpng error: ..." lines on file descriptor 2 when a cut
+    file is read (seen only from a real process): they are silenced around the read."""
+    import subprocess
+    import sys
+    good, cut = tmp_path / "good.png", tmp_path / "cut.png"
+    png_of_zeros(good, 64, 48)
+    cut.write_bytes(good.read_bytes()[:-30])           # IEND and the end of IDAT gone
+    args = ["diff", str(good), str(cut)] if command == "diff" else \
+        ["halftone", str(cut), "-o", str(tmp_path / "out.png")]
+    r = subprocess.run([sys.executable, "-m", "cg4render", *args], capture_output=True,
+                       text=True, timeout=120)
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert r.returncode == 2, r.stderr
+    assert len(lines) == 1 and lines[0].startswith("cg4render: ") and "cut.png" in lines[0]
+    assert not (tmp_path / "out.png").exists()

@@ -276,8 +276,9 @@ def header_problem(tmp: str) -> str | None:
 @contextlib.contextmanager
 def native_stderr_silenced():
     """Point file descriptor 2 at /dev/null for the block: libpng prints its own lines
-    ("No IDATs written into file") when an unfinished PNG is closed, and the one-line
-    contract lets no such line through. Used only on paths that are failing anyway."""
+    ("No IDATs written into file") when an unfinished PNG is closed, or a cut one is
+    read, and the one-line contract lets no such line through. Used around the native
+    calls that may print."""
     sys.stderr.flush()
     try:
         saved = os.dup(2)
@@ -430,12 +431,15 @@ def read_pixels(path) -> tuple[np.ndarray, object]:
     # premultiply by alpha on reading, and lose it, unless asked not to)
     config = oiio.ImageSpec()
     config.attribute("oiio:UnassociatedAlpha", 1)
-    buf = oiio.ImageBuf(path, 0, 0, config)
-    spec = buf.spec()                      # the header only: pixels are read below
+    # libpng prints its own lines on a cut or damaged file; the error says it in one
+    with native_stderr_silenced():
+        buf = oiio.ImageBuf(path, 0, 0, config)
+        spec = buf.spec()                  # the header only: pixels are read below
     if not buf.has_error and spec.width * spec.height * max(1, spec.depth) > MAX_IMAGE_PIXELS:
         raise UserError(f"image too large to read ({spec.width}x{spec.height}; at most "
                         f"{MAX_IMAGE_PIXELS} pixels)", path=path)
-    pixels = buf.get_pixels(oiio.FLOAT) if not buf.has_error else None
+    with native_stderr_silenced():
+        pixels = buf.get_pixels(oiio.FLOAT) if not buf.has_error else None
     if buf.has_error or pixels is None:
         message = buf.geterror().strip().splitlines()
         raise UserError(f"cannot read image: {message[-1] if message else 'unknown format'}",
