@@ -8,6 +8,7 @@ a failed or interrupted render never leaves a half-written image nor replaces a 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import os
 import stat
 import sys
@@ -129,7 +130,8 @@ def atomic_path(path: str, image: bool = True):
     for files Python writes itself: reports, JSON), so a full disk or a writer that
     failed without saying so keeps the old file; on any failure, and after SIGINT,
     SIGTERM or SIGHUP (cg4render.io.signals), the temporary file is removed. The file
-    gets the permission bits of the file it replaces, else 0666 less the umask.
+    gets the permission bits of the file it replaces, else 0666 less the umask. Inside
+    an `atomic_group`, the verified file waits for the group's rename.
     """
     folder = os.path.dirname(os.path.abspath(path))
     ext = os.path.splitext(path)[1]
@@ -144,6 +146,10 @@ def atomic_path(path: str, image: bool = True):
         yield tmp
         verify_written(tmp, path, image)
         raise_if_ended()
+        group = _GROUP.get()
+        if group is not None:
+            group.append((tmp, path, mode))
+            return
         os.chmod(tmp, mode)
         os.replace(tmp, path)
     except OSError as exc:
@@ -154,6 +160,40 @@ def atomic_path(path: str, image: bool = True):
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+# the pending (tmp, path, mode) renames of the atomic_group being written, if any
+_GROUP: contextvars.ContextVar = contextvars.ContextVar("atomic_group", default=None)
+
+
+@contextlib.contextmanager
+def atomic_group():
+    """Files written in the block (`atomic_path`) replace their targets together at its
+    end, and only if every one was written and verified: if one fails, or a signal
+    ends the block, every temporary file is removed and no old file is replaced (an
+    image and its four CMYK plates). The renames follow one another, each atomic; only
+    a failed rename itself (the files sit beside their targets) could leave a mix."""
+    pending: list = []
+    token = _GROUP.set(pending)
+    try:
+        yield
+        raise_if_ended()
+    except BaseException:
+        for tmp, _, _ in pending:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        raise
+    finally:
+        _GROUP.reset(token)
+    for k, (tmp, path, mode) in enumerate(pending):
+        try:
+            os.chmod(tmp, mode)
+            os.replace(tmp, path)
+        except OSError as exc:
+            for left, _, _ in pending[k:]:
+                with contextlib.suppress(OSError):
+                    os.unlink(left)
+            raise UserError(f"cannot write: {exc.strerror or exc}", path) from None
 
 
 # mkstemp's random part: 8 characters

@@ -204,9 +204,10 @@ def write_separations(path_stem, seps: np.ndarray) -> list[str]:
     """Write four 8-bit greyscale PNG plates: ink is black (0), paper is white (255).
 
     The stem's folder is created if missing (`make_plate_folder`). Each file goes to a
-    temporary file beside it and is renamed into place
-    (cg4render.io.image.write_pixels), so no plate is ever half-written; every target is
-    checked for writability before the first is written.
+    temporary file beside it (cg4render.io.image.write_pixels), and the four are renamed
+    into place together once all are written (`atomic_group`): no plate is ever
+    half-written, and if one fails none replaces an old plate. Every target is checked
+    for writability before the first is written.
 
     Parameters
     ----------
@@ -219,7 +220,7 @@ def write_separations(path_stem, seps: np.ndarray) -> list[str]:
     -------
     list of str, the paths written
     """
-    from cg4render.io.image import check_writable, write_pixels
+    from cg4render.io.image import atomic_group, check_writable, write_pixels
 
     seps = np.asarray(seps)
     if seps.ndim != 3 or seps.shape[2] != 4:
@@ -228,8 +229,9 @@ def write_separations(path_stem, seps: np.ndarray) -> list[str]:
     make_plate_folder(path_stem)
     for path in paths:
         check_writable(path)
-    for ink, path in enumerate(paths):
-        write_pixels(path, plate_pixels(seps, ink), (plate_channel(ink),))
+    with atomic_group():
+        for ink, path in enumerate(paths):
+            write_pixels(path, plate_pixels(seps, ink), (plate_channel(ink),))
     return paths
 
 

@@ -22,7 +22,7 @@ from cg4render.io.bands import (
     mesh_local_rows,
     output_spec,
 )
-from cg4render.io.image import exr_pixels, format_of, pixel_spec, png_pixels
+from cg4render.io.image import atomic_group, exr_pixels, format_of, pixel_spec, png_pixels
 from cg4render.post.halftone import BandHalftone
 from cg4render.post.halftone.cmyk import plate_channel, plate_pixels, separation_paths
 
@@ -67,6 +67,7 @@ class HalftoneWriter:
 
     def __enter__(self):
         with contextlib.ExitStack() as stack:
+            stack.enter_context(atomic_group())    # the image and its plates: all or none
             for writer in self.writers:
                 stack.enter_context(writer)
             self._stack = stack.pop_all()
