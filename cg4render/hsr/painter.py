@@ -9,8 +9,10 @@ in Python, to pick the splits; everything else is numpy. Painting reuses the sca
 core on the original triangles: per pixel the fragment with the highest paint rank wins,
 a fragment of a split triangle taking the rank of the piece that holds it. Only
 triangles that cover a pixel centre are ordered (the others paint nothing), and candidate
-pairs are generated and tested a bounded chunk at a time, so memory does not grow with
-the square of the depth complexity.
+pairs are generated and tested a bounded chunk at a time. In a deep scene, pairs whose
+depth ranges are apart are not listed at all (depth windows per grid cell): they follow
+the depth sort, and only those the order found breaks get an edge, so a stack of n
+layers costs O(n log n), not n^2 / 2 pairs.
 
 The tests run in the space (x_pix, y_pix, q), q = 1/w (see `planes`): larger q is
 nearer, and a triangle's plane is q(x, y).
@@ -322,7 +324,7 @@ class DepthWindows:
       tested too. Equal extents (copies) follow the sort, whose ties put the higher
       index first.
 
-    All are (e,) int64, with the entries' depth ranges qlo, qhi (e,) and triangle index.
+    overlap, coplanar, flat_end : (e,) int64 entry indices, bounds of those ranges.
     """
 
     entries: CellEntries
@@ -332,6 +334,7 @@ class DepthWindows:
 
 
 def depth_windows(lo, hi, width: int, height: int, triangles: TriangleDepths) -> DepthWindows:
+    """The DepthWindows of the boxes lo, hi (n, 2) of covered centres."""
     e = cell_entries(lo, hi, width, height, key=triangles.position)
     qlo, qhi, eps = triangles.qlo[e.tri], triangles.qhi[e.tri], triangles.eps
     i = np.arange(len(e.tri))
@@ -375,11 +378,8 @@ def separated_violations(w: DepthWindows, triangles: TriangleDepths, first_rank:
     shifted = first[::-1] - rev_group * big
     suffix = np.minimum.accumulate(shifted)[::-1] + rev_group[::-1] * big
     suffix = np.r_[suffix, big]                            # suffix[k]: min over [k, end)
-    start = np.maximum(w.overlap, np.arange(len(e.tri)) + 1)
-    at = np.minimum(start, e.group_end)
-    broken = np.flatnonzero((start < e.group_end) &
-                            (suffix[np.where(at < e.group_end, at, len(first))]
-                             < last_rank[e.tri]))
+    start = np.maximum(w.overlap, np.arange(len(e.tri)) + 1)   # the separated ones
+    broken = np.flatnonzero((start < e.group_end) & (suffix[start] < last_rank[e.tri]))
     found = [(np.zeros(0, np.int64),) * 2]
     if len(broken):
         count = np.zeros(len(e.tri), np.int64)
@@ -744,11 +744,6 @@ class PainterStats:
         self.pairs += len(verdict.settled)
         self.tests += np.bincount(verdict.settled, minlength=len(TEST_NAMES))
 
-    def count_separated(self, n: int):
-        """Pairs that test 0 settled and that were not tested further."""
-        self.pairs += n
-        self.tests[0] += n
-
     def report(self, stats, n_tri: int, n_pieces: int):
         if stats is None:
             return
@@ -800,7 +795,7 @@ def depth_sort_order(screen: ScreenTriangles, width: int, height: int, tally: Pa
         pairs = layered_pairs(windows, triangles)
         tally.layered = True
     # candidate pairs, a chunk at a time: only the pairs that got an edge are kept
-    tested = [_test_pairs(s, planes, pa, pb, eps, tol, position, tally)[:4]
+    tested = [_test_pairs(s, planes, pa, pb, eps, tol, position, tally)
               for pa, pb in pairs]
     none = np.zeros(0, np.int64)
     pair_p, pair_q, p_first, q_first = [np.concatenate(f) for f in zip(*tested)] if tested \
@@ -898,8 +893,8 @@ def depth_sort_order(screen: ScreenTriangles, width: int, height: int, tally: Pa
         pair_p, pair_q, p_first, q_first = (pair_p[keep], pair_q[keep], p_first[keep],
                                             q_first[keep])
         position = depth_sort(s)
-        new_p, new_q, new_pf, new_qf, _ = _test_pairs(s, planes, na, nb, eps, tol,
-                                                      position, tally)
+        new_p, new_q, new_pf, new_qf = _test_pairs(s, planes, na, nb, eps, tol, position,
+                                                   tally)
         pair_p = np.concatenate([pair_p, new_p])
         pair_q = np.concatenate([pair_q, new_q])
         p_first = np.concatenate([p_first, new_pf])
@@ -913,24 +908,16 @@ def _drop_edge(pair_p, pair_q, p_first, q_first, u: int, v: int):
 
 
 def _test_pairs(s: Surfaces, planes: DepthPlanes, a: np.ndarray, b: np.ndarray, eps: float,
-                tol: float, position: np.ndarray, tally: PainterStats | None):
-    """Orient pairs (p farther by the depth sort), test them, count (unless tally is
-    None); (p, q, p_first, q_first, separated) of the pairs that got an edge, separated
-    where test 0 settled the pair."""
-    p, q = oriented(position, a, b)
+                tol: float, position: np.ndarray, tally: PainterStats):
+    """Orient pairs (p farther by the depth sort), test them, count; (p, q, p_first,
+    q_first) of the pairs that got an edge."""
+    swap = position[a] > position[b]
+    p, q = np.where(swap, b, a), np.where(swap, a, b)
     verdict = pair_tests(s, planes, p, q, eps, tol)
-    if tally is not None:
-        tally.count(verdict)
+    tally.count(verdict)
     # only pairs with an edge matter again: a piece can overlap only what its parent does
     keep = verdict.p_first | verdict.q_first
-    return (p[keep], q[keep], verdict.p_first[keep], verdict.q_first[keep],
-            verdict.settled[keep] == 0)
-
-
-def oriented(position: np.ndarray, a: np.ndarray, b: np.ndarray):
-    """The pairs (a, b) as (p, q), p the farther by the depth sort `position`."""
-    swap = position[a] > position[b]
-    return np.where(swap, b, a), np.where(swap, a, b)
+    return p[keep], q[keep], verdict.p_first[keep], verdict.q_first[keep]
 
 
 def surface_pairs(s: Surfaces, n_tri: int, u: np.ndarray, v: np.ndarray):
