@@ -9,6 +9,11 @@ before the first context is made.
     ctx = create_context()                       # None, with a reason, where GL is missing
     gl = GLReference(ctx, geometry, lights, eye, clip_from_world, width, height)
     seconds, rgb = gl.draw()                     # rgb : (h, w, 3) float32, row 0 at the top
+
+As a whole process (the side-by-side of whole commands in bench_llvmpipe.py): read the
+scene and its mesh with cg4render's loader, compute the normals, draw, write a PNG:
+
+    python benchmarks/gl_reference.py scene.yaml out.png
 """
 
 from __future__ import annotations
@@ -79,6 +84,18 @@ void main() {
 """.replace("MAX_LIGHTS_VALUE", str(MAX_LIGHTS))
 
 
+def gl_inputs(scene, meshes, width, height):
+    """(Geometry with vertex normals, lights, eye, clip_from_world): cg4render's own stages."""
+    from cg4render.geometry.mesh import recentred
+    from cg4render.geometry.world import build_geometry
+    from cg4render.pipeline.screen import camera_matrices
+
+    scene = recentred(scene, meshes)
+    g = build_geometry(scene, meshes, True, np.float64)
+    camera, _, clip_from_world = camera_matrices(scene, g.positions, width, height)
+    return g, scene.lights, np.asarray(camera.eye), clip_from_world
+
+
 def create_context():
     """(moderngl context, None), or (None, why not) where moderngl or Mesa's EGL is missing."""
     try:
@@ -103,9 +120,13 @@ class GLReference:
     def __init__(self, ctx, geometry, lights, eye, clip_from_world, width, height):
         self.ctx, self.width, self.height = ctx, width, height
         self.program = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
-        vertices = np.hstack([geometry.positions, geometry.vertex_normals]).astype("f4")
+        # a vertex split along a crease is one GL vertex per side (its own normal)
+        split = geometry.normal_vertex is not None
+        positions = geometry.positions[geometry.normal_vertex] if split else geometry.positions
+        faces = geometry.normal_corners if split else geometry.faces
+        vertices = np.hstack([positions, geometry.vertex_normals]).astype("f4")
         self.vbo = ctx.buffer(vertices.tobytes())
-        self.ibo = ctx.buffer(geometry.faces.astype("i4").tobytes())
+        self.ibo = ctx.buffer(faces.astype("i4").tobytes())
         self.vao = ctx.vertex_array(self.program, [(self.vbo, "3f 3f", "in_position", "in_normal")],
                                     index_buffer=self.ibo, index_element_size=4)
         self.fbo = ctx.framebuffer(color_attachments=[ctx.texture((width, height), 4, dtype="f4")],
@@ -164,3 +185,29 @@ class GLReference:
     def release(self):
         for thing in (self.vao, self.vbo, self.ibo, self.fbo, self.program):
             thing.release()
+
+
+def main(argv=None):
+    """Render a scene file (one object, directional and point lights) to a PNG with GL."""
+    import os
+    import sys
+
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+    scene_path, output = (argv or sys.argv[1:])[:2]
+    from cg4render.geometry.mesh import load_object_mesh
+    from cg4render.io.image import write_png
+    from cg4render.scene import load_scene
+
+    scene = load_scene(scene_path)
+    meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    width, height = scene.image.width, scene.image.height
+    ctx, why = create_context()
+    if ctx is None:
+        raise SystemExit(why)
+    gl = GLReference(ctx, *gl_inputs(scene, meshes, width, height), width, height)
+    _, rgb, _ = gl.draw()
+    write_png(output, rgb)
+
+
+if __name__ == "__main__":
+    main()

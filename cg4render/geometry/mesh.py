@@ -150,9 +150,9 @@ def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
 
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """V = sum a . (b x c) / 6 over the faces (a, b, c): the divergence theorem."""
-    corners = np.asarray(vertices, np.float64)[faces]                   # (f, 3, 3)
-    return float(np.einsum("fi,fi->", corners[:, 0],
-                           np.cross(corners[:, 1], corners[:, 2])) / 6.0)
+    v = np.asarray(vertices, np.float64)
+    a, b, c = (np.take(v, faces[:, k], axis=0) for k in range(3))        # (f, 3) each
+    return float(dot_rows3(a, cross_rows(b, c)).sum() / 6.0)
 
 
 def inside_out(mesh: Mesh) -> bool:
@@ -416,7 +416,9 @@ def face_normals(corners: np.ndarray) -> np.ndarray:
 def binade_scaled(v: np.ndarray) -> np.ndarray:
     """(n, 3) rows times 2^-k, k the binary exponent of the row's largest |component|
     (rows of zeros, inf or NaN unchanged); exact wherever no component turns subnormal."""
-    _, exponent = np.frexp(np.max(np.abs(v), axis=1))
+    magnitude = np.abs(v)
+    largest = np.maximum(np.maximum(magnitude[:, 0], magnitude[:, 1]), magnitude[:, 2])
+    _, exponent = np.frexp(largest)
     return np.ldexp(v, -exponent[:, None])
 
 
