@@ -453,10 +453,14 @@
   expect: opacity must be >= 0
   line: 3
   why: an opacity of -0.2
-- file: glass_with_samples.yaml
-  expect: surfaces with opacity < 1 render with one sample per pixel
-  line: null
-  why: transmitting surfaces are composited at one sample per pixel only
+- file: opacity_channel_over_one.yaml
+  expect: opacity must lie in [0, 1] in every channel
+  line: 5
+  why: coloured glass with a green opacity of 1.2
+- file: opacity_two_numbers.yaml
+  expect: opacity must be a list of 3 numbers
+  line: 4
+  why: coloured glass takes three opacities (r, g, b), not two
 - file: primitive_subnormal_radius.yaml
   expect: objects[0].radius must be >= 1e-150
   line: 4
