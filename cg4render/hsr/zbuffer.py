@@ -51,11 +51,17 @@ def nearest_per_pixel(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray,
 def nearest_at_pixels(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: int):
     """The covered pixels (ascending) and each one's winner: largest q, then lowest index.
 
-    pixel, tri, q : (m,) fragments. Returns two (k,) int64 arrays.
+    pixel, tri, q : (m,) fragments of a band of n_pixels pixels. Returns two (k,) int64
+    arrays. The depth buffer spans the fragments' pixels only, first to last (the rows
+    of the band that a mesh covers), not all n_pixels.
     """
-    _, winner = nearest_dense(pixel, tri, q, n_pixels, empty=NONE)
+    if len(pixel) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    first = int(pixel.min())
+    _, winner = nearest_dense(pixel - first, tri, q, int(pixel.max()) + 1 - first,
+                              empty=NONE)
     covered = np.flatnonzero(winner != NONE)
-    return covered, winner[covered]
+    return covered + first, winner[covered]
 
 
 # the winner of a pixel no fragment covers, before it is reported as -1

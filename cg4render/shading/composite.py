@@ -31,8 +31,8 @@ from cg4render.hsr.layers import (
     rank_major,
     segment_starts,
 )
-from cg4render.hsr.visibility import visibility_at_pixels
-from cg4render.pipeline.samples import pixel_of_sample, resolve_samples
+from cg4render.hsr.visibility import face_barycentrics, visibility_at_pixels
+from cg4render.pipeline.samples import pixel_of_sample, pixel_samples, resolve_samples
 
 
 @dataclass
@@ -82,14 +82,54 @@ def shaded_fragments(layers: Layers, index: np.ndarray, shader, dtype):
 def sample_shading(k: int, aa: str):
     """A `shade` for `composite` on lists of samples: ssaa shades each listed sample;
     msaa once per (pixel, face) at the centroid of that face's listed samples in the
-    pixel (`Shader.shade_samples`, as for opaque surfaces)."""
+    pixel (`shade_listed_samples`)."""
 
     def shade(layers: Layers, index: np.ndarray, shader, dtype):
         vb = layers.surfaces(index)
-        return vb.pixel_face, shader.shade_samples(vb, layers.screen, layers.rows, k, aa,
-                                                   layers.perspective)
+        return vb.pixel_face, shade_listed_samples(shader, vb, layers.screen, layers.rows,
+                                                   k, aa, layers.perspective)
 
     return shade
+
+
+def shade_listed_samples(shader, vb, screen, band, k: int, aa: str, perspective: bool):
+    """(m, 3) linear RGB of the m listed fragments of `vb`, samples of a band's sample
+    image, a sample listed once per surface on its ray (so not `Shader.shade_samples`,
+    whose sample table holds one surface per sample).
+
+    ssaa shades each fragment; msaa once per (pixel, face), at the centroid of that
+    face's listed samples in the pixel (as `Shader.shade_samples` does for opaque
+    surfaces: the centroid of points of a convex face lies in the face).
+    """
+    if aa == "ssaa" or len(vb.pixels) == 0:
+        return shader.shade_points(vb.pixel_face, vb.pixel_bary)
+    pixel, _ = pixel_of_sample(vb.pixels, band.width // k, k)
+    key = pixel * len(shader.g.faces) + vb.pixel_face
+    _, first, group = np.unique(key, return_index=True, return_inverse=True)
+    group = group.reshape(-1)
+    count = np.bincount(group)
+    dtype = vb.dtype
+    x = (vb.pixels % band.width).astype(dtype) + 0.5
+    y = (vb.pixels // band.width + band.y0).astype(dtype) + 0.5
+    # sums of sample positions (half-integers) are exact in float64: the centroid does
+    # not depend on the order of the sum
+    centroid_x = (np.bincount(group, x) / count).astype(dtype)
+    centroid_y = (np.bincount(group, y) / count).astype(dtype)
+    # barycentrics at the centroid, in the screen triangle of the group's first sample
+    # (for a face cut by clipping, clamped to that piece: still on the face)
+    bary, _ = face_barycentrics(screen, vb.pixel_tri[first], centroid_x, centroid_y,
+                                perspective)
+    return shader.shade_points(vb.pixel_face[first], bary)[group]
+
+
+def resolve_listed(width: int, rows: int, k: int, index: np.ndarray, rgb: np.ndarray,
+                   face: np.ndarray, depth: np.ndarray, obj: np.ndarray):
+    """`samples.resolve_samples` of samples given one value each: index (m,) int64
+    ascending, row-major in the (k rows, k width) sample image of the band; rgb (m, 3),
+    face (m,), depth (m,), obj (m,) per sample. Returns its ResolvedPixels."""
+    blocks = pixel_samples(index, width, rows, k)
+    return resolve_samples(blocks, k, rgb, blocks.sample.astype(np.int64), face,
+                           lambda at: depth[at], obj)
 
 
 def composite(layers: Layers, shader, kt: np.ndarray, background,
@@ -146,8 +186,8 @@ def composite_samples(layers: Layers, k: int, shader, kt: np.ndarray, aa: str) -
     each pixel's k x k samples (see Composite for the premultiplied convention)."""
     c = composite(layers, shader, kt, np.zeros(3), sample_shading(k, aa))   # per sample
     h, w = layers.rows.shape[0] // k, layers.rows.width // k
-    r = resolve_samples(w, h, k, c.pixels, c.rgb, c.face, c.depth,
-                        shader.g.face_object[c.face])
+    r = resolve_listed(w, h, k, c.pixels, c.rgb, c.face, c.depth,
+                       shader.g.face_object[c.face])
     pixel, _ = pixel_of_sample(c.pixels, w, k)
     alpha = np.stack([np.bincount(pixel, a, minlength=h * w)[r.pixels] for a in
                       per_channel(c.alpha).T], axis=1) / (k * k)
@@ -174,7 +214,8 @@ def composite_coverage(lists: CoverageLists, shader, kt: np.ndarray, aa: str) ->
     sample = ((p // w) * k + slot // k) * (k * w) + (p % w) * k + slot % k
     vb = visibility_at_pixels(lists.screen, sample, lists.tri[unit], lists.rows,
                               lists.perspective)
-    colour = shader.shade_samples(vb, lists.screen, lists.rows, k, aa, lists.perspective)
+    colour = shade_listed_samples(shader, vb, lists.screen, lists.rows, k, aa,
+                                  lists.perspective)
     if aa == "ssaa":                                     # one fragment per sample
         start = segment_starts(p)
         bits = np.zeros((len(slot), n), bool)
@@ -189,9 +230,9 @@ def composite_coverage(lists: CoverageLists, shader, kt: np.ndarray, aa: str) ->
                                   per_channel(np.take(kt, face, axis=0)).astype(colour.dtype))
     # nearest surface per sample: the first of the sample's fragments in its pixel's list
     covered, nearest = np.unique(sample, return_index=True)
-    r = resolve_samples(w, h, k, covered, np.zeros((len(covered), 3), colour.dtype),
-                        vb.pixel_face[nearest], vb.pixel_depth[nearest],
-                        shader.g.face_object[vb.pixel_face[nearest]])
+    r = resolve_listed(w, h, k, covered, np.zeros((len(covered), 3), colour.dtype),
+                       vb.pixel_face[nearest], vb.pixel_depth[nearest],
+                       shader.g.face_object[vb.pixel_face[nearest]])
     return Composite(r.pixels, rgb.astype(np.float32), one_or_three(alpha), r.face, r.depth,
                      most, r.mixed)
 
