@@ -125,7 +125,11 @@ def corner_groups(corner_position: np.ndarray, face_n: np.ndarray,
 def edge_slots(corner_position: np.ndarray):
     """(3f,) int64 welded endpoints (p, q) of every edge slot s = 3 face + k, which runs
     from corner k to corner k + 1 (mod 3) of its face."""
-    return corner_position.reshape(-1), corner_position[:, [1, 2, 0]].reshape(-1)
+    p = corner_position.reshape(-1)
+    q = np.empty_like(p)
+    q[:-1] = p[1:]          # corner k + 1 of the same face, and for k = 2 ...
+    q[2::3] = p[0::3]       # ... corner 0
+    return p, q
 
 
 def next_corner(slot: np.ndarray) -> np.ndarray:
