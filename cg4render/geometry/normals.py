@@ -188,10 +188,18 @@ def twin_slots(corner_position: np.ndarray):
     slot_bits = (n - 1).bit_length()
     if 2 * position_bits + slot_bits > 63:
         return None
-    # packed (first, second, slot) keys: one sort each orders them by edge, then slot
-    up_key = np.sort(((np.take(p, up) * n_positions + np.take(q, up)) << slot_bits) | up)
-    down_key = np.sort(((np.take(q, down) * n_positions + np.take(p, down)) << slot_bits)
-                       | down)
+    def sorted_keys(first, second, slot):
+        """Packed (first, second, slot) keys, sorted: by edge, then slot (in place,
+        every temporary of 3f / 2 values made once)."""
+        key = np.take(first, slot)
+        key *= n_positions
+        key += np.take(second, slot)
+        key <<= slot_bits
+        key |= slot
+        key.sort()
+        return key
+
+    up_key, down_key = sorted_keys(p, q, up), sorted_keys(q, p, down)
     edge = up_key >> slot_bits
     if not np.array_equal(edge, down_key >> slot_bits) or np.any(edge[1:] == edge[:-1]):
         return None
