@@ -188,6 +188,7 @@ def twin_slots(corner_position: np.ndarray):
     slot_bits = (n - 1).bit_length()
     if 2 * position_bits + slot_bits > 63:
         return None
+
     def sorted_keys(first, second, slot):
         """Packed (first, second, slot) keys, sorted: by edge, then slot (in place,
         every temporary of 3f / 2 values made once)."""
@@ -247,7 +248,8 @@ def fans_are_walks(corner_position: np.ndarray, e1: np.ndarray, e2: np.ndarray) 
 
 
 def fan_labels(corner_position: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
-    """(3f,) lowest corner index of each corner's component, for graphs that are walks.
+    """(3f,) lowest corner index of each corner's component, for graphs that are walks
+    (int32, int64 from 2^31 corners on).
 
     Where each slot is paired once and neighbours are wound alike, a corner's two edges
     through its position (the slot leaving it, the slot arriving at it) each lead to at
