@@ -415,11 +415,13 @@ def face_normals(corners: np.ndarray) -> np.ndarray:
 
 def binade_scaled(v: np.ndarray) -> np.ndarray:
     """(n, 3) rows times 2^-k, k the binary exponent of the row's largest |component|
-    (rows of zeros, inf or NaN unchanged); exact wherever no component turns subnormal."""
+    (rows of zeros, inf or NaN unchanged); exact wherever no component turns subnormal.
+    `v` is scaled in place and returned."""
     magnitude = np.abs(v)
     largest = np.maximum(np.maximum(magnitude[:, 0], magnitude[:, 1]), magnitude[:, 2])
     _, exponent = np.frexp(largest)
-    return np.ldexp(v, -exponent[:, None])
+    np.negative(exponent, out=exponent)
+    return np.ldexp(v, exponent[:, None], out=v)
 
 
 def nondegenerate(length: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
