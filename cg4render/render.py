@@ -382,17 +382,18 @@ def timed(fn, *args):
 
 def layered_band(algorithm, state, context, shader, kt, background, aa="msaa"):
     """band -> (BandPixels, visibility seconds, shading seconds) for scenes with
-    transmitting surfaces: the band's per-pixel lists, resolved a row slice at a time
-    (`hsr.layers`), shaded and composited with the over operator.
+    transmitting surfaces: the band's per-pixel lists, resolved a window at a time
+    (`hsr.layers.layer_rows`: row slices, cut by columns when wide or deep), shaded and
+    composited with the over operator.
 
     With k x k samples (context.samples = k > 1) the lists are the sample image's, over
-    slices of whole pixel rows: an algorithm with `resolve_coverage` (the A-buffer)
+    windows of whole pixels: an algorithm with `resolve_coverage` (the A-buffer)
     gives per-pixel lists of fragments with coverage masks (`composite_coverage`); any
     other runs its layered method on the k-times finer grid and the samples are
     composited, then box-resolved (`composite_samples`). The band's rgb is then
     premultiplied and its coverage the mean of 1 - prod kt (OpenEXR's convention, as
     for opaque samples)."""
-    from cg4render.hsr.layers import pixel_rows, report
+    from cg4render.hsr.layers import report
     from cg4render.shading.composite import composite, composite_coverage, composite_samples
 
     k = context.samples
@@ -401,7 +402,7 @@ def layered_band(algorithm, state, context, shader, kt, background, aa="msaa"):
     def resolve(band):
         parts, t_vis, t_shade = [], 0.0, 0.0
         hsr_band = sample_band(band, k)
-        for rows in pixel_rows(algorithm.layer_rows(state, hsr_band), k):
+        for rows in algorithm.layer_rows(state, hsr_band, k):
             t0 = time.perf_counter()
             resolve_rows = algorithm.resolve_coverage if masks else algorithm.resolve_layers
             lists = resolve_rows(state, hsr_band, rows, context)
@@ -416,7 +417,9 @@ def layered_band(algorithm, state, context, shader, kt, background, aa="msaa"):
             report(context.stats, lists.fragments, c.layers)
             c.pixels = c.pixels + (rows.y0 - hsr_band.y0) // k * band.width
             parts.append(c)
-        join = lambda name: np.concatenate([getattr(c, name) for c in parts])  # noqa: E731
+        # windows cut one row slice by columns: their pixels interleave, so sort them
+        order = np.argsort(np.concatenate([c.pixels for c in parts]), kind="stable")
+        join = lambda name: np.concatenate([getattr(c, name) for c in parts])[order]  # noqa: E731
         alpha = join("alpha").astype(np.float32)
         return BandPixels(band, join("pixels"), join("rgb").astype(np.float32), join("face"),
                           join("depth"), coverage=alpha if k > 1 else None,

@@ -291,3 +291,38 @@ def test_glass_with_samples_composites_as_the_ray_caster_does(tmp_path, shade, a
         image = cg4render.render(scene, hsr=name, shade=shade, samples=16, aa=aa, threads=1)
         assert np.abs(image.alpha - ray.alpha).max() <= FLOAT32, name
         assert np.abs(image.rgb - ray.rgb).max() <= FLOAT32, name
+
+
+@pytest.mark.parametrize("hsr", ALGORITHMS)
+@pytest.mark.parametrize("samples", [1, 4])
+def test_tiny_windows_give_the_same_bytes(tmp_path, monkeypatch, hsr, samples):
+    """Glass with LAYER_FRAGMENTS cut to 40 (windows of a few pixels, most row slices
+    cut by columns, single pixels whose lists alone exceed it): the same bytes as bands
+    resolved whole; the windows of a band tile it exactly, each of whole pixels."""
+    from cg4render.hsr import layers
+
+    scene = load_scene(spheres_scene(tmp_path, n=8))
+    options = RenderOptions(hsr=hsr, samples=samples, width=40, height=30, threads=1)
+    whole = render_scene(scene, options)
+    tilings = []
+
+    def recorded(state, band, k=1):
+        windows = layer_rows(state, band, k)
+        tilings.append((band, k, windows))
+        return windows
+
+    layer_rows = layers.layer_rows
+    monkeypatch.setattr(layers, "LAYER_FRAGMENTS", 40)
+    for module in ("zbuffer", "painter", "warnock", "abuffer"):
+        monkeypatch.setattr(f"cg4render.hsr.{module}.layer_rows", recorded)
+    tiny = render_scene(scene, options)
+    assert sum(w.x1 is not None for _, _, windows in tilings for w in windows) > 20
+    for band, k, windows in tilings:
+        covered = np.zeros(band.shape, np.int64)
+        for w in windows:
+            x0, x1 = w.columns
+            assert x0 % k == x1 % k == (w.y0 - band.y0) % k == (w.y1 - band.y0) % k == 0
+            covered[w.y0 - band.y0:w.y1 - band.y0, x0:x1] += 1
+        assert (covered == 1).all()
+    for name in ("rgb", "alpha", "face", "depth"):
+        assert getattr(tiny, name).tobytes() == getattr(whole, name).tobytes(), name

@@ -27,7 +27,7 @@ def prepare_layers(screen, bands, context, kt):
     return State(screen, kt)
 
 
-def layer_rows(state, band):
+def layer_rows(state, band, k=1):
     return [band]
 
 

@@ -18,7 +18,7 @@ ordered list of surfaces up to the first opaque one, not one surface; for it an
 algorithm also implements (`LayeredHsrAlgorithm`, see hsr.layers):
 
     state = algorithm.prepare_layers(screen, bands, context, kt)   # kt (f,) per face
-    for rows in algorithm.layer_rows(state, band):                 # row slices of a band
+    for rows in algorithm.layer_rows(state, band, k):              # windows of a band
         layers = algorithm.resolve_layers(state, band, rows, context)
 
 With k x k samples per pixel these run on the sample image, as `prepare` and
@@ -83,8 +83,9 @@ class LayeredHsrAlgorithm(HsrAlgorithm, Protocol):
                        kt: Any) -> Any:
         """Whole-image state; kt : (f,) transmission coefficient 1 - opacity per face."""
 
-    def layer_rows(self, state: Any, band: Band) -> list:
-        """The row slices (Bands) of `band` to resolve one at a time (bounded memory)."""
+    def layer_rows(self, state: Any, band: Band, k: int = 1) -> list:
+        """The windows (Bands, columns set when cut) of `band` to resolve one at a time
+        (bounded memory), each of whole pixels of k x k samples."""
 
     def resolve_layers(self, state: Any, band: Band, rows: Band,
                        context: HsrContext) -> Layers:

@@ -6,12 +6,13 @@ transmitting surfaces (kt = 1 - opacity > 0) needs, per pixel, every surface on 
 ray up to and including the first opaque one, in order. `Layers` holds those lists for a
 slice of band rows, compact and ordered pixel by pixel; `shading.composite` turns them
 into colour with the over operator. The lists of a band grow with its depth complexity,
-so a band is resolved in row slices of about LAYER_FRAGMENTS fragments (`layer_rows`):
-memory is bounded by that, not by the image or by the number of layers.
+so a band is resolved in windows (row slices, cut again into column ranges when wide
+or deep) of about LAYER_FRAGMENTS fragments (`layer_rows`): memory is bounded by that,
+not by the image, the number of samples or the number of layers.
 
 The transmitting contract of an HSR algorithm, beside `prepare` / `resolve_band`
 (`hsr.contract.LayeredHsrAlgorithm`): `prepare_layers(screen, bands, context, kt) ->
-state`, `layer_rows(state, band) -> [Band]` and
+state`, `layer_rows(state, band, k) -> [Band]` and
 `resolve_layers(state, band, rows, context) -> Layers`.
 """
 
@@ -33,7 +34,8 @@ LAYER_FRAGMENTS = 1 << 20
 class Layers:
     """The surfaces seen at each covered pixel of `rows`, in order.
 
-    screen : the triangles; rows : Band, the slice of rows the lists cover
+    screen : the triangles; rows : Band, the slice of rows the lists cover (a window of
+        them when its columns are set)
     pixel, tri : (k,) int64 fragments, row-major pixel index in `rows` (ascending) and
         index into `screen`; each pixel's run is its list
     start : (m + 1,) int64, pixel i's list is fragments [start[i], start[i + 1])
@@ -161,37 +163,72 @@ def estimated_row_fragments(edges: EdgeTable, tris: np.ndarray, xy: np.ndarray,
     return np.cumsum(step[:h])
 
 
-def row_slices(band: Band, per_row: np.ndarray, limit: int | None = None) -> list:
-    """Cut `band` into consecutive row slices of about `limit` (default LAYER_FRAGMENTS)
-    estimated fragments each, one row at least. per_row : (h,) estimate per row."""
-    limit = LAYER_FRAGMENTS if limit is None else limit
-    h = band.shape[0]
-    total = np.cumsum(per_row)
+def cut_runs(per_unit: np.ndarray, limit: float) -> np.ndarray:
+    """(c + 1,) offsets cutting units 0..n into consecutive runs of at most `limit` in
+    total each, one unit at least (a unit over `limit` is a run of its own).
+    per_unit : (n,) estimate per unit."""
+    total = np.cumsum(per_unit)
     cuts = [0]
-    while cuts[-1] < h:
+    while cuts[-1] < len(total):
         base = total[cuts[-1] - 1] if cuts[-1] else 0.0
         cuts.append(max(cuts[-1] + 1, int(np.searchsorted(total, base + limit, "right"))))
-    cuts[-1] = min(cuts[-1], h)
-    return [Band(band.y0 + a, band.y0 + b, band.width) for a, b in zip(cuts[:-1], cuts[1:])]
+    cuts[-1] = min(cuts[-1], len(total))
+    return np.array(cuts, np.int64)
 
 
-def layer_rows(state, band: Band) -> list:
-    """The row slices of `band` to resolve at a time (see LAYER_FRAGMENTS), for a state
-    holding the triangles (`screen`), their `edges` and their `bins` per band."""
+def estimated_column_fragments(edges: EdgeTable, tris: np.ndarray, xy: np.ndarray,
+                               rows: Band) -> np.ndarray:
+    """(width,) an upper bound of the fragments on each column of `rows`: every
+    triangle of `tris` counted over its rows in `rows` on each column of its bounding
+    box."""
+    first = np.clip(np.take(edges.row_top, tris), rows.y0, rows.y1)
+    height = np.clip(np.take(edges.row_bottom, tris), rows.y0, rows.y1) - first
+    x = xy[tris, :, 0]
+    lo = np.clip(np.floor(x.min(axis=1)), 0, rows.width).astype(np.int64)
+    hi = np.clip(np.ceil(x.max(axis=1)) + 1, 0, rows.width).astype(np.int64)
+    step = np.zeros(rows.width + 1)
+    np.add.at(step, lo, height)
+    np.add.at(step, hi, -height)
+    return np.cumsum(step[:-1])
+
+
+def pixel_windows(band: Band, edges: EdgeTable, tris: np.ndarray, xy: np.ndarray, k: int,
+                  limit: int | None = None) -> list:
+    """Windows of `band` (a band of the sample image, k x k samples a pixel) holding
+    whole pixels and about `limit` (default LAYER_FRAGMENTS) estimated fragments each.
+
+    The band is cut at whole pixel rows (k sample rows) by the rows' estimates; a row
+    slice over the limit is cut again at whole pixel columns (k sample columns) by the
+    columns' estimates. Both estimates bound the fragments from above (bounding boxes),
+    so a window's fragments stay under the limit whatever the width, k and depth
+    complexity, unless one pixel's k x k samples alone exceed it: that pixel is then a
+    window of its own, resolved whole.
+    """
+    limit = LAYER_FRAGMENTS if limit is None else limit
+    per_row = estimated_row_fragments(edges, tris, xy, band)
+    per_pixel_row = per_row.reshape(-1, k).sum(axis=1)
+    windows = []
+    cuts = k * cut_runs(per_pixel_row, limit)
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        rows = Band(band.y0 + int(a), band.y0 + int(b), band.width)
+        if per_row[a:b].sum() <= limit:
+            windows.append(rows)
+            continue
+        per_column = estimated_column_fragments(edges, tris, xy, rows)
+        columns = k * cut_runs(per_column.reshape(-1, k).sum(axis=1), limit)
+        windows += [Band(rows.y0, rows.y1, rows.width, int(x0), int(x1))
+                    for x0, x1 in zip(columns[:-1], columns[1:])]
+    return windows
+
+
+def layer_rows(state, band: Band, k: int = 1) -> list:
+    """The windows of `band` to resolve at a time (see LAYER_FRAGMENTS and
+    `pixel_windows`), for a state holding the triangles (`screen`), their `edges` and
+    their `bins` per band; k : samples per pixel side of the band's image."""
     tris = state.bins[band.y0]
     if not len(tris):
         return [band]
-    return row_slices(band, estimated_row_fragments(state.edges, tris, state.screen.xy, band))
-
-
-def pixel_rows(slices: list, k: int) -> list:
-    """Row slices of a sample band re-cut at whole pixel rows (multiples of k sample rows
-    from the band's top), so every pixel's k x k samples fall in one slice."""
-    if k == 1:
-        return slices
-    y0, y1 = slices[0].y0, slices[-1].y1
-    cuts = sorted({y0 + -(-(s.y0 - y0) // k) * k for s in slices} | {y1})
-    return [Band(a, b, slices[0].width) for a, b in zip(cuts[:-1], cuts[1:])]
+    return pixel_windows(band, state.edges, tris, state.screen.xy, k)
 
 
 def rank_major(start: np.ndarray):

@@ -267,7 +267,8 @@ class Subdivision:
     def resolve(self, tris: np.ndarray):
         """Subdivide the band from its rectangle, its triangles `tris` (k,)."""
         b = self.band
-        root = Areas(np.array([[0, b.y0, b.width, b.y1]], np.int64))
+        x0, x1 = b.columns
+        root = Areas(np.array([[x0, b.y0, x1, b.y1]], np.int64))
         self.run_stack((0, root, np.zeros(len(tris), np.int64), tris))
 
     def run_stack(self, root: tuple):

@@ -148,15 +148,24 @@ def triangle_setup(screen: ScreenTriangles, pool=None, workers: int = 1) -> Tria
 
 @dataclass(frozen=True)
 class Band:
-    """Rows [y0, y1) of the image, all columns [0, width)."""
+    """Rows [y0, y1) of an image `width` columns wide; pixels are indexed row-major over
+    the whole width from row y0. A band holds all columns; a window of it (x0, x1 set:
+    columns [x0, x1)) limits which fragments are emitted, not how pixels are indexed."""
 
     y0: int
     y1: int
     width: int
+    x0: int = 0
+    x1: int | None = None
 
     @property
     def shape(self):
         return (self.y1 - self.y0, self.width)
+
+    @property
+    def columns(self) -> tuple:
+        """(x0, x1): the columns the band's fragments lie in."""
+        return self.x0, self.width if self.x1 is None else self.x1
 
 
 def image_bands(width: int, height: int, band_pixels: int = BAND_PIXELS):
@@ -373,6 +382,12 @@ def bounded_span(k_long: np.ndarray, k_short: np.ndarray, long_left: np.ndarray,
     return lo, np.maximum(hi, lo)
 
 
+def windowed_span(x_lo: np.ndarray, x_hi: np.ndarray, x0: int, x1: int):
+    """Spans [x_lo, x_hi) (p,) cut to the columns [x0, x1); empty spans have x_hi = x_lo."""
+    lo = np.clip(x_lo, x0, x1)
+    return lo, np.maximum(np.clip(x_hi, x0, x1), lo)
+
+
 def spans(screen: ScreenTriangles, edges: EdgeTable, tri: np.ndarray, row: np.ndarray,
           width: int):
     """Covered column range [x_lo, x_hi) of each (triangle, row) pair.
@@ -428,6 +443,8 @@ def rasterize_band(screen: ScreenTriangles, edges: EdgeTable, tris: np.ndarray,
     x_lo, x_hi = bounded_span(edge_crossing(long_edge, yc, band.width),
                               edge_crossing(short_edge, yc, band.width), long_left,
                               band.width)
+    if band.x1 is not None or band.x0:                  # a window: its columns only
+        x_lo, x_hi = windowed_span(x_lo, x_hi, *band.columns)
     counts = x_hi - x_lo
     nonempty = np.flatnonzero(counts > 0)
     pair_tri = np.take(np.repeat(seg_tri, seg_rows), nonempty)
