@@ -184,6 +184,13 @@ class RenderResult:
     # surface and the background, two objects, or one object at two depths (see
     # samples.resolve_samples); None otherwise
     mixed: np.ndarray | None = None
+    # the EXR's extra channels through glass: (h, w) float32 surfaces composited per
+    # pixel, (h, w, 3) float32 alpha per channel (coloured glass); None otherwise
+    layers: np.ndarray | None = None
+    channel_alpha: np.ndarray | None = None
+    # (3,) with samples > 1: the background rgb is composited over, which the EXR's
+    # premultiplied RGB leaves out (RGB = rgb - (1 - A_c) background); None otherwise
+    background: np.ndarray | None = None
 
     @property
     def primid(self):
@@ -296,14 +303,17 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
                             lit_behind=seen.lit_behind)
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
-                                  options.keep_buffers, dtype, g.object_face_start)
+                                  options.keep_buffers, dtype, g.object_face_start,
+                                  *glass_channels(scene))
         layered = None if seen.kt is None else layered_band(
             algorithm, state, context, shader, seen.kt, scene.image.background, options.aa)
         _render_bands(algorithm, state, context, shader, bands, options, sink, screen, layered)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
                               object_face_start=g.object_face_start,
-                              mixed=sink.mixed if k > 1 else None)
+                              mixed=sink.mixed if k > 1 else None, layers=sink.layers,
+                              channel_alpha=sink.channel_alpha,
+                              background=sink.background if k > 1 else None)
     else:
         result = RenderResult(None, None, None, None, None, stats,
                               size=getattr(sink, "size", (width, height)))
@@ -370,7 +380,8 @@ def post_process(result: RenderResult, options: RenderOptions):
     if toned.shape[:2] != result.rgb.shape[:2]:
         result.alpha = np.ones(toned.shape[:2], np.float32)
         result.depth = result.face = result.obj = None
-    result.rgb = toned
+        result.layers = result.channel_alpha = None
+    result.rgb, result.background = toned, None     # the EXR holds the halftone as toned
     return separations
 
 
@@ -587,24 +598,30 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
         with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     face_start = np.cumsum([0] + [len(m.faces) for m in meshes])
-    transmits = any(np.min(o.material.opacity) < 1 for o in scene.objects)
+    transmits, coloured = glass_channels(scene)
     if options.halftone_method:  # the post stage runs band by band, in order
         from cg4render.post.halftone.stream import HalftoneWriter
 
         writer = HalftoneWriter(output, width, height, scene.image.background,
                                 options.halftone_method, options.keep_size, options.linear,
                                 options.bit_depth, np.dtype(options.precision), face_start,
-                                separations, layers=transmits)
+                                separations, layers=transmits, coloured=coloured)
     else:  # bands stream into the file as they finish
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
                                 options.bit_depth, np.dtype(options.precision), face_start,
-                                layers=transmits, coloured=any(np.ndim(o.material.opacity) == 1
-                                             and np.min(o.material.opacity) < 1
-                                             for o in scene.objects))
+                                layers=transmits, coloured=coloured)
     with writer:
         result = render_scene(scene, options, stats, meshes, sink=writer)
     stats.finish()
     return result
+
+
+def glass_channels(scene: Scene) -> tuple:
+    """(layers, coloured): whether the render's EXR holds the `layers` channel (some
+    surface transmits) and AR, AG, AB (some transmits per channel, coloured glass)."""
+    opacity = [o.material.opacity for o in scene.objects]
+    return (any(np.min(o) < 1 for o in opacity),
+            any(np.ndim(o) == 1 and np.min(o) < 1 for o in opacity))
 
 
 def check_output(output: str, options: RenderOptions):
@@ -620,6 +637,16 @@ def check_output(output: str, options: RenderOptions):
     return fmt
 
 
+def exr_rgb(result: RenderResult) -> np.ndarray:
+    """(h, w, 3) float32 the EXR's RGB of a whole-image render: with samples premultiplied,
+    rgb - (1 - A_c) background (A_c per channel through coloured glass), as the bands'
+    `io.bands.dense_rgb`; else rgb."""
+    if result.background is None:
+        return result.rgb
+    a = result.channel_alpha if result.channel_alpha is not None else result.alpha[..., None]
+    return (result.rgb - (1 - a) * np.asarray(result.background, np.float32)).astype(np.float32)
+
+
 def write_result(output: str, result: RenderResult, options: RenderOptions) -> None:
     from cg4render.io import image
 
@@ -627,10 +654,11 @@ def write_result(output: str, result: RenderResult, options: RenderOptions) -> N
     if fmt.aovs:
         h, w = result.rgb.shape[:2]
         empty = result.face is None
-        image.write_exr(output, result.rgb, result.alpha,
+        image.write_exr(output, exr_rgb(result), result.alpha,
                         np.full((h, w), np.inf) if empty else result.depth,
                         np.full((h, w), -1) if empty else result.primid,
-                        np.full((h, w), -1) if empty else result.obj)
+                        np.full((h, w), -1) if empty else result.obj,
+                        result.layers, result.channel_alpha)
     elif fmt.linear:
         image.write_pixels(output, np.ascontiguousarray(result.rgb, np.float32))
     else:

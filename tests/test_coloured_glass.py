@@ -87,3 +87,42 @@ def test_exr_holds_the_alpha_of_each_channel(tmp_path):
     grey = write_scene(tmp_path, quads_scene([(0.5, 2, ORANGE, 0.5)]), "grey.yaml")
     render_to_file(grey, str(tmp_path / "grey.exr"), RenderOptions(**options))
     assert "AR" not in oiio.ImageBuf(str(tmp_path / "grey.exr")).spec().channelnames
+
+
+@pytest.mark.parametrize("samples", [1, 16])
+def test_every_exr_writer_writes_the_same_channels(tmp_path, samples):
+    """Coloured glass through each EXR writer: streamed bands (render_to_file), the
+    whole image (render_scene + write_result, and the API's Image.save), the streamed
+    halftone and the whole-image halftone (post_process + write_result). Each pair gives
+    the same channel list (AR AG AB and `layers` included) and the same values
+    (RGB premultiplied with samples: to float32 rounding; the rest exactly)."""
+    import OpenImageIO as oiio
+
+    import cg4render
+    from cg4render.render import post_process, render_to_file, write_result
+
+    path = write_scene(tmp_path, quads_scene(GLASS), "glass.yaml")
+
+    def planes(out):
+        names = oiio.ImageBuf(str(out)).spec().channelnames
+        return names, exr_planes(out)
+
+    for halftone in (None, "bayer4"):
+        kw = dict(hsr="zbuffer", shade="flat", samples=samples, halftone=halftone)
+        streamed, whole, saved = (tmp_path / f"{n}.exr" for n in ("streamed", "whole", "api"))
+        render_to_file(path, str(streamed), RenderOptions(**kw))
+        options = RenderOptions(**kw)
+        result = render_scene(load_scene(path), options)
+        post_process(result, options)
+        write_result(str(whole), result, options)
+        cg4render.render(path, **kw).save(saved)
+        names, expected = planes(streamed)
+        assert {"AR", "AG", "AB", "layers"} <= set(names)
+        assert expected["AR"].max() > 0.8 and expected["AB"].min() < 0.2
+        for out in (whole, saved):
+            got_names, got = planes(out)
+            assert got_names == names, (halftone, out.name)
+            for name in names:
+                tol = 1e-6 if name in "RGB" and samples > 1 and not halftone else 0
+                np.testing.assert_allclose(got[name], expected[name], atol=tol, rtol=0,
+                                           err_msg=f"{halftone} {out.name} {name}")

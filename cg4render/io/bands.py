@@ -145,7 +145,8 @@ def fill_rows(rows: np.ndarray, value: np.ndarray) -> None:
 
 
 class ImageAssembler:
-    """Collects bands into whole-image arrays (rgb, alpha and, if kept, depth/face/obj).
+    """Collects bands into whole-image arrays (rgb, alpha and, if kept, depth/face/obj;
+    the EXR's `layers` and AR, AG, AB if `layers` / `coloured`, as ScanlineWriter's).
 
     `put` runs on the worker threads: bands own disjoint rows, so no lock is needed.
     """
@@ -153,7 +154,8 @@ class ImageAssembler:
     STAGE = None  # nothing to time in `commit`
 
     def __init__(self, width: int, height: int, background, keep_buffers: bool,
-                 depth_dtype, object_face_start):
+                 depth_dtype, object_face_start, layers: bool = False,
+                 coloured: bool = False):
         self.background = np.asarray(background, np.float32)
         self.keep = keep_buffers
         # BandPixels.depth and .mixed are kept, so they are computed (samples > 1)
@@ -165,6 +167,8 @@ class ImageAssembler:
         self.face = np.empty((height, width), np.int64) if keep_buffers else None
         self.obj = np.empty((height, width), np.int64) if keep_buffers else None
         self.mixed = np.empty((height, width), bool) if keep_buffers else None
+        self.layers = np.empty((height, width), np.float32) if layers else None
+        self.channel_alpha = np.empty((height, width, 3), np.float32) if coloured else None
 
     def put(self, bp: BandPixels):
         rows = slice(bp.band.y0, bp.band.y1)
@@ -181,6 +185,10 @@ class ImageAssembler:
             mixed[:] = False
             if bp.mixed is not None:
                 mixed[bp.pixels] = bp.mixed
+        if self.layers is not None:
+            self.layers[rows] = dense_layers(bp)
+        if self.channel_alpha is not None:
+            self.channel_alpha[rows] = dense_channel_alpha(bp)
         return None
 
     def commit(self, band: Band, payload) -> None:

@@ -419,13 +419,16 @@ def png_pixels(rgb: np.ndarray, linear: bool = False, bit_depth: int = 8) -> np.
 
 
 def write_exr(path: str, rgb: np.ndarray, alpha: np.ndarray, depth: np.ndarray,
-              face: np.ndarray, obj: np.ndarray) -> None:
-    """Linear float R, G, B, A plus Z (eye-space depth), primid and objectid.
+              face: np.ndarray, obj: np.ndarray, layers: np.ndarray | None = None,
+              channel_alpha: np.ndarray | None = None) -> None:
+    """Linear float R, G, B, A plus Z (eye-space depth), primid and objectid, then
+    `layers` and AR, AG, AB if given (see exr_pixels).
 
     rgb : (h, w, 3); alpha, depth, face, obj : (h, w). Ids are stored as float
     (exact below 2^24) and are -1 where no surface is seen, where Z is +inf.
     """
-    write_pixels(path, exr_pixels(rgb, alpha, depth, face, obj), EXR_CHANNELS, EXR_EXTRA)
+    write_pixels(path, exr_pixels(rgb, alpha, depth, face, obj, layers, channel_alpha),
+                 exr_channels(layers is not None, channel_alpha is not None), EXR_EXTRA)
 
 
 EXR_CHANNELS = ("R", "G", "B", "A", "Z", "primid", "objectid")

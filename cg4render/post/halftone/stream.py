@@ -18,6 +18,7 @@ from cg4render.io.bands import (
     BandPixels,
     RowWriter,
     dense_buffers,
+    dense_channel_alpha,
     dense_layers,
     dense_over,
     mesh_local_rows,
@@ -46,13 +47,14 @@ class HalftoneWriter:
     domain : the intensity halftoned (apply_halftone)
     layers : an EXR of the render's size also gets the `layers` channel (transmitting
         surfaces; a grown halftone's pixels are no longer the render's)
+    coloured : such an EXR also gets AR, AG, AB, the alpha of each channel (coloured glass)
     """
 
     STAGE = stages.HALFTONE  # the Stats stage `commit` times: halftone, encode, write
 
     def __init__(self, path, width, height, background, method, keep_size, linear,
                  bit_depth, depth_dtype, object_face_start, separations=None,
-                 domain="linear", layers=False):
+                 domain="linear", layers=False, coloured=False):
         self.halftone = BandHalftone(method, keep_size, domain)
         self.STAGE = stages.detailed(stages.HALFTONE, method)
         self.scale = self.halftone.scale
@@ -62,8 +64,9 @@ class HalftoneWriter:
         self.depth_dtype, self.object_face_start = depth_dtype, object_face_start
         self.size = (width * self.scale, height * self.scale)
         self.layers = layers and self.format.aovs and self.scale == 1
+        self.coloured = coloured and self.format.aovs and self.scale == 1
         self.writers = [RowWriter(path, output_spec(*self.size, self.format, bit_depth,
-                                                    self.layers))]
+                                                    self.layers, self.coloured))]
         if separations:
             self.writers += [RowWriter(p, pixel_spec(width, height, 1, np.uint8,
                                                      (plate_channel(ink),)))
@@ -83,15 +86,17 @@ class HalftoneWriter:
 
     def put(self, bp: BandPixels):
         """On a worker thread: the band's dense linear RGB over the background (and EXR
-        buffers, and its layers)."""
+        buffers, and its extra planes: layers and per-channel alphas, each or None)."""
         rgb = dense_over(bp, self.background)
         buffers = dense_buffers(bp, self.depth_dtype, self.object_face_start) \
             if self.format.aovs and self.scale == 1 else None
-        return rgb, buffers, dense_layers(bp) if self.layers else None
+        return rgb, buffers, (dense_layers(bp) if self.layers else None,
+                              dense_channel_alpha(bp) if self.coloured else None)
 
     def commit(self, band, payload) -> None:
         """On the main thread, bands in order: halftone, encode, write."""
-        rgb, buffers, layers = payload
+        rgb, buffers, extra = payload
+        layers, channel_alpha = extra or (None, None)
         toned = self.halftone(rgb.astype(np.float64))     # (scale h, scale w, 3)
         y0 = band.y0 * self.scale
         if not self.format.linear:
@@ -105,7 +110,8 @@ class HalftoneWriter:
         else:
             alpha, depth, face, obj = buffers
             rows = exr_pixels(toned, alpha, depth,
-                              mesh_local_rows(face, obj, self.object_face_start), obj, layers)
+                              mesh_local_rows(face, obj, self.object_face_start), obj, layers,
+                              channel_alpha)
         self.writers[0].write(y0, rows)
         for ink, plate in enumerate(self.writers[1:]):
             plate.write(band.y0, plate_pixels(self.halftone.separations, ink))
