@@ -41,6 +41,7 @@ objects:
 """
 OPAQUE = HELD_OUT % ("", "-0.6", "")
 GLASS = HELD_OUT % (", opacity: 0.5", "-1.8", ", opacity: 0.3")
+COLOURED = HELD_OUT % (", opacity: [0.8, 0.5, 0.2]", "-1.8", ", opacity: [0.2, 0.4, 0.9]")
 FLOAT32 = 1e-6          # the renderer's images are float32; the ray caster's float64
 
 
@@ -77,6 +78,29 @@ def test_glass_composites_as_the_ray_caster_does(tmp_path, shade):
     for name in ALGORITHMS:
         image = cg4render.render(scene, hsr=name, shade=shade, threads=1)
         assert np.abs(image.alpha - ray.alpha).max() <= FLOAT32, name
+        assert np.abs(image.rgb - ray.rgb).max() <= FLOAT32, name
+
+
+@pytest.mark.parametrize("samples, shade, aa", [(1, "flat", "msaa"), (1, "phong", "msaa"),
+                                                (16, "flat", "msaa"), (16, "phong", "ssaa")])
+def test_coloured_glass_composites_as_the_ray_caster_does(tmp_path, samples, shade, aa):
+    """The held-out scene as coloured glass (a kt per channel, Suzanne's and the torus's
+    differing): every algorithm's RGB, A and per-channel alphas (the EXR's AR AG AB)
+    equal the ray caster's over operator run per channel, at every pixel, to float32
+    rounding."""
+    from cg4render.render import RenderOptions, render_scene
+    from cg4render.scene import load_scene
+
+    scene = write_scene(tmp_path, COLOURED)
+    ray = raycast(scene, W, H, samples, shade)
+    assert ray.hits.max() >= 4
+    spread = np.ptp(ray.channel_alpha, axis=2)
+    assert spread.max() > 0.5                     # the channels' alphas differ
+    for name in ALGORITHMS:
+        image = render_scene(load_scene(scene), RenderOptions(
+            hsr=name, shade=shade, samples=samples, aa=aa, threads=1))
+        assert np.abs(image.alpha - ray.alpha).max() <= FLOAT32, name
+        assert np.abs(image.channel_alpha - ray.channel_alpha).max() <= FLOAT32, name
         assert np.abs(image.rgb - ray.rgb).max() <= FLOAT32, name
 
 

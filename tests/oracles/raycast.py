@@ -8,7 +8,8 @@ y + (j + 0.5) / k) of pixel (x, y), intersected with every triangle by Moller-Tr
 
     I = sum_i (prod_{j<i} kt_j) (1 - kt_i) I_i + (prod_all kt_j) I_background,
 
-then the N samples of each pixel averaged (the box filter). Hits are accepted between
+then the N samples of each pixel averaged (the box filter). Coloured glass has a kt
+per channel, and the operator runs per channel. Hits are accepted between
 the near and far planes, edges inclusive (a sample exactly on an edge shared by two
 triangles hits both: the ties the scanline core's top-left rule settles). Opaque back
 faces are culled as the renderer culls them; transmitting faces are kept and lit from
@@ -44,7 +45,9 @@ class RayImage:
     """The ray caster's answer for an (h, w) image at N = k * k samples per pixel.
 
     rgb : (h, w, 3) float64 box-filtered colour over the background
-    alpha : (h, w) float64 mean over the samples of 1 - prod kt (the coverage when opaque)
+    alpha : (h, w) float64 mean over the samples of 1 - prod kt (the coverage when opaque;
+        through coloured glass the mean of the channels' alphas)
+    channel_alpha : (h, w, 3) float64 the same per channel, 1 - prod kt_c
     face : (k h, k w) int64 the nearest face hit by each sample (row in the scene's
         geometry), -1 where the ray hits nothing
     hits : (k h, k w) int64 surfaces composited per sample (up to the first opaque one)
@@ -53,6 +56,7 @@ class RayImage:
 
     rgb: np.ndarray
     alpha: np.ndarray
+    channel_alpha: np.ndarray
     face: np.ndarray
     hits: np.ndarray
     face_start: np.ndarray
@@ -81,12 +85,14 @@ def raycast(scene: Scene | str, width: int, height: int, samples: int = 1,
     corners = g.positions[g.faces]                                   # (f, 3, 3)
     kt = g.face_kt()
     kt = np.zeros(len(g.faces)) if kt is None else kt.astype(np.float64)
+    kt = kt if kt.ndim == 2 else np.repeat(kt[:, None], 3, axis=1)   # (f, 3) per channel
+    transmits = kt.max(axis=1) > 0
     # the side the eye sees: (E - P0) . (e1 x e2) > 0 is the front (counter-clockwise)
     n = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     front = np.einsum("fc,fc->f", eye - corners[:, 0], n) > 0
-    keep = np.flatnonzero(front | (kt > 0) | (not cull))
+    keep = np.flatnonzero(front | transmits | (not cull))
     lights = default_lights(camera_from_world) if scene.default_lights else scene.lights
-    shader = Shader(shade, g, lights, eye, lit_behind=~front & (kt > 0))
+    shader = Shader(shade, g, lights, eye, lit_behind=~front & transmits)
 
     # (k h, k w, 3) world directions of the sample rays (camera looks down -z: depth = t)
     tan_y = np.tan(np.radians(camera.fov) / 2.0)
@@ -101,7 +107,7 @@ def raycast(scene: Scene | str, width: int, height: int, samples: int = 1,
     box = screen_boxes(corners[keep], camera_from_world, tan_y, width, height,
                        camera.near)                                  # (n, 4) pixels
     rgb = np.empty((height * k, width * k, 3))
-    alpha = np.empty((height * k, width * k))
+    alpha = np.empty((height * k, width * k, 3))
     face = np.full((height * k, width * k), -1, np.int64)
     hits = np.zeros((height * k, width * k), np.int64)
     bg = np.asarray(scene.image.background, np.float64)
@@ -119,10 +125,11 @@ def raycast(scene: Scene | str, width: int, height: int, samples: int = 1,
             tile_rgb, tile_alpha, tile_face, tile_hits = composite(
                 len(d), ray, t, tris[tri], kt, color, bg)
             rgb[rows, cols] = tile_rgb.reshape(*shape, 3)
-            alpha[rows, cols] = tile_alpha.reshape(shape)
+            alpha[rows, cols] = tile_alpha.reshape(*shape, 3)
             face[rows, cols] = tile_face.reshape(shape)
             hits[rows, cols] = tile_hits.reshape(shape)
-    return RayImage(box_filter(rgb, k), box_filter(alpha, k), face, hits,
+    channel_alpha = box_filter(alpha, k)
+    return RayImage(box_filter(rgb, k), channel_alpha.mean(axis=2), channel_alpha, face, hits,
                     np.asarray(g.object_face_start, np.int64))
 
 
@@ -183,10 +190,11 @@ def composite(rays, ray, t, face, kt, color, background):
     """The over operator along each ray, nearest hit first (ties: lower face first).
 
     rays : how many rays; ray, t, face : (h,) each hit's ray, distance and face; kt :
-    (f,) transmission per face; color : (h, 3) each hit's shaded colour.
+    (f, 3) transmission per face and channel; color : (h, 3) each hit's shaded colour.
 
-    Returns rgb (rays, 3), alpha (rays,), nearest face (rays,) (-1: none) and the number
-    of surfaces composited (rays,), up to and including the first opaque one.
+    Returns rgb (rays, 3), alpha (rays, 3) per channel, nearest face (rays,) (-1: none)
+    and the number of surfaces composited (rays,), up to and including the first opaque
+    one (kt 0 in every channel).
     """
     order = np.lexsort((face, t, ray))
     ray, face, color = ray[order].astype(np.int64), face[order].astype(np.int64), color[order]
@@ -194,18 +202,18 @@ def composite(rays, ray, t, face, kt, color, background):
     count = np.bincount(ray, minlength=rays)
     rank = np.arange(len(ray)) - start[ray]
     depth = int(count.max()) if len(ray) else 0
-    kt_dense = np.ones((rays, depth))
+    kt_dense = np.ones((rays, depth, 3))
     rgb_dense = np.zeros((rays, depth, 3))
     kt_dense[ray, rank] = kt[face]
     rgb_dense[ray, rank] = color
     rgb = np.zeros((rays, 3))
-    through = np.ones(rays)                     # prod_{j<i} kt_j
+    through = np.ones((rays, 3))                # prod_{j<i} kt_j, per channel
     seen = np.zeros(rays, np.int64)
     for i in range(depth):                      # a loop over depth layers, not pixels
-        seen += through > 0
-        rgb += (through * (1.0 - kt_dense[:, i]))[:, None] * rgb_dense[:, i]
+        seen += through.max(axis=1) > 0
+        rgb += through * (1.0 - kt_dense[:, i]) * rgb_dense[:, i]
         through = through * kt_dense[:, i]
-    rgb += through[:, None] * background
+    rgb += through * background
     nearest = np.full(rays, -1, np.int64)
     nearest[count > 0] = face[start[count > 0]]
     return rgb, 1.0 - through, nearest, np.minimum(seen, count)
