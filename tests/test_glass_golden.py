@@ -1,5 +1,6 @@
 """Golden images of the glass scene (scenes/glass.yaml: a translucent sphere and cube in
-front of an opaque torus) for every HSR algorithm x shading. Regenerate with `make golden`."""
+front of an opaque torus) for every HSR algorithm x shading, and for every algorithm
+with 16 samples per pixel (Phong, MSAA). Regenerate with `make golden`."""
 
 import os
 
@@ -17,6 +18,15 @@ SCENE = os.path.join(os.path.dirname(__file__), os.pardir, "scenes", "glass.yaml
 def test_glass_matches_golden(golden, hsr, shade):
     result = render_scene(load_scene(SCENE), RenderOptions(hsr=hsr, shade=shade))
     golden.check(result.rgb, f"glass/{hsr}_{shade}")
+
+
+@pytest.mark.parametrize("hsr", ["zbuffer", "abuffer", "painter", "warnock"])
+def test_glass_with_samples_matches_golden(golden, hsr):
+    """16 samples, MSAA: each algorithm's own method on the sample grid (the A-buffer's
+    coverage masks, the others' lists on the 4-times finer grid)."""
+    result = render_scene(load_scene(SCENE), RenderOptions(hsr=hsr, shade="phong",
+                                                           samples=16, aa="msaa"))
+    golden.check(result.rgb, f"glass/{hsr}_phong_16")
 
 
 @pytest.mark.parametrize("hsr", ["zbuffer", "abuffer", "painter", "warnock"])
