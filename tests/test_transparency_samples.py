@@ -296,9 +296,9 @@ def test_glass_with_samples_composites_as_the_ray_caster_does(tmp_path, shade, a
 @pytest.mark.parametrize("hsr", ALGORITHMS)
 @pytest.mark.parametrize("samples", [1, 4])
 def test_tiny_windows_give_the_same_bytes(tmp_path, monkeypatch, hsr, samples):
-    """Glass with LAYER_FRAGMENTS cut to 40 (windows of a few pixels, most row slices
-    cut by columns, single pixels whose lists alone exceed it): the same bytes as bands
-    resolved whole; the windows of a band tile it exactly, each of whole pixels."""
+    """Glass with LAYER_FRAGMENTS cut to 40 (row slices cut by columns, down to single
+    pixels): the same bytes as with the default windows; the windows of a band tile it
+    exactly, each of whole pixels."""
     from cg4render.hsr import layers
 
     scene = load_scene(spheres_scene(tmp_path, n=8))
@@ -317,6 +317,8 @@ def test_tiny_windows_give_the_same_bytes(tmp_path, monkeypatch, hsr, samples):
         monkeypatch.setattr(f"cg4render.hsr.{module}.layer_rows", recorded)
     tiny = render_scene(scene, options)
     assert sum(w.x1 is not None for _, _, windows in tilings for w in windows) > 20
+    assert any(w.columns[1] - w.x0 == w.y1 - w.y0 == k            # single pixels
+               for _, k, windows in tilings for w in windows)
     for band, k, windows in tilings:
         covered = np.zeros(band.shape, np.int64)
         for w in windows:
