@@ -118,7 +118,7 @@ def test_every_exr_writer_writes_the_same_channels(tmp_path, samples):
         cg4render.render(path, **kw).save(saved)
         names, expected = planes(streamed)
         assert {"AR", "AG", "AB", "layers"} <= set(names)
-        assert expected["AR"].max() > 0.8 and expected["AB"].min() < 0.2
+        assert (expected["AR"] - expected["AB"]).max() > 0.7     # 0.9 - 0.1 over the bg
         for out in (whole, saved):
             got_names, got = planes(out)
             assert got_names == names, (halftone, out.name)
