@@ -182,6 +182,13 @@ class RenderResult:
     # surface and the background, two objects, or one object at two depths (see
     # samples.resolve_samples); None otherwise
     mixed: np.ndarray | None = None
+    # the EXR's extra channels through glass: (h, w) float32 surfaces composited per
+    # pixel, (h, w, 3) float32 alpha per channel (coloured glass); None otherwise
+    layers: np.ndarray | None = None
+    channel_alpha: np.ndarray | None = None
+    # (3,) with samples > 1: the background rgb is composited over, which the EXR's
+    # premultiplied RGB leaves out (RGB = rgb - (1 - A_c) background); None otherwise
+    background: np.ndarray | None = None
 
     @property
     def primid(self):
@@ -294,14 +301,17 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
                             lit_behind=seen.lit_behind)
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
-                                  options.keep_buffers, dtype, g.object_face_start)
+                                  options.keep_buffers, dtype, g.object_face_start,
+                                  *glass_channels(scene))
         layered = None if seen.kt is None else layered_band(
             algorithm, state, context, shader, seen.kt, scene.image.background, options.aa)
         _render_bands(algorithm, state, context, shader, bands, options, sink, screen, layered)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
                               object_face_start=g.object_face_start,
-                              mixed=sink.mixed if k > 1 else None)
+                              mixed=sink.mixed if k > 1 else None, layers=sink.layers,
+                              channel_alpha=sink.channel_alpha,
+                              background=sink.background if k > 1 else None)
     else:
         result = RenderResult(None, None, None, None, None, stats,
                               size=getattr(sink, "size", (width, height)))
@@ -368,7 +378,8 @@ def post_process(result: RenderResult, options: RenderOptions):
     if toned.shape[:2] != result.rgb.shape[:2]:
         result.alpha = np.ones(toned.shape[:2], np.float32)
         result.depth = result.face = result.obj = None
-    result.rgb = toned
+        result.layers = result.channel_alpha = None
+    result.rgb, result.background = toned, None     # the EXR holds the halftone as toned
     return separations
 
 
@@ -380,17 +391,18 @@ def timed(fn, *args):
 
 def layered_band(algorithm, state, context, shader, kt, background, aa="msaa"):
     """band -> (BandPixels, visibility seconds, shading seconds) for scenes with
-    transmitting surfaces: the band's per-pixel lists, resolved a row slice at a time
-    (`hsr.layers`), shaded and composited with the over operator.
+    transmitting surfaces: the band's per-pixel lists, resolved a window at a time
+    (`hsr.layers.layer_rows`: row slices, cut by columns when wide or deep), shaded and
+    composited with the over operator.
 
     With k x k samples (context.samples = k > 1) the lists are the sample image's, over
-    slices of whole pixel rows: an algorithm with `resolve_coverage` (the A-buffer)
+    windows of whole pixels: an algorithm with `resolve_coverage` (the A-buffer)
     gives per-pixel lists of fragments with coverage masks (`composite_coverage`); any
     other runs its layered method on the k-times finer grid and the samples are
     composited, then box-resolved (`composite_samples`). The band's rgb is then
     premultiplied and its coverage the mean of 1 - prod kt (OpenEXR's convention, as
     for opaque samples)."""
-    from cg4render.hsr.layers import pixel_rows, report
+    from cg4render.hsr.layers import report
     from cg4render.shading.composite import composite, composite_coverage, composite_samples
 
     k = context.samples
@@ -399,7 +411,7 @@ def layered_band(algorithm, state, context, shader, kt, background, aa="msaa"):
     def resolve(band):
         parts, t_vis, t_shade = [], 0.0, 0.0
         hsr_band = sample_band(band, k)
-        for rows in pixel_rows(algorithm.layer_rows(state, hsr_band), k):
+        for rows in algorithm.layer_rows(state, hsr_band, k):
             t0 = time.perf_counter()
             resolve_rows = algorithm.resolve_coverage if masks else algorithm.resolve_layers
             lists = resolve_rows(state, hsr_band, rows, context)
@@ -414,7 +426,9 @@ def layered_band(algorithm, state, context, shader, kt, background, aa="msaa"):
             report(context.stats, lists.fragments, c.layers)
             c.pixels = c.pixels + (rows.y0 - hsr_band.y0) // k * band.width
             parts.append(c)
-        join = lambda name: np.concatenate([getattr(c, name) for c in parts])  # noqa: E731
+        # windows cut one row slice by columns: their pixels interleave, so sort them
+        order = np.argsort(np.concatenate([c.pixels for c in parts]), kind="stable")
+        join = lambda name: np.concatenate([getattr(c, name) for c in parts])[order]  # noqa: E731
         alpha = join("alpha").astype(np.float32)
         return BandPixels(band, join("pixels"), join("rgb").astype(np.float32), join("face"),
                           join("depth"), coverage=alpha if k > 1 else None,
@@ -582,24 +596,30 @@ def render_to_file(scene_path: str, output: str, options: RenderOptions, meshes=
         with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     face_start = np.cumsum([0] + [len(m.faces) for m in meshes])
-    transmits = any(np.min(o.material.opacity) < 1 for o in scene.objects)
+    transmits, coloured = glass_channels(scene)
     if options.halftone_method:  # the post stage runs band by band, in order
         from cg4render.post.halftone.stream import HalftoneWriter
 
         writer = HalftoneWriter(output, width, height, scene.image.background,
                                 options.halftone_method, options.keep_size, options.linear,
                                 options.bit_depth, np.dtype(options.precision), face_start,
-                                separations, layers=transmits)
+                                separations, layers=transmits, coloured=coloured)
     else:  # bands stream into the file as they finish
         writer = ScanlineWriter(output, width, height, scene.image.background, options.linear,
                                 options.bit_depth, np.dtype(options.precision), face_start,
-                                layers=transmits, coloured=any(np.ndim(o.material.opacity) == 1
-                                             and np.min(o.material.opacity) < 1
-                                             for o in scene.objects))
+                                layers=transmits, coloured=coloured)
     with writer:
         result = render_scene(scene, options, stats, meshes, sink=writer)
     stats.finish()
     return result
+
+
+def glass_channels(scene: Scene) -> tuple:
+    """(layers, coloured): whether the render's EXR holds the `layers` channel (some
+    surface transmits) and AR, AG, AB (some transmits per channel, coloured glass)."""
+    opacity = [o.material.opacity for o in scene.objects]
+    return (any(np.min(o) < 1 for o in opacity),
+            any(np.ndim(o) == 1 and np.min(o) < 1 for o in opacity))
 
 
 def check_output(output: str, options: RenderOptions):
@@ -615,6 +635,16 @@ def check_output(output: str, options: RenderOptions):
     return fmt
 
 
+def exr_rgb(result: RenderResult) -> np.ndarray:
+    """(h, w, 3) float32 the EXR's RGB of a whole-image render: with samples premultiplied,
+    rgb - (1 - A_c) background (A_c per channel through coloured glass), as the bands'
+    `io.bands.dense_rgb`; else rgb."""
+    if result.background is None:
+        return result.rgb
+    a = result.channel_alpha if result.channel_alpha is not None else result.alpha[..., None]
+    return (result.rgb - (1 - a) * np.asarray(result.background, np.float32)).astype(np.float32)
+
+
 def write_result(output: str, result: RenderResult, options: RenderOptions) -> None:
     from cg4render.io import image
 
@@ -622,10 +652,11 @@ def write_result(output: str, result: RenderResult, options: RenderOptions) -> N
     if fmt.aovs:
         h, w = result.rgb.shape[:2]
         empty = result.face is None
-        image.write_exr(output, result.rgb, result.alpha,
+        image.write_exr(output, exr_rgb(result), result.alpha,
                         np.full((h, w), np.inf) if empty else result.depth,
                         np.full((h, w), -1) if empty else result.primid,
-                        np.full((h, w), -1) if empty else result.obj)
+                        np.full((h, w), -1) if empty else result.obj,
+                        result.layers, result.channel_alpha)
     elif fmt.linear:
         image.write_pixels(output, np.ascontiguousarray(result.rgb, np.float32))
     else:
