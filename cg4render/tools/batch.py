@@ -47,11 +47,7 @@ def output_paths(scenes, output: str, hsr: str, shade: str) -> list:
     """
     if is_folder_target(output):
         output = os.path.join(output, "{stem}" + DEFAULT_EXTENSION)
-    fields = {name for _, name, _, _ in string.Formatter().parse(output) if name is not None}
-    unknown = sorted(fields - set(TEMPLATE_FIELDS))
-    if unknown:
-        raise UserError(f"unknown field {{{unknown[0]}}} in the output template "
-                        f"(use {', '.join('{' + f + '}' for f in TEMPLATE_FIELDS)})", output)
+    check_template(output)
     paths = [output.format(stem=os.path.splitext(os.path.basename(s))[0], hsr=hsr, shade=shade)
              for s in scenes]
     first = {}
@@ -64,11 +60,35 @@ def output_paths(scenes, output: str, hsr: str, shade: str) -> list:
     return paths
 
 
+def check_template(output: str) -> None:
+    """UserError unless every field of `output` is a bare {stem}, {hsr} or {shade}.
+
+    A conversion (`{stem!r}`) or format spec (`{stem:>9999999999}`, which would build a
+    10 GB name) is refused like an unknown field; an unpaired brace is refused by name.
+    """
+    try:
+        parsed = list(string.Formatter().parse(output))
+    except ValueError as exc:
+        raise UserError(f"bad output template: {exc} (write a literal brace as {{{{ or }}}})",
+                        output) from None
+    for _, name, spec, conversion in parsed:
+        if name is None:
+            continue
+        if name not in TEMPLATE_FIELDS or spec or conversion:
+            field = name + (f"!{conversion}" if conversion else "") + (f":{spec}" if spec else "")
+            raise UserError(f"unknown field {{{field}}} in the output template "
+                            f"(use {', '.join('{' + f + '}' for f in TEMPLATE_FIELDS)})", output)
+
+
 def plan(scenes, output: str, options) -> list:
-    """The BatchJobs of `scenes` (paths) rendered with `options` to `output` (a template)."""
-    if is_folder_target(output) and not os.path.isdir(output):
-        os.makedirs(output, exist_ok=True)
+    """The BatchJobs of `scenes` (paths) rendered with `options` to `output` (a template);
+    a -o DIR/ folder is made only once the template is known to be good."""
     paths = output_paths(scenes, output, options.hsr, options.shade)
+    if is_folder_target(output) and not os.path.isdir(output):
+        try:
+            os.makedirs(output, exist_ok=True)
+        except OSError as exc:
+            raise UserError(f"cannot create the output folder: {exc.strerror}", output) from None
     return [BatchJob(scene, path, replace(options)) for scene, path in zip(scenes, paths)]
 
 

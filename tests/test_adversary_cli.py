@@ -1,0 +1,69 @@
+"""Attacks on the command line found by an adversarial run, each with the contract:
+exit code 2, one line starting "cg4render: " naming the bad argument, no traceback,
+nothing written (no file, no folder) and an earlier file kept.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+from click.testing import CliRunner
+
+from cg4render.cli import main
+
+SCENE = "image: {width: 8, height: 6}\nobjects: [{primitive: cube}]\n"
+GOOD = b"a good image from an earlier run"
+
+
+def run_in(tmp_path, args):
+    """CliRunner result of `args` run in tmp_path, which holds a.yaml, b.yaml, old.png."""
+    for name in ("a.yaml", "b.yaml"):
+        (tmp_path / name).write_text(SCENE)
+    (tmp_path / "old.png").write_bytes(GOOD)
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        return CliRunner().invoke(main, args)
+    finally:
+        os.chdir(cwd)
+
+
+def assert_refused(tmp_path, result, expect):
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert result.exit_code == 2, (result.exit_code, result.stderr)
+    assert len(lines) == 1 and lines[0].startswith("cg4render: "), result.stderr
+    assert expect in lines[0], lines[0]
+    assert "Traceback" not in result.stderr and "internal error" not in lines[0]
+    assert sorted(os.listdir(tmp_path)) == ["a.yaml", "b.yaml", "old.png"]
+    assert (tmp_path / "old.png").read_bytes() == GOOD
+
+
+@pytest.mark.parametrize("template, expect", [
+    ("{stem}{.png", "bad output template"),                 # unclosed brace (ValueError)
+    ("{stem}}.png", "bad output template"),                 # a lone closing brace
+    ("{stem!z}.png", "unknown field {stem!z}"),             # a conversion str.format refuses
+    ("{stem:d}.png", "unknown field {stem:d}"),             # a spec str.format refuses
+    ("{stem:>9999999999}.png", "unknown field {stem:>9999999999}"),  # a 10 GB file name
+    ("{stem:{hsr}}.png", "unknown field"),                  # a nested field in the spec
+])
+@pytest.mark.parametrize("scenes", [["a.yaml"], ["a.yaml", "b.yaml"]])
+def test_bad_output_template_is_one_line(tmp_path, template, expect, scenes):
+    """Before: internal errors (exit 1) for the first four; the fifth ran out of memory."""
+    assert_refused(tmp_path, run_in(tmp_path, [*scenes, "-o", template]), expect)
+
+
+def test_folder_target_is_made_only_for_a_good_batch(tmp_path):
+    """-o DIR/ that would collide (two scenes with one stem) leaves no DIR behind."""
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "a.yaml").write_text(SCENE)
+    result = run_in(tmp_path, ["a.yaml", "sub/a.yaml", "-o", "new/"])
+    (tmp_path / "sub" / "a.yaml").unlink()
+    (tmp_path / "sub").rmdir()
+    assert_refused(tmp_path, result, "would both be written to")
+
+
+def test_folder_target_under_a_file_is_one_line(tmp_path):
+    """-o FILE/x/: the folder cannot be made (before: NotADirectoryError, exit 1)."""
+    assert_refused(tmp_path, run_in(tmp_path, ["a.yaml", "b.yaml", "-o", "old.png/x/"]),
+                   "cannot create the output folder")
