@@ -109,7 +109,8 @@ def test_bad_input(case, tmp_path):
 
 
 @pytest.mark.parametrize("name", ["yaml_bad_indent.yaml", "mesh_garbage_obj.yaml",
-                                  "mesh_ply_1e12_faces.yaml", "image_too_large.yaml"])
+                                  "mesh_ply_1e12_faces.yaml", "image_too_large.yaml",
+                                  "mesh_reach_1e308_obj.yaml"])
 def test_bad_input_in_a_child_process(name, tmp_path):
     """The real process: exit status 2, one stderr line, no traceback."""
     case = next(c for c in CASES if c["file"] == name)

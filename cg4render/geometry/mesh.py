@@ -156,9 +156,18 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 
 
 def inside_out(mesh: Mesh) -> bool:
-    """True for a closed mesh of negative signed volume (its faces wound inward)."""
-    return signed_volume(mesh.vertices, mesh.faces) < 0 and \
-        mesh_topology(mesh.vertices, mesh.faces)[0]
+    """True for a closed mesh of negative signed volume (its faces wound inward).
+
+    The mesh is first scaled by the one power of two that brings its largest |coordinate|
+    into [0.5, 1): exact, and the sign of the volume is kept, but a . (b x c) cannot
+    overflow (coordinates of 1e308 gave inf and RuntimeWarnings before the scene's
+    extent was refused).
+    """
+    v = np.asarray(mesh.vertices, np.float64)
+    largest = float(np.max(np.abs(v))) if v.size else 0.0
+    if 0.0 < largest < np.inf:
+        v = np.ldexp(v, -np.frexp(largest)[1])
+    return signed_volume(v, mesh.faces) < 0 and mesh_topology(v, mesh.faces)[0]
 
 
 # built-in primitives whose ideal smooth surface has a closed-form normal

@@ -302,6 +302,10 @@
   expect: NaN or Inf
   line: 3
   why: a coordinate that overflows float64
+- file: mesh_reach_1e308_obj.yaml
+  expect: beyond the 1e+75 that float64 renders
+  line: 3
+  why: a closed tetrahedron 1e308 across (the inside-out check's volume overflowed, and RuntimeWarnings printed lines before the message)
 - file: mesh_index_out_of_range_obj.yaml
   expect: out of range
   line: 3
