@@ -63,22 +63,49 @@ def load_mesh_file(path: str, scene_path: str, line: int) -> Mesh:
         from cg4render.geometry.objfast import ObjError, read_obj_file
 
         try:
-            return Mesh(*read_obj_file(path))
+            mesh = Mesh(*read_obj_file(path))
         except ObjError as exc:
             fail(str(exc))
         except MemoryError:
             fail("too large to load (out of memory)")
-    problem = check_ply_header(path)
-    if problem:
-        fail(problem)
-    from cg4render.geometry.ply import PlyError, read_ply_file
+    else:
+        problem = check_ply_header(path)
+        if problem:
+            fail(problem)
+        from cg4render.geometry.ply import PlyError, read_ply_file
 
-    try:
-        return Mesh(*read_ply_file(path))
-    except PlyError as exc:
-        fail(f"cannot be read as PLY: {exc}")
-    except MemoryError:
-        fail("too large to load (out of memory)")
+        try:
+            mesh = Mesh(*read_ply_file(path))
+        except PlyError as exc:
+            fail(f"cannot be read as PLY: {exc}")
+        except MemoryError:
+            fail("too large to load (out of memory)")
+    if not np.any(face_areas_nonzero(mesh.vertices, mesh.faces)):
+        fail(f"all {len(mesh.faces)} faces have zero area (collinear or repeated corners): "
+             "nothing to draw")
+    return mesh
+
+
+def mesh_binade_scaled(vertices: np.ndarray) -> np.ndarray:
+    """(v, 3) float64: the vertices times the one power of two that brings their largest
+    |coordinate| into [0.5, 1) (unchanged if all zero or not finite); exact, as long as
+    no coordinate turns subnormal."""
+    v = np.asarray(vertices, np.float64)
+    largest = float(np.max(np.abs(v))) if v.size else 0.0
+    if 0.0 < largest < np.inf:
+        v = np.ldexp(v, -np.frexp(largest)[1])
+    return v
+
+
+def face_areas_nonzero(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(f,) bool: the face's edge cross product (b - a) x (c - a) is not exactly zero.
+
+    On the mesh_binade_scaled vertices: the product neither overflows nor, for any mesh
+    the extent limits let through, underflows.
+    """
+    v = mesh_binade_scaled(vertices)
+    a, b, c = (np.take(v, faces[:, k], axis=0) for k in range(3))        # (f, 3) each
+    return np.any(cross_rows(b - a, c - a) != 0, axis=1)
 
 
 def check_ply_header(path: str) -> str | None:
@@ -158,15 +185,10 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 def inside_out(mesh: Mesh) -> bool:
     """True for a closed mesh of negative signed volume (its faces wound inward).
 
-    The mesh is first scaled by the one power of two that brings its largest |coordinate|
-    into [0.5, 1): exact, and the sign of the volume is kept, but a . (b x c) cannot
-    overflow (coordinates of 1e308 gave inf and RuntimeWarnings before the scene's
-    extent was refused).
+    On the mesh_binade_scaled vertices: the sign of the volume is kept, but a . (b x c)
+    cannot overflow (a mesh 1e308 across is then refused by the extent check, in one line).
     """
-    v = np.asarray(mesh.vertices, np.float64)
-    largest = float(np.max(np.abs(v))) if v.size else 0.0
-    if 0.0 < largest < np.inf:
-        v = np.ldexp(v, -np.frexp(largest)[1])
+    v = mesh_binade_scaled(mesh.vertices)
     return signed_volume(v, mesh.faces) < 0 and mesh_topology(v, mesh.faces)[0]
 
 

@@ -5,7 +5,7 @@ numpy views and masks (line ends, keywords, token starts), never on a list of Py
 lines. What is read: `v x y z [w | r g b]`, `vn`, `f` with `i`, `i/t`, `i/t/n` or `i//n`
 corners (1-based, or negative = relative to the vertices read so far), polygons of any
 size (triangulated by geometry.polygon). Everything else (`vt`, `o`, `g`, `s`, `usemtl`,
-`mtllib`, `l`, `p`, comments) is skipped. Tabs, CR line ends and a UTF-8 byte-order mark
+`mtllib`, `l`, `p`, comments, and a `#` to the end of its line) is skipped. Tabs, CR line ends and a UTF-8 byte-order mark
 are whitespace. Every problem is an ObjError naming the 1-based line.
 
 Numbers are read by numpy's C parser in two passes: the `v` and `vn` lines' as floats,
@@ -26,7 +26,7 @@ import numpy as np
 
 from cg4render.geometry.polygon import PolygonError, triangulate_polygons
 
-SPACE, NEWLINE, SLASH = ord(" "), ord("\n"), ord("/")
+SPACE, NEWLINE, SLASH, HASH = ord(" "), ord("\n"), ord("/"), ord("#")
 _OTHER_SPACE = b"\t\r\f\v"
 
 
@@ -75,6 +75,7 @@ def obj_tables(text: np.ndarray):
     for c in _OTHER_SPACE:                                             # tabs, CR: spaces
         text[text == c] = SPACE
     line_end = np.flatnonzero(text == NEWLINE)
+    blank_comments(text, line_end)
     starts = np.concatenate([[0], line_end + 1])                       # (l,) line starts
     ends = np.concatenate([line_end, [len(text)]])
     kind, first = line_kinds(text, starts, ends)
@@ -167,6 +168,22 @@ def check_text(text: np.ndarray, cut: bool = False) -> None:
     if bad >= 0:
         line = int(np.count_nonzero(text[:bad] == NEWLINE)) + 1
         raise ObjError(f"line {line}: not a text OBJ file (binary data)")
+
+
+def blank_comments(text: np.ndarray, line_end: np.ndarray) -> None:
+    """In place: spaces from each line's first `#` to its end (`f 1 2 3 # a note`).
+
+    line_end : (l,) the positions of the newlines; the text ends in one.
+    """
+    hashes = np.flatnonzero(text == HASH)
+    if not len(hashes):
+        return
+    stop = line_end[np.searchsorted(line_end, hashes)]                 # each # 's newline
+    first = np.concatenate([[True], stop[1:] != stop[:-1]])            # one run per line
+    step = np.zeros(len(text) + 1, np.int8)                            # +1 in, -1 out
+    step[hashes[first]] = 1
+    step[stop[first]] -= 1
+    text[np.cumsum(step[:-1], dtype=np.int8).view(bool)] = SPACE
 
 
 def line_kinds(text: np.ndarray, starts: np.ndarray, ends: np.ndarray):

@@ -306,6 +306,14 @@
   expect: beyond the 1e+75 that float64 renders
   line: 3
   why: a closed tetrahedron 1e308 across (the inside-out check's volume overflowed, and RuntimeWarnings printed lines before the message)
+- file: mesh_zero_area_obj.yaml
+  expect: all 3 faces have zero area
+  line: 3
+  why: every face's corners collinear (rendered an empty image with exit 0)
+- file: mesh_repeated_corners_ply.yaml
+  expect: all 2 faces have zero area
+  line: 3
+  why: every face repeats a corner (rendered an empty image with exit 0)
 - file: mesh_index_out_of_range_obj.yaml
   expect: out of range
   line: 3
