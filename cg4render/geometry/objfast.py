@@ -5,8 +5,8 @@ numpy views and masks (line ends, keywords, token starts), never on a list of Py
 lines. What is read: `v x y z [w | r g b]`, `vn`, `f` with `i`, `i/t`, `i/t/n` or `i//n`
 corners (1-based, or negative = relative to the vertices read so far), polygons of any
 size (triangulated by geometry.polygon). Everything else (`vt`, `o`, `g`, `s`, `usemtl`,
-`mtllib`, `l`, `p`, comments, and a `#` to the end of its line) is skipped. Tabs, CR line ends and a UTF-8 byte-order mark
-are whitespace. Every problem is an ObjError naming the 1-based line.
+`mtllib`, `l`, `p`, comments, and a `#` to the end of any line) is skipped. Tabs, CR line
+ends and a UTF-8 byte-order mark are whitespace. Every problem is an ObjError naming the 1-based line.
 
 Numbers are read by numpy's C parser in two passes: the `v` and `vn` lines' as floats,
 the `f` lines' (two thirds of a mesh's numbers) as integers, four times faster (as
