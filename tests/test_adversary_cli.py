@@ -67,3 +67,55 @@ def test_folder_target_under_a_file_is_one_line(tmp_path):
     """-o FILE/x/: the folder cannot be made (before: NotADirectoryError, exit 1)."""
     assert_refused(tmp_path, run_in(tmp_path, ["a.yaml", "b.yaml", "-o", "old.png/x/"]),
                    "cannot create the output folder")
+
+
+@pytest.mark.parametrize("command", [["halftone", "{fifo}", "-o", "old.png"],
+                                     ["diff", "{fifo}", "{fifo}"],
+                                     ["halftone", "/dev/zero", "-o", "old.png"]])
+def test_image_input_that_is_not_a_regular_file_is_one_line(tmp_path, command):
+    """A FIFO as the image to halftone blocked forever (OpenImageIO opens and waits)."""
+    import subprocess
+    import sys
+
+    fifo = tmp_path / "pipe.png"
+    os.mkfifo(fifo)
+    (tmp_path / "old.png").write_bytes(GOOD)
+    args = [a.format(fifo=fifo) for a in command]
+    proc = subprocess.run([sys.executable, "-m", "cg4render", *args], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=60)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert "not a regular file" in lines[0] and "Traceback" not in proc.stderr
+    assert sorted(os.listdir(tmp_path)) == ["old.png", "pipe.png"]
+    assert (tmp_path / "old.png").read_bytes() == GOOD
+
+
+@pytest.mark.parametrize("scale", ["inf", "nan", "0", "-1"])
+def test_diff_scale_must_be_finite_and_positive(tmp_path, scale):
+    """--scale inf made inf x 0 = NaN (RuntimeWarning lines, then a refusal of the NaN)."""
+    from cg4render.render import RenderOptions, render_to_file
+
+    (tmp_path / "a.yaml").write_text(SCENE)
+    render_to_file(str(tmp_path / "a.yaml"), str(tmp_path / "x.png"), RenderOptions())
+    (tmp_path / "x.png").rename(tmp_path / "b.yaml")     # any file name: only read
+    result = run_in(tmp_path, ["diff", "b.yaml", "b.yaml", "-o", "old.png", "--scale", scale])
+    assert_refused(tmp_path, result, "--scale must be a finite number > 0")
+
+
+def test_diff_image_of_two_renderer_exrs(tmp_path):
+    """The renderer's EXR holds Z = inf where nothing was drawn: the difference picture is
+    of the colour channels (before: "the image holds NaN or Inf values in channel c4")."""
+    import OpenImageIO as oiio
+
+    from cg4render.render import RenderOptions, render_to_file
+
+    (tmp_path / "a.yaml").write_text(SCENE)
+    for name, width in (("a.exr", None), ("b.exr", None)):
+        render_to_file(str(tmp_path / "a.yaml"), str(tmp_path / name),
+                       RenderOptions(width=width))
+    result = run_in(tmp_path, ["diff", "a.exr", "b.exr", "-o", "d.exr"])
+    assert result.exit_code == 0, result.output
+    buf = oiio.ImageBuf(str(tmp_path / "d.exr"))
+    assert buf.spec().channelnames == ("R", "G", "B", "A")
+    pixels = buf.get_pixels(oiio.FLOAT)
+    assert (pixels[..., :3] == 0).all() and (pixels[..., 3] == 1).all()  # identical renders

@@ -472,8 +472,7 @@ def read_pixels(path) -> tuple[np.ndarray, object]:
     import OpenImageIO as oiio
 
     path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise UserError("no such image file", path=path)
+    check_image_file(path)
     # the stored values: a PNG's colour where alpha is 0 too (OpenImageIO would
     # premultiply by alpha on reading, and lose it, unless asked not to)
     config = oiio.ImageSpec()
@@ -499,6 +498,17 @@ def read_pixels(path) -> tuple[np.ndarray, object]:
     return pixels, buf.spec()
 
 
+def check_image_file(path: str) -> None:
+    """UserError unless `path` is a regular file (or a link to one): a FIFO would block
+    the reader forever, a device never ends."""
+    if not os.path.exists(path):
+        raise UserError("no such image file", path=path)
+    if os.path.isdir(path):
+        raise UserError("is a folder, not an image file", path=path)
+    if not os.path.isfile(path):
+        raise UserError("not a regular file (a FIFO, socket or device)", path=path)
+
+
 def read_image(path) -> np.ndarray:
     """(h, w, c) float32 stored values of any image OpenImageIO reads (`read_pixels`)."""
     return read_pixels(path)[0]
@@ -513,6 +523,7 @@ def scanline_reader(path: str):
     """
     import OpenImageIO as oiio
 
+    check_image_file(path)
     with native_stderr_silenced():
         inp = oiio.ImageInput.open(path)
     if inp is None:

@@ -410,11 +410,17 @@ def run_diff(expected_path, actual_path, thresholds: Thresholds, output=None,
     if output:
         check_distinct([output], {"expected image": expected_path,
                                   "actual image": actual_path})
+    if scale is not None and not 0 < scale < math.inf:
+        raise UserError(f"--scale must be a finite number > 0, not {scale}")
     result = compare_files(expected_path, actual_path, thresholds, channels)
     if output:
         expected, spec = read_pixels(expected_path)
         actual, actual_spec = read_pixels(actual_path)
-        expected, _ = select_channels(expected, spec.channelnames, channels, expected_path)
+        expected, names = select_channels(expected, spec.channelnames, channels, expected_path)
         actual, _ = select_channels(actual, actual_spec.channelnames, channels, actual_path)
-        write_difference(output, expected, actual, scale)
+        # the picture is of the colour channels: depth is infinite where nothing was
+        # drawn (inf - inf is NaN), and ids are labels, not amounts
+        colour = [k for k, n in enumerate(names) if not is_data_channel(n)] or \
+            list(range(len(names)))
+        write_difference(output, expected[..., colour], actual[..., colour], scale)
     return result
