@@ -119,3 +119,12 @@ def test_diff_image_of_two_renderer_exrs(tmp_path):
     assert buf.spec().channelnames == ("R", "G", "B", "A")
     pixels = buf.get_pixels(oiio.FLOAT)
     assert (pixels[..., :3] == 0).all() and (pixels[..., 3] == 1).all()  # identical renders
+
+
+@pytest.mark.parametrize("args", [["color", "1e308,1e308,1e308"],
+                                  ["color", "{xyY: [0.3, 0.3, 1e308]}"],
+                                  ["chromaticity", "--mark", "1e300,0,0", "-o", "old.png"]])
+def test_colour_beyond_the_scene_limit_is_one_line(tmp_path, args):
+    """Before: exit 0 with fourteen RuntimeWarning lines (overflow in the models'
+    matrices) and inf/NaN printed as the colour's coordinates."""
+    assert_refused(tmp_path, run_in(tmp_path, args), "must be within +-1e+06")

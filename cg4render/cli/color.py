@@ -66,12 +66,19 @@ def parse_color_text(text: str) -> np.ndarray:
         One line saying what is wrong.
     """
     from cg4render.color.parse import parse_color
+    from cg4render.scene.validate import MAX_COMPONENT
 
+    shown = text if len(text) <= 60 else f"{text[:28]}...{text[-28:]}"
     try:
-        return parse_color(color_value_from_text(text))
+        with np.errstate(over="ignore", invalid="ignore"):   # judged below, in one line
+            rgb = parse_color(color_value_from_text(text))
     except (ValueError, OverflowError, RecursionError) as exc:
-        shown = text if len(text) <= 60 else f"{text[:28]}...{text[-28:]}"
         raise UserError(f"colour {shown!r}: {exc}") from None
+    # the scene's limit: the models' matrices and the diagram stay finite below it
+    if not np.all(np.abs(rgb) <= MAX_COMPONENT):
+        raise UserError(f"colour {shown!r}: linear RGB components must be within "
+                        f"+-{MAX_COMPONENT:g}, as in a scene")
+    return rgb
 
 
 def mark_from_text(text: str):
