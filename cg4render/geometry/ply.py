@@ -144,6 +144,9 @@ def read_ascii(data, body, elements):
                            f"has {int(end[extra[0]] - at[extra[0]])} values more than the "
                            "header lists")
         row += el.count
+    if row < len(lines):     # a header count too small would drop the rest unseen
+        raise PlyError(f"line {header_lines + lines[row] + 1}: more lines than the header "
+                       f"counts ({', '.join(f'{el.count} {el.name}' for el in elements)})")
     return columns
 
 

@@ -314,6 +314,10 @@
   expect: all 2 faces have zero area
   line: 3
   why: every face repeats a corner (rendered an empty image with exit 0)
+- file: mesh_ply_extra_lines.yaml
+  expect: "line 15: more lines than the header counts (4 vertex, 1 face)"
+  line: 3
+  why: an ASCII PLY whose header counts one face of two (the second was dropped unseen)
 - file: mesh_index_out_of_range_obj.yaml
   expect: out of range
   line: 3
