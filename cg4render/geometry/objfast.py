@@ -6,7 +6,8 @@ lines. What is read: `v x y z [w | r g b]`, `vn`, `f` with `i`, `i/t`, `i/t/n` o
 corners (1-based, or negative = relative to the vertices read so far), polygons of any
 size (triangulated by geometry.polygon). Everything else (`vt`, `o`, `g`, `s`, `usemtl`,
 `mtllib`, `l`, `p`, comments, and a `#` to the end of any line) is skipped. Tabs, CR line
-ends and a UTF-8 byte-order mark are whitespace. Every problem is an ObjError naming the 1-based line.
+ends and a UTF-8 byte-order mark are whitespace. Every problem is an ObjError naming the
+1-based line.
 
 Numbers are read by numpy's C parser in two passes: the `v` and `vn` lines' as floats,
 the `f` lines' (two thirds of a mesh's numbers) as integers, four times faster (as
@@ -178,7 +179,7 @@ def blank_comments(text: np.ndarray, line_end: np.ndarray) -> None:
     hashes = np.flatnonzero(text == HASH)
     if not len(hashes):
         return
-    stop = line_end[np.searchsorted(line_end, hashes)]                 # each # 's newline
+    stop = line_end[np.searchsorted(line_end, hashes)]                 # the newline after each #
     first = np.concatenate([[True], stop[1:] != stop[:-1]])            # one run per line
     step = np.zeros(len(text) + 1, np.int8)                            # +1 in, -1 out
     step[hashes[first]] = 1
