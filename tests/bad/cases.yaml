@@ -302,6 +302,22 @@
   expect: NaN or Inf
   line: 3
   why: a coordinate that overflows float64
+- file: mesh_reach_1e308_obj.yaml
+  expect: beyond the 1e+75 that float64 renders
+  line: 3
+  why: a closed tetrahedron 1e308 across (the inside-out check's volume overflowed, and RuntimeWarnings printed lines before the message)
+- file: mesh_zero_area_obj.yaml
+  expect: all 3 faces have zero area
+  line: 3
+  why: every face's corners collinear (rendered an empty image with exit 0)
+- file: mesh_repeated_corners_ply.yaml
+  expect: all 2 faces have zero area
+  line: 3
+  why: every face repeats a corner (rendered an empty image with exit 0)
+- file: mesh_ply_extra_lines.yaml
+  expect: "line 15: more lines than the header counts (4 vertex, 1 face)"
+  line: 3
+  why: an ASCII PLY whose header counts one face of two (the second was dropped unseen)
 - file: mesh_index_out_of_range_obj.yaml
   expect: out of range
   line: 3
