@@ -556,19 +556,39 @@ def test_a_killed_worker_is_replaced_and_its_case_retried(scene, tmp_path):
 
     out = tmp_path / "r"
     proc = subprocess.Popen([sys.executable, "-m", "cg4render", "compare", scene, "--hsr",
-                             "zbuffer,painter", "--shade", "flat,phong", "--repeat", "2",
+                             "zbuffer,painter", "--shade", "flat,phong", "--repeat", "3",
                              "-j", "2", "-o", str(out)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
+
+    def cg4render_workers():
+        # the spawn context starts a resource tracker too: workers run cg4render jobs
+        found = []
+        for pid in worker_pids(proc.pid):
+            try:
+                if "resource_tracker" not in open(f"/proc/{pid}/cmdline").read():
+                    found.append(pid)
+            except OSError:                 # ended since it was listed
+                continue
+        return found
+
     workers = []
     while len(workers) < 2 and proc.poll() is None and time.monotonic() < deadline:
-        # the spawn context starts a resource tracker too: workers run cg4render jobs
-        workers = [p for p in worker_pids(proc.pid)
-                   if "resource_tracker" not in open(f"/proc/{p}/cmdline").read()]
+        workers = cg4render_workers()
         time.sleep(0.05)
     assert len(workers) >= 2, proc.communicate()
-    time.sleep(1.0)
-    os.kill(workers[0], signal.SIGKILL)
+    time.sleep(0.5)                         # let the workers take their first cases
+    killed = None
+    while killed is None and proc.poll() is None and time.monotonic() < deadline:
+        for pid in cg4render_workers():     # a live worker: one may have ended meanwhile
+            try:
+                os.kill(pid, signal.SIGKILL)
+                killed = pid
+                break
+            except ProcessLookupError:
+                continue
+    assert killed is not None, ("the run ended before a worker could be killed",
+                                proc.communicate())
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, (stdout, stderr)
     status = {c["key"]: c["status"] for c in load_json(out)["cases"]}
