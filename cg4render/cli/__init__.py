@@ -11,6 +11,7 @@ import sys
 
 import click
 
+import cg4render.cli.command as cli_command
 from cg4render import __version__
 from cg4render.cli.command import CONTEXT_SETTINGS, reader_gone
 from cg4render.errors import one_line
@@ -52,6 +53,7 @@ class DefaultRenderGroup(click.Group):
         'COMMAND --help')", exit code 2 (click prints a usage block of three lines)."""
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, False, **extra)
+        cli_command.ENDS_PROCESS = True
         try:
             code = super().main(args, prog_name, complete_var, False, **extra)
             sys.stdout.flush()           # --help, --version: a reader gone shows here

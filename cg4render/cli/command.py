@@ -24,6 +24,9 @@ from cg4render.io.signals import Terminated, ending_signal
 CONTEXT_SETTINGS = {"help_option_names": ["-h", "--help"]}
 INTERRUPTED_EXIT_CODE = 130
 INTERNAL_ERROR_EXIT_CODE = 1
+# True when the command runs as the process (cli.DefaultRenderGroup.main, standalone):
+# the process then ends with the command's last line (see `last_line`)
+ENDS_PROCESS = False
 
 
 class Command(click.Command):
@@ -43,7 +46,7 @@ class Command(click.Command):
         except UserError as exc:
             if debug:
                 raise
-            click.echo(f"cg4render: {exc}", err=True)
+            last_line(f"cg4render: {exc}")
             ctx.exit(exc.exit_code)
         except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP (io/signals.py)
             interrupted(ctx, exc)
@@ -53,9 +56,27 @@ class Command(click.Command):
                 interrupted(ctx, Terminated(signum))
             if debug:
                 raise
-            click.echo(f"cg4render: internal error: {type(exc).__name__}: {one_line(exc)} "
-                       "(run with --debug for the traceback)", err=True)
+            last_line(f"cg4render: internal error: {type(exc).__name__}: {one_line(exc)} "
+                      "(run with --debug for the traceback)")
             ctx.exit(INTERNAL_ERROR_EXIT_CODE)
+
+
+def last_line(text: str) -> None:
+    """Print the failing command's one line on stderr. When the process ends with the
+    command (ENDS_PROCESS), file descriptor 2 then points at /dev/null: the objects the
+    error left behind are freed after this line, and a native library's teardown
+    (libpng closing a PNG opened just before a signal: "No IDATs written into file")
+    must not add a second one."""
+    click.echo(text, err=True)
+    if not ENDS_PROCESS:
+        return
+    sys.stderr.flush()
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+    except OSError:
+        pass
 
 
 def reader_gone(ctx: click.Context | None):
@@ -74,7 +95,7 @@ def reader_gone(ctx: click.Context | None):
 
 def interrupted(ctx: click.Context, exc: KeyboardInterrupt):
     """One line, "interrupted" (by SIGTERM / SIGHUP), and exit 130 or 128 + the signal."""
-    click.echo(f"cg4render: interrupted{f' by {exc}' if str(exc) else ''}", err=True)
+    last_line(f"cg4render: interrupted{f' by {exc}' if str(exc) else ''}")
     ctx.exit(getattr(exc, "exit_code", INTERRUPTED_EXIT_CODE))
 
 
