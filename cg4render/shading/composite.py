@@ -31,7 +31,7 @@ from cg4render.hsr.layers import (
     rank_major,
     segment_starts,
 )
-from cg4render.hsr.visibility import face_barycentrics, visibility_at_pixels
+from cg4render.hsr.visibility import visibility_at_pixels
 from cg4render.pipeline.samples import pixel_of_sample, pixel_samples, resolve_samples
 
 
@@ -113,13 +113,9 @@ def shade_listed_samples(shader, vb, screen, band, k: int, aa: str, perspective:
     y = (vb.pixels // band.width + band.y0).astype(dtype) + 0.5
     # sums of sample positions (half-integers) are exact in float64: the centroid does
     # not depend on the order of the sum
-    centroid_x = (np.bincount(group, x) / count).astype(dtype)
-    centroid_y = (np.bincount(group, y) / count).astype(dtype)
-    # barycentrics at the centroid, in the screen triangle of the group's first sample
-    # (for a face cut by clipping, clamped to that piece: still on the face)
-    bary, _ = face_barycentrics(screen, vb.pixel_tri[first], centroid_x, centroid_y,
-                                perspective)
-    return shader.shade_points(vb.pixel_face[first], bary)[group]
+    return shader.shade_centroids(screen, vb.pixel_tri[first], vb.pixel_face[first],
+                                  np.bincount(group, x) / count,
+                                  np.bincount(group, y) / count, perspective)[group]
 
 
 def resolve_listed(width: int, rows: int, k: int, index: np.ndarray, rgb: np.ndarray,

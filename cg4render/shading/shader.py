@@ -120,12 +120,19 @@ class Shader:
         valid = group >= 0
         centroid_x = np.bincount(group[valid], x[valid], len(first)) / count
         centroid_y = np.bincount(group[valid], y[valid], len(first)) / count
-        # barycentrics at the centroid, in the screen triangle of the group's first
-        # sample (for a face cut by clipping, clamped to that piece: still on the face)
-        bary, _ = face_barycentrics(screen, vb.pixel_tri[sample],
-                                    centroid_x.astype(vb.dtype), centroid_y.astype(vb.dtype),
+        return self.shade_centroids(screen, vb.pixel_tri[sample], vb.pixel_face[sample],
+                                    centroid_x, centroid_y, perspective), group
+
+    def shade_centroids(self, screen, tri: np.ndarray, face: np.ndarray, x: np.ndarray,
+                        y: np.ndarray, perspective: bool = True) -> np.ndarray:
+        """(g, 3) linear RGB of MSAA's shading points: face (g,) shaded at the centroid
+        (x, y) (g,) float64 of its samples in one pixel, found in screen triangle tri
+        (g,), that of the group's first sample (for a face cut by clipping, the
+        barycentrics are clamped to that piece: still on the face)."""
+        dtype = screen.xy.dtype
+        bary, _ = face_barycentrics(screen, tri, x.astype(dtype), y.astype(dtype),
                                     perspective)
-        return self.shade_points(vb.pixel_face[sample], bary), group
+        return self.shade_points(face, bary)
 
     def toward_eye(self, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
         """(m, 3) normals of faces `face` (m,), flipped where the face is lit from behind."""
