@@ -15,7 +15,8 @@ PIP := $(BIN)/python -m pip install --quiet -c constraints.txt
 help:
 	@sed -n 's/^## \([a-z-]*\): /\1\t/p' $(MAKEFILE_LIST) | expand -t 14
 
-$(STAMP): pyproject.toml constraints.txt
+# setup.py compiles cg4render/kernels/*.pyx at install: a changed kernel reinstalls
+$(STAMP): pyproject.toml constraints.txt setup.py $(wildcard cg4render/kernels/*.pyx)
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) --upgrade pip
 	$(PIP) -e '.[test]'

@@ -1,0 +1,45 @@
+"""Compiled inner loops (Cython), each the twin of a numpy stage that stays its reference.
+
+A kernel module `cg4render/kernels/<name>.pyx` is built at install time (setup.py). The
+stage that owns it asks `kernel("<name>")` and gets the compiled module, or None, in which
+case it runs its numpy code: when the module was not built (no C compiler at install) or
+when the environment says so:
+
+    CG4RENDER_KERNELS=numpy cg4render scene.yaml -o out.png   # the numpy reference path
+
+Every kernel gives the bytes of its numpy stage (tests/test_kernels.py renders both ways
+and compares), so the choice changes speed only.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+
+# CG4RENDER_KERNELS: "compiled" (the default: a built kernel where there is one) or "numpy"
+KERNELS_ENV = "CG4RENDER_KERNELS"
+MODES = ("compiled", "numpy")
+
+
+def kernels_mode() -> str:
+    """The mode the environment asks for (read at each call, so a test can switch it)."""
+    mode = os.environ.get(KERNELS_ENV, "compiled") or "compiled"
+    return mode if mode in MODES else "compiled"
+
+
+def kernel(name: str):
+    """The compiled module cg4render.kernels.<name>, or None for the numpy path."""
+    if kernels_mode() == "numpy":
+        return None
+    try:
+        return importlib.import_module(f"cg4render.kernels.{name}")
+    except ImportError:
+        return None
+
+
+def built_kernels() -> list[str]:
+    """The names of the kernels built into this install (for --stats and the docs)."""
+    import pkgutil
+
+    here = os.path.dirname(__file__)
+    return sorted(m.name for m in pkgutil.iter_modules([here]) if not m.ispkg)
