@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cg4render.kernels import kernel
 from cg4render.pipeline.raster import GENERAL, SWAP12, Band, ScreenTriangles, barycentrics_at
 
 
@@ -64,6 +65,12 @@ class VisibilityBuffer:
             return self._bary[rows], self._depth[rows]
         screen, band, perspective = self._source
         pixels, tri = self.pixels[rows], self.pixel_tri[rows]
+        shade = compiled_barycentrics(screen)
+        if shade is not None:
+            b_face, q = compiled_face_barycentrics(
+                screen, tri, perspective, shade.pixel_barycentrics,
+                pixels.astype(np.int64, copy=False), band.width, band.y0)
+            return b_face, 1.0 / q
         dtype = screen.xy.dtype
         x = (pixels % band.width).astype(dtype) + 0.5
         y = (pixels // band.width + band.y0).astype(dtype) + 0.5
@@ -105,6 +112,10 @@ def face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, x: np.ndarray,
     tri : (m,) int64 index into `screen`; x, y : (m,) screen positions.
     Returns ((m, 3) barycentrics in the face, (m,) q).
     """
+    shade = compiled_barycentrics(screen)
+    if shade is not None and x.dtype == y.dtype == screen.xy.dtype:
+        return compiled_face_barycentrics(screen, tri, perspective, shade.point_barycentrics,
+                                          x, y)
     b_tri, q = barycentrics_at(screen, tri, x, y, perspective)
     # barycentrics in the clipped triangle -> in the original face: b_face = b_tri @ B.
     # B is the identity for unclipped triangles (the product is b_tri exactly) or the
@@ -121,3 +132,35 @@ def face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, x: np.ndarray,
     if len(general):
         b_tri[general] = np.einsum("mk,mkj->mj", b_tri[general], screen.bary[tri[general]])
     return b_tri, q
+
+
+def compiled_barycentrics(screen: ScreenTriangles):
+    """The compiled kernel of face_barycentrics (kernels/shade.pyx), or None: the numpy
+    path (not built, CG4RENDER_KERNELS=numpy, or a setup not all in the screen's dtype)."""
+    shade = kernel("shade")
+    if shade is None:
+        return None
+    s = screen.setup()
+    dtype = screen.xy.dtype
+    if dtype not in (np.float32, np.float64) or s.bary_kind.dtype != np.int8 or not all(
+            a.dtype == dtype for a in (s.grad, s.x0, s.y0, screen.q)):
+        return None
+    return shade
+
+
+def compiled_face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, perspective: bool,
+                               barycentrics, *where):
+    """face_barycentrics by a kernel `barycentrics` (shade.pixel_barycentrics at pixel
+    centres, where = (pixels, band width, band y0); shade.point_barycentrics at points,
+    where = (x, y)): ((m, 3) barycentrics in the face, (m,) q)."""
+    s = screen.setup()
+    tri = tri.astype(np.int64, copy=False)
+    dtype = screen.xy.dtype
+    b_face = np.empty((len(tri), 3), dtype)
+    q = np.empty(len(tri), dtype)
+    general = barycentrics(*where, tri, s.grad, s.x0, s.y0, screen.q, s.bary_kind,
+                           perspective, b_face, q)
+    if general:   # pieces of clipped triangles: b_face = b_tri @ B
+        rows = np.flatnonzero(s.bary_kind[tri] == GENERAL)
+        b_face[rows] = np.einsum("mk,mkj->mj", b_face[rows], screen.bary[tri[rows]])
+    return b_face, q

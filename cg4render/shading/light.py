@@ -271,3 +271,77 @@ def default_lights(camera_from_world: np.ndarray) -> tuple:
     travel = world_from_camera[:3, :3] @ -unit(np.array([0.5, 0.7, 1.0]))
     return (Light(type="ambient", color=(1.0, 1.0, 1.0)),
             Light(type="directional", color=(1.0, 1.0, 1.0), direction=tuple(travel)))
+
+
+@dataclass
+class LightTable:
+    """The scene's lights as arrays in one dtype, for the compiled Phong kernel
+    (kernels/shade.pyx): every value as `illuminate_rows` casts it.
+
+    ambient : (3,) sum of the ambient lights' Ia. Per light l that is not ambient:
+    kind (l,) int64 (KERNEL_KINDS), flags (l,) int64 (ATTENUATION_LINEAR, ...); vector
+    (l, 3) the unit vector towards a directional light, else the light's position;
+    color (l, 3) Il; attenuation (l, 3) a0, a1, a2; spot_axis (l, 3) unit S; cutoff_cos
+    (l,) float64; frame (l, 3, 3) light_frame; flap_range (l, 3, 2) lo, hi; flap_axis
+    (l, 3) uint8; exponent: Warn's m per light (Python floats, numpy's pow takes them).
+    """
+
+    ambient: np.ndarray
+    kind: np.ndarray
+    flags: np.ndarray
+    vector: np.ndarray
+    color: np.ndarray
+    attenuation: np.ndarray
+    spot_axis: np.ndarray
+    cutoff_cos: np.ndarray
+    frame: np.ndarray
+    flap_range: np.ndarray
+    flap_axis: np.ndarray
+    exponent: tuple
+
+
+KERNEL_KINDS = {"directional": 0, "point": 1, "spot": 2}
+SPOT_KIND = KERNEL_KINDS["spot"]
+ATTENUATION_LINEAR, ATTENUATION_QUADRATIC, HAS_FLAPS = 1, 2, 4
+
+
+def light_table(lights, dtype) -> LightTable | None:
+    """The LightTable of `lights` in `dtype`, or None where the kernel does not apply: a
+    light position that `dtype` cannot hold (light_direction_and_gain then works that
+    light out in float64)."""
+    dtype = np.dtype(dtype)
+    direct = [l for l in lights if l.type != "ambient"]
+    with np.errstate(over="ignore"):
+        if any(not np.all(np.isfinite(np.asarray(l.position, dtype)))
+               for l in direct if l.type != "directional"):
+            return None
+    n = len(direct)
+    table = LightTable(
+        ambient=sum((np.asarray(l.color, dtype) for l in lights if l.type == "ambient"),
+                    np.zeros(3, dtype)),
+        kind=np.array([KERNEL_KINDS[l.type] for l in direct], np.int64),
+        flags=np.zeros(n, np.int64), vector=np.zeros((n, 3), dtype),
+        color=np.array([np.asarray(l.color, dtype) for l in direct], dtype).reshape(n, 3),
+        attenuation=np.zeros((n, 3), dtype), spot_axis=np.zeros((n, 3), dtype),
+        cutoff_cos=np.zeros(n, np.float64), frame=np.zeros((n, 3, 3), dtype),
+        flap_range=np.zeros((n, 3, 2), dtype), flap_axis=np.zeros((n, 3), np.uint8),
+        exponent=tuple(l.exponent for l in direct))
+    for j, light in enumerate(direct):
+        if light.type == "directional":
+            table.vector[j] = -unit_direction(light.direction).astype(dtype)
+            continue
+        table.vector[j] = np.asarray(light.position, dtype)
+        a0, a1, a2 = light.attenuation
+        table.attenuation[j] = [np.asarray(a, dtype) for a in (a0, a1, a2)]
+        table.flags[j] = (ATTENUATION_LINEAR if a1 else 0) | \
+            (ATTENUATION_QUADRATIC if a2 else 0) | (HAS_FLAPS if light.flaps else 0)
+        if light.type == "spot":
+            table.spot_axis[j] = unit_direction(light.direction).astype(dtype)
+            table.cutoff_cos[j] = np.cos(np.radians(light.cutoff))
+        if light.flaps:
+            table.frame[j] = light_frame(light).astype(dtype)
+            for axis, (lo, hi) in light.flaps.items():
+                a = "xyz".index(axis)
+                table.flap_axis[j, a] = 1
+                table.flap_range[j, a] = [np.asarray(lo, dtype), np.asarray(hi, dtype)]
+    return table

@@ -14,8 +14,10 @@ from cg4render.geometry.mesh import ideal_surface
 from cg4render.geometry.vector import unit
 from cg4render.geometry.world import Geometry
 from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
+from cg4render.kernels import kernel
 from cg4render.pipeline.samples import PixelSamples, face_groups, sample_positions
-from cg4render.shading.light import Material, Surface, illuminate, illuminate_rows, unit_rows
+from cg4render.shading.light import (SPOT_KIND, Material, Surface, illuminate,
+                                     illuminate_rows, light_table, unit_rows)
 
 SHADINGS = ("flat", "gouraud", "phong")
 # anti-aliasing: shade every sample, or once per (pixel, primitive)
@@ -70,6 +72,8 @@ class Shader:
                 else np.ascontiguousarray(geometry.normal_corners.T)
             self.position_rows = np.ascontiguousarray(geometry.positions.T)
             self.normal_rows = np.ascontiguousarray(geometry.vertex_normals.T)
+            # the compiled kernel's inputs (kernels/shade.pyx), or None: numpy only
+            self.light_table = self._compiled_phong_inputs()
         if model == "gouraud":
             g = geometry
             # lit once per vertex (a vertex split along a crease: once per side), clamped
@@ -168,6 +172,9 @@ class Shader:
 
     def _phong_block(self, face, bary, out):
         """Phong at m points: position and normal interpolated, the normal renormalised."""
+        shade = kernel("shade") if self.light_table is not None else None
+        if shade is not None and bary.dtype == self.g.positions.dtype:
+            return self._phong_block_compiled(shade, face, bary, out)
         corners = np.take(self.corner_rows, face, axis=1)                  # (3, m) vertex ids
         normal_corners = corners if self.normal_corner_rows is self.corner_rows else \
             np.take(self.normal_corner_rows, face, axis=1)                 # (3, m) normal rows
@@ -184,6 +191,52 @@ class Shader:
         illuminate_rows(position, normal, material_of(self.g, face), self.lights, self.eye,
                         self.stats, out)
 
+    def _compiled_phong_inputs(self):
+        """The LightTable of the compiled Phong kernel, or None where it does not apply:
+        the analytic reference (ideal surfaces), a light position the dtype cannot hold,
+        a geometry not all in one float dtype."""
+        g = self.g
+        dtype = g.positions.dtype
+        tables = (g.vertex_normals, g.material_color, g.material_ka, g.material_kd,
+                  g.material_ks, g.material_shininess)
+        if self.ideal is not None or dtype not in (np.float32, np.float64) or \
+                any(t.dtype != dtype for t in tables):
+            return None
+        self.corner_rows64 = self.corner_rows.astype(np.int64, copy=False)
+        self.normal_corner_rows64 = self.normal_corner_rows.astype(np.int64, copy=False)
+        self.face_object64 = np.ascontiguousarray(g.face_object, np.int64)
+        self.lit_behind8 = np.zeros(0, np.uint8) if self.lit_behind is None else \
+            self.lit_behind.astype(np.uint8)
+        return light_table(self.lights, dtype)
+
+    def _phong_block_compiled(self, shade, face, bary, out):
+        """_phong_block by the compiled kernel: its first pass, numpy's pow (the bits
+        of numpy's SIMD pow), its second pass."""
+        g, t = self.g, self.light_table
+        dtype = bary.dtype
+        face = face.astype(np.int64, copy=False)
+        lights, m = len(t.kind), len(face)
+        n_dot_l, r_dot_v, gain, warn = (np.empty((lights, m), dtype) for _ in range(4))
+        mask = np.empty((lights, m), np.uint8)
+        specular = shade.phong_light_terms(
+            face, bary, self.corner_rows64, self.normal_corner_rows64, self.position_rows,
+            self.normal_rows, self.lit_behind8, self.face_object64, g.material_ks,
+            self.eye.astype(dtype), t.kind, t.flags, t.vector, t.attenuation, t.spot_axis,
+            t.cutoff_cos, t.frame, t.flap_range, t.flap_axis, n_dot_l, r_dot_v, gain, warn,
+            mask)
+        if self.stats is not None and lights:   # as illuminate_rows counts them
+            self.stats.add("lit points", m)
+            self.stats.add("specular points", specular)
+        if specular:   # max(R.V, 0)^n: a scalar n for one material, as material_of gives
+            shininess = g.material_shininess[0] if len(g.material_ka) == 1 else \
+                np.take(g.material_shininess, np.take(self.face_object64, face))
+            for j in range(lights):
+                np.power(r_dot_v[j], shininess, out=r_dot_v[j])
+        for j in np.flatnonzero(t.kind == SPOT_KIND):   # Warn: max(-L.S, 0)^m
+            warn[j] = np.power(warn[j], t.exponent[j])
+        shade.phong_combine(face, self.face_object64, g.material_color, g.material_ka,
+                            g.material_kd, g.material_ks, t.ambient, t.kind, t.flags,
+                            t.color, n_dot_l, r_dot_v, gain, warn, mask, bool(specular), out)
 
     def _ideal_points(self, position, normal, face, obj):
         """`position` and `normal` moved onto the ideal surface of smooth primitives."""

@@ -1,0 +1,363 @@
+"""Per visible point: barycentrics at the pixel, and Phong shading with the Phong model.
+
+The twins of hsr.visibility.face_barycentrics (pipeline.raster.barycentrics_at) and of
+shading.shader's Phong block (shader.interpolate_rows, light.illuminate_rows): the same
+formulas, term by term in numpy's order and dtype, so the bits are the numpy stage's.
+`floating` is float32 or float64 (the render's precision); every constant is cast to it,
+as numpy casts a Python scalar to the array's dtype.
+
+The powers of the illumination model (Phong's max(R.V, 0)^n, Warn's max(-L.S, 0)^m) are
+not here: numpy computes them with its own SIMD pow, whose last bit a C pow does not
+always give. So Phong shading is two passes over a block of points, with numpy's pow in
+between: `phong_light_terms` writes, per light and point, N.L, the clamped R.V, the
+attenuation and Warn's base; `phong_combine` sums the model's terms from them.
+"""
+
+from libc.math cimport fabs, sqrt, sqrtf
+from libc.stdint cimport int8_t, int64_t, uint8_t
+
+ctypedef fused floating:
+    float
+    double
+
+# light kinds of `light_kind` (only the lights that are not ambient)
+DEF DIRECTIONAL = 0
+DEF POINT = 1
+DEF SPOT = 2
+# bits of `light_flags`: which terms of f_att = 1 / (a0 + a1 d + a2 d^2) are present, flaps
+DEF LINEAR_TERM = 1
+DEF QUADRATIC_TERM = 2
+DEF HAS_FLAPS = 4
+# bits of the per-point `light_mask`: inside Warn's cone, inside every flap
+DEF IN_CONE = 1
+DEF IN_FLAPS = 2
+# pipeline.raster's triangle kinds: how the clipped triangle's corners sit in the face
+DEF SWAP12 = 1
+DEF GENERAL = 2
+
+
+cdef inline floating root(floating x) noexcept nogil:
+    """sqrt in the dtype (IEEE, correctly rounded, as np.sqrt)."""
+    if floating is float:
+        return sqrtf(x)
+    else:
+        return sqrt(x)
+
+
+cdef inline floating at_least_zero(floating x) noexcept nogil:
+    """np.maximum(x, 0.0): NaN stays NaN, -0.0 becomes +0.0."""
+    if x > 0 or x != x:
+        return x
+    return 0
+
+
+cdef inline floating at_most_one(floating x) noexcept nogil:
+    """np.minimum(x, 1.0): NaN stays NaN."""
+    if x < 1 or x != x:
+        return x
+    return 1
+
+
+cdef inline floating clip01(floating x) noexcept nogil:
+    """np.clip(x, 0.0, 1.0): NaN and -0.0 stay as they are."""
+    if x < 0:
+        return 0
+    if x > 1:
+        return 1
+    return x
+
+
+cdef inline floating larger(floating a, floating b) noexcept nogil:
+    """np.maximum(a, b): NaN if either is NaN."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a >= b else b
+
+
+cdef inline floating dot3(floating a0, floating a1, floating a2,
+                          floating b0, floating b1, floating b2) noexcept nogil:
+    """a . b in light.dot3's order (np.einsum's: (x0 y0 + x2 y2) + x1 y1 in float64,
+    left to right in float32)."""
+    if floating is double:
+        return (a0 * b0 + a2 * b2) + a1 * b1
+    else:
+        return (a0 * b0 + a1 * b1) + a2 * b2
+
+
+cdef inline floating dot_vector(floating a0, floating a1, floating a2,
+                                floating b0, floating b1, floating b2) noexcept nogil:
+    """a . v term by term, left to right (light.dot_vector)."""
+    return (a0 * b0 + a1 * b1) + a2 * b2
+
+
+# --------------------------------------------------------------------------- barycentrics
+
+cdef inline void barycentric(floating x, floating y, int64_t t, const floating[:, :] grad,
+                             const floating[:] x0, const floating[:] y0,
+                             const floating[:, :] q_corner, const int8_t[:] kind,
+                             bint perspective, floating* b, floating* q_out) noexcept nogil:
+    """b (3,) barycentrics of (x, y) in the face of triangle t, and q = 1/w there.
+
+    raster.barycentrics_at: lambda from the triangle's gradients, clamped to the triangle
+    and renormalised (1/3 each where all three clamp to 0); perspective-correct
+    b_k = lambda_k q_k / sum lambda_j q_j, or the screen-space lambda. Then in the face
+    (visibility.face_barycentrics): a rewound triangle (SWAP12) swaps corners 1 and 2; a
+    clipped piece (GENERAL) is left to the caller's product with its corner matrix.
+    """
+    cdef floating one = 1, third = <floating>(1.0 / 3.0)
+    cdef floating dx = x - x0[t]
+    cdef floating dy = y - y0[t]
+    cdef floating lam1 = grad[t, 0] * dx + grad[t, 1] * dy
+    cdef floating lam2 = grad[t, 2] * dx + grad[t, 3] * dy
+    cdef floating lam0 = one - lam1 - lam2
+    lam0, lam1, lam2 = clip01(lam0), clip01(lam1), clip01(lam2)
+    cdef floating total = lam0 + lam1 + lam2
+    if total > 0:
+        lam0, lam1, lam2 = lam0 / total, lam1 / total, lam2 / total
+    else:
+        lam0 = lam1 = lam2 = third
+    cdef floating lq0 = lam0 * q_corner[t, 0]
+    cdef floating lq1 = lam1 * q_corner[t, 1]
+    cdef floating lq2 = lam2 * q_corner[t, 2]
+    cdef floating q = lq0 + lq1 + lq2
+    if perspective:
+        lam0, lam1, lam2 = lq0 / q, lq1 / q, lq2 / q
+    b[0] = lam0
+    if kind[t] == SWAP12:
+        b[1], b[2] = lam2, lam1
+    else:
+        b[1], b[2] = lam1, lam2
+    q_out[0] = q
+
+
+def pixel_barycentrics(const int64_t[:] pixels, int64_t width, int64_t band_y0,
+                       const int64_t[:] tri, const floating[:, :] grad,
+                       const floating[:] x0, const floating[:] y0,
+                       const floating[:, :] q_corner, const int8_t[:] kind,
+                       bint perspective, floating[:, :] bary, floating[:] q):
+    """Barycentrics in the face and q = 1/w at the centres of m covered pixels.
+
+    pixels : (m,) row-major indices in a band `width` wide whose first row is image row
+    band_y0; tri : (m,) index into the ScreenTriangles, whose setup gives grad (n, 4),
+    x0, y0 (n,), q_corner (n, 3) (the corners' 1/w) and kind (n,) int8. Writes bary
+    (m, 3) and q (m,); returns how many points lie in GENERAL (clipped) triangles.
+    """
+    cdef Py_ssize_t i, m = pixels.shape[0]
+    cdef int64_t p, general = 0
+    cdef floating half = 0.5
+    with nogil:
+        for i in range(m):
+            p = pixels[i]
+            # the pixel centre (x + 0.5, y + 0.5)
+            barycentric(<floating>(p % width) + half, <floating>(p // width + band_y0) + half,
+                        tri[i], grad, x0, y0, q_corner, kind, perspective,
+                        &bary[i, 0], &q[i])
+            general += kind[tri[i]] == GENERAL
+    return general
+
+
+def point_barycentrics(const floating[:] x, const floating[:] y, const int64_t[:] tri,
+                       const floating[:, :] grad, const floating[:] x0,
+                       const floating[:] y0, const floating[:, :] q_corner,
+                       const int8_t[:] kind, bint perspective, floating[:, :] bary,
+                       floating[:] q):
+    """pixel_barycentrics at points (x, y) (m,) of the screen instead of pixel centres."""
+    cdef Py_ssize_t i, m = x.shape[0]
+    cdef int64_t general = 0
+    with nogil:
+        for i in range(m):
+            barycentric(x[i], y[i], tri[i], grad, x0, y0, q_corner, kind, perspective,
+                        &bary[i, 0], &q[i])
+            general += kind[tri[i]] == GENERAL
+    return general
+
+
+# --------------------------------------------------------------------------- Phong
+
+cdef inline void interpolate(const floating[:, :] table, int64_t i0, int64_t i1, int64_t i2,
+                             floating w0, floating w1, floating w2, floating* out) noexcept nogil:
+    """out (3,) = sum_k w_k table[:, i_k], summed corner 0, 1, 2 (shader.interpolate_rows)."""
+    cdef int c
+    for c in range(3):
+        out[c] = w0 * table[c, i0]
+        out[c] += w1 * table[c, i1]
+        out[c] += w2 * table[c, i2]
+
+
+cdef inline void normalise(floating* v) noexcept nogil:
+    """v (3,) / |v|, or zero where |v| is not > 0 (light.unit_rows)."""
+    cdef floating length = root(dot3(v[0], v[1], v[2], v[0], v[1], v[2]))
+    cdef int c
+    for c in range(3):
+        v[c] = v[c] / length if length > 0 else 0
+
+
+def phong_light_terms(const int64_t[:] face, const floating[:, :] bary,
+                      const int64_t[:, :] corner_rows, const int64_t[:, :] normal_corner_rows,
+                      const floating[:, :] position_rows, const floating[:, :] normal_rows,
+                      const uint8_t[:] lit_behind, const int64_t[:] face_object,
+                      const floating[:] ks_table, const floating[:] eye,
+                      const int64_t[:] light_kind, const int64_t[:] light_flags,
+                      const floating[:, :] light_vector, const floating[:, :] attenuation,
+                      const floating[:, :] spot_axis, const double[:] cutoff_cos,
+                      const floating[:, :, :] frame, const floating[:, :, :] flap_range,
+                      const uint8_t[:, :] flap_axis, floating[:, :] n_dot_l,
+                      floating[:, :] r_dot_v, floating[:, :] gain, floating[:, :] warn_base,
+                      uint8_t[:, :] light_mask):
+    """The first pass of Phong shading at m points: the geometry of each light.
+
+    face : (m,) face ids; bary : (m, 3) barycentrics in them. corner_rows,
+    normal_corner_rows : (3, f) rows of position_rows (3, v) and normal_rows (3, v') per
+    face corner; lit_behind : (f,) 1 where the normal is flipped toward the eye, or (0,);
+    face_object : (f,); ks_table : (objects,); eye : (3,). Per light l that is not ambient:
+    light_kind, light_flags; light_vector (l, 3), the unit vector towards a directional
+    light or a point light's position; attenuation (l, 3) a0, a1, a2; spot_axis (l, 3)
+    the spot's unit direction S, cutoff_cos (l,) float64; frame (l, 3, 3) the light's
+    axes as rows, flap_range (l, 3, 2) lo and hi, flap_axis (l, 3) which axes have flaps.
+
+    Writes (l, m): n_dot_l N.L; r_dot_v min(max(R.V, 0), 1) with R = 2 (N.L) N - L where
+    ks > 0 (0 elsewhere); gain f_att = 1 / max(a0 + a1 d + a2 d^2, 1e-12) (point, spot);
+    warn_base max(-L.S, 0) (spot); light_mask IN_CONE, IN_FLAPS bits. Returns the number
+    of points with ks > 0.
+    """
+    cdef Py_ssize_t i, j, c, lights = light_kind.shape[0], m = face.shape[0]
+    cdef int64_t f, a, specular_points = 0
+    cdef floating p[3]
+    cdef floating n[3]
+    cdef floating v[3]
+    cdef floating to_light[3]
+    cdef floating offset[3]
+    cdef floating w0, w1, w2, scale, length, distance, denominator, ndl, twice, cos_angle
+    cdef floating coord, zero = 0
+    cdef floating smallest = <floating>(1.0 / 1e12)   # light.MAX_ATTENUATION_GAIN
+    cdef uint8_t mask
+    cdef bint specular
+    with nogil:
+        for i in range(m):
+            f = face[i]
+            w0, w1, w2 = bary[i, 0], bary[i, 1], bary[i, 2]
+            # position and normal interpolated; the normal renormalised (Phong 1975)
+            interpolate(position_rows, corner_rows[0, f], corner_rows[1, f],
+                        corner_rows[2, f], w0, w1, w2, p)
+            interpolate(normal_rows, normal_corner_rows[0, f], normal_corner_rows[1, f],
+                        normal_corner_rows[2, f], w0, w1, w2, n)
+            normalise(n)
+            if lit_behind.shape[0] and lit_behind[f]:   # a transmitting face seen from behind
+                n[0], n[1], n[2] = -n[0], -n[1], -n[2]
+            for c in range(3):                           # V, towards the eye
+                v[c] = eye[c] - p[c]
+            normalise(v)
+            specular = ks_table[face_object[f]] > 0
+            specular_points += specular
+            for j in range(lights):
+                mask = IN_CONE | IN_FLAPS
+                if light_kind[j] == DIRECTIONAL:
+                    to_light[0], to_light[1], to_light[2] = \
+                        light_vector[j, 0], light_vector[j, 1], light_vector[j, 2]
+                else:
+                    # the offset scaled by its largest component, so d^2 cannot overflow
+                    for c in range(3):
+                        offset[c] = light_vector[j, c] - p[c]
+                    scale = larger(larger(fabs(offset[0]), fabs(offset[1])), fabs(offset[2]))
+                    for c in range(3):
+                        offset[c] = offset[c] / (scale if scale > 0 else 1)
+                    length = root(dot3(offset[0], offset[1], offset[2],
+                                       offset[0], offset[1], offset[2]))
+                    distance = scale * length
+                    for c in range(3):
+                        to_light[c] = offset[c] / length if length > 0 else 0
+                    # f_att = 1 / (a0 + a1 d + a2 d^2), an absent term dropped (no 0 * inf)
+                    denominator = attenuation[j, 0]
+                    if light_flags[j] & LINEAR_TERM:
+                        denominator = denominator + attenuation[j, 1] * distance
+                    if light_flags[j] & QUADRATIC_TERM:
+                        denominator = denominator + attenuation[j, 2] * distance * distance
+                    gain[j, i] = 1 / larger(denominator, smallest)
+                    if light_kind[j] == SPOT:
+                        # Warn: max(-L.S, 0)^m inside the cutoff cone (the power: numpy's)
+                        cos_angle = -dot_vector(to_light[0], to_light[1], to_light[2],
+                                                spot_axis[j, 0], spot_axis[j, 1],
+                                                spot_axis[j, 2])
+                        if not (<double>cos_angle >= cutoff_cos[j]):
+                            mask &= ~IN_CONE
+                        warn_base[j, i] = at_least_zero(cos_angle)
+                    if light_flags[j] & HAS_FLAPS:
+                        # Warn's flaps: lo <= the point's coordinate <= hi in the light frame
+                        for c in range(3):
+                            offset[c] = p[c] - light_vector[j, c]
+                        for a in range(3):
+                            if not flap_axis[j, a]:
+                                continue
+                            coord = dot_vector(offset[0], offset[1], offset[2],
+                                               frame[j, a, 0], frame[j, a, 1], frame[j, a, 2])
+                            if not (coord >= flap_range[j, a, 0] and coord <= flap_range[j, a, 1]):
+                                mask &= ~IN_FLAPS
+                light_mask[j, i] = mask
+                ndl = dot3(n[0], n[1], n[2], to_light[0], to_light[1], to_light[2])
+                n_dot_l[j, i] = ndl
+                if specular:
+                    # Phong's reflection vector R = 2 (N.L) N - L
+                    twice = 2 * ndl
+                    for c in range(3):
+                        offset[c] = twice * n[c]
+                        offset[c] = offset[c] - to_light[c]
+                    r_dot_v[j, i] = at_most_one(at_least_zero(
+                        dot3(offset[0], offset[1], offset[2], v[0], v[1], v[2])))
+                else:
+                    r_dot_v[j, i] = zero
+    return specular_points
+
+
+def phong_combine(const int64_t[:] face, const int64_t[:] face_object,
+                  const floating[:, :] color_table, const floating[:] ka_table,
+                  const floating[:] kd_table, const floating[:] ks_table,
+                  const floating[:] ambient, const int64_t[:] light_kind,
+                  const int64_t[:] light_flags, const floating[:, :] light_color,
+                  const floating[:, :] n_dot_l, const floating[:, :] highlight_power,
+                  const floating[:, :] gain, const floating[:, :] warn_power,
+                  const uint8_t[:, :] light_mask, bint any_specular, floating[:, :] out):
+    """The second pass of Phong shading: out (m, 3) linear RGB (not clamped),
+
+        I = ka Ia C + sum_l f_att Il [ kd C max(N.L, 0) + ks max(R.V, 0)^n ]
+
+    per channel, the specular term only where N.L > 0 and ks > 0, each light's Il scaled
+    by its Warn factor (warn_power inside the cone, 0 outside) and flaps. color_table
+    (objects, 3), ka, kd, ks tables (objects,); ambient (3,) the sum of the ambient
+    lights; light_color (l, 3); n_dot_l, gain, light_mask as phong_light_terms wrote them;
+    highlight_power (l, m) max(R.V, 0)^n, warn_power (l, m) max(-L.S, 0)^m. any_specular:
+    whether some point has ks > 0 (else the specular term is not added at all).
+    """
+    cdef Py_ssize_t i, j, c, lights = light_kind.shape[0], m = face.shape[0]
+    cdef int64_t obj
+    cdef floating intensity[3]
+    cdef floating kd_lit, highlight, g, term, ks, zero = 0
+    with nogil:
+        for i in range(m):
+            obj = face_object[face[i]]
+            ks = ks_table[obj]
+            for c in range(3):                           # ambient: ka Ia C
+                intensity[c] = (ka_table[obj] * ambient[c]) * color_table[obj, c]
+            for j in range(lights):
+                kd_lit = at_least_zero(n_dot_l[j, i]) * kd_table[obj]   # Lambert
+                highlight = zero
+                if ks > 0 and n_dot_l[j, i] > 0:         # Phong's highlight
+                    highlight = ks * highlight_power[j, i]
+                g = gain[j, i]
+                if light_kind[j] == SPOT:
+                    g = g * (warn_power[j, i] if light_mask[j, i] & IN_CONE else zero)
+                if light_flags[j] & HAS_FLAPS:
+                    g = g * (<floating>1 if light_mask[j, i] & IN_FLAPS else zero)
+                for c in range(3):
+                    term = kd_lit * color_table[obj, c]
+                    if any_specular:
+                        term = term + highlight
+                    # f_att Il [ ... ]; a directional light's gain is 1
+                    if light_kind[j] == DIRECTIONAL:
+                        term = term * light_color[j, c]
+                    else:
+                        term = term * (g * light_color[j, c])
+                    intensity[c] += term
+            for c in range(3):
+                out[i, c] = intensity[c]
