@@ -69,7 +69,7 @@ class VisibilityBuffer:
         if shade is not None:
             b_face, q = compiled_face_barycentrics(
                 screen, tri, perspective, shade.pixel_barycentrics,
-                pixels.astype(np.int64, copy=False), band.width, band.y0)
+                np.ascontiguousarray(pixels, np.int64), band.width, band.y0)
             return b_face, 1.0 / q
         dtype = screen.xy.dtype
         x = (pixels % band.width).astype(dtype) + 0.5
@@ -115,7 +115,7 @@ def face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, x: np.ndarray,
     shade = compiled_barycentrics(screen)
     if shade is not None and x.dtype == y.dtype == screen.xy.dtype:
         return compiled_face_barycentrics(screen, tri, perspective, shade.point_barycentrics,
-                                          x, y)
+                                          np.ascontiguousarray(x), np.ascontiguousarray(y))
     b_tri, q = barycentrics_at(screen, tri, x, y, perspective)
     # barycentrics in the clipped triangle -> in the original face: b_face = b_tri @ B.
     # B is the identity for unclipped triangles (the product is b_tri exactly) or the
@@ -154,12 +154,12 @@ def compiled_face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, perspec
     centres, where = (pixels, band width, band y0); shade.point_barycentrics at points,
     where = (x, y)): ((m, 3) barycentrics in the face, (m,) q)."""
     s = screen.setup()
-    tri = tri.astype(np.int64, copy=False)
+    tri = np.ascontiguousarray(tri, np.int64)
     dtype = screen.xy.dtype
     b_face = np.empty((len(tri), 3), dtype)
     q = np.empty(len(tri), dtype)
-    general = barycentrics(*where, tri, s.grad, s.x0, s.y0, screen.q, s.bary_kind,
-                           perspective, b_face, q)
+    general = barycentrics(*where, tri, *(np.ascontiguousarray(a) for a in (
+        s.grad, s.x0, s.y0, screen.q, s.bary_kind)), perspective, b_face, q)
     if general:   # pieces of clipped triangles: b_face = b_tri @ B
         rows = np.flatnonzero(s.bary_kind[tri] == GENERAL)
         b_face[rows] = np.einsum("mk,mkj->mj", b_face[rows], screen.bary[tri[rows]])

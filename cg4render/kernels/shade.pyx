@@ -14,26 +14,30 @@ attenuation and Warn's base; `phong_combine` sums the model's terms from them.
 """
 
 from libc.math cimport fabs, sqrt, sqrtf
+
 from libc.stdint cimport int8_t, int64_t, uint8_t
 
 ctypedef fused floating:
     float
     double
 
-# light kinds of `light_kind` (only the lights that are not ambient)
-DEF DIRECTIONAL = 0
-DEF POINT = 1
-DEF SPOT = 2
-# bits of `light_flags`: which terms of f_att = 1 / (a0 + a1 d + a2 d^2) are present, flaps
-DEF LINEAR_TERM = 1
-DEF QUADRATIC_TERM = 2
-DEF HAS_FLAPS = 4
-# bits of the per-point `light_mask`: inside Warn's cone, inside every flap
-DEF IN_CONE = 1
-DEF IN_FLAPS = 2
-# pipeline.raster's triangle kinds: how the clipped triangle's corners sit in the face
-DEF SWAP12 = 1
-DEF GENERAL = 2
+cdef enum:
+    # light kinds of `light_kind` (only the lights that are not ambient; light.KERNEL_KINDS)
+    DIRECTIONAL = 0
+    POINT = 1
+    SPOT = 2
+    # bits of `light_flags`: the terms of f_att = 1 / (a0 + a1 d + a2 d^2) present, flaps
+    LINEAR_TERM = 1
+    QUADRATIC_TERM = 2
+    HAS_FLAPS = 4
+    # bits of the per-point `light_mask`: inside Warn's cone, inside every flap
+    IN_CONE = 1
+    IN_FLAPS = 2
+    # pipeline.raster's triangle kinds: how the clipped triangle's corners sit in the face
+    SWAP12 = 1
+    GENERAL = 2
+    # points per step of phong_light_terms (its coordinate rows stay in the L1 cache)
+    CHUNK = 256
 
 
 cdef inline floating root(floating x) noexcept nogil:
@@ -94,9 +98,9 @@ cdef inline floating dot_vector(floating a0, floating a1, floating a2,
 
 # --------------------------------------------------------------------------- barycentrics
 
-cdef inline void barycentric(floating x, floating y, int64_t t, const floating[:, :] grad,
-                             const floating[:] x0, const floating[:] y0,
-                             const floating[:, :] q_corner, const int8_t[:] kind,
+cdef inline void barycentric(floating x, floating y, int64_t t, const floating* grad,
+                             const floating* x0, const floating* y0,
+                             const floating* q_corner, const int8_t* kind,
                              bint perspective, floating* b, floating* q_out) noexcept nogil:
     """b (3,) barycentrics of (x, y) in the face of triangle t, and q = 1/w there.
 
@@ -109,8 +113,8 @@ cdef inline void barycentric(floating x, floating y, int64_t t, const floating[:
     cdef floating one = 1, third = <floating>(1.0 / 3.0)
     cdef floating dx = x - x0[t]
     cdef floating dy = y - y0[t]
-    cdef floating lam1 = grad[t, 0] * dx + grad[t, 1] * dy
-    cdef floating lam2 = grad[t, 2] * dx + grad[t, 3] * dy
+    cdef floating lam1 = grad[4 * t] * dx + grad[4 * t + 1] * dy
+    cdef floating lam2 = grad[4 * t + 2] * dx + grad[4 * t + 3] * dy
     cdef floating lam0 = one - lam1 - lam2
     lam0, lam1, lam2 = clip01(lam0), clip01(lam1), clip01(lam2)
     cdef floating total = lam0 + lam1 + lam2
@@ -118,9 +122,9 @@ cdef inline void barycentric(floating x, floating y, int64_t t, const floating[:
         lam0, lam1, lam2 = lam0 / total, lam1 / total, lam2 / total
     else:
         lam0 = lam1 = lam2 = third
-    cdef floating lq0 = lam0 * q_corner[t, 0]
-    cdef floating lq1 = lam1 * q_corner[t, 1]
-    cdef floating lq2 = lam2 * q_corner[t, 2]
+    cdef floating lq0 = lam0 * q_corner[3 * t]
+    cdef floating lq1 = lam1 * q_corner[3 * t + 1]
+    cdef floating lq2 = lam2 * q_corner[3 * t + 2]
     cdef floating q = lq0 + lq1 + lq2
     if perspective:
         lam0, lam1, lam2 = lq0 / q, lq1 / q, lq2 / q
@@ -132,11 +136,11 @@ cdef inline void barycentric(floating x, floating y, int64_t t, const floating[:
     q_out[0] = q
 
 
-def pixel_barycentrics(const int64_t[:] pixels, int64_t width, int64_t band_y0,
-                       const int64_t[:] tri, const floating[:, :] grad,
-                       const floating[:] x0, const floating[:] y0,
-                       const floating[:, :] q_corner, const int8_t[:] kind,
-                       bint perspective, floating[:, :] bary, floating[:] q):
+def pixel_barycentrics(const int64_t[::1] pixels, int64_t width, int64_t band_y0,
+                       const int64_t[::1] tri, const floating[:, ::1] grad,
+                       const floating[::1] x0, const floating[::1] y0,
+                       const floating[:, ::1] q_corner, const int8_t[::1] kind,
+                       bint perspective, floating[:, ::1] bary, floating[::1] q):
     """Barycentrics in the face and q = 1/w at the centres of m covered pixels.
 
     pixels : (m,) row-major indices in a band `width` wide whose first row is image row
@@ -147,65 +151,65 @@ def pixel_barycentrics(const int64_t[:] pixels, int64_t width, int64_t band_y0,
     cdef Py_ssize_t i, m = pixels.shape[0]
     cdef int64_t p, general = 0
     cdef floating half = 0.5
+    if m == 0:
+        return 0
     with nogil:
         for i in range(m):
             p = pixels[i]
             # the pixel centre (x + 0.5, y + 0.5)
             barycentric(<floating>(p % width) + half, <floating>(p // width + band_y0) + half,
-                        tri[i], grad, x0, y0, q_corner, kind, perspective,
-                        &bary[i, 0], &q[i])
+                        tri[i], &grad[0, 0], &x0[0], &y0[0], &q_corner[0, 0], &kind[0],
+                        perspective, &bary[i, 0], &q[i])
             general += kind[tri[i]] == GENERAL
     return general
 
 
-def point_barycentrics(const floating[:] x, const floating[:] y, const int64_t[:] tri,
-                       const floating[:, :] grad, const floating[:] x0,
-                       const floating[:] y0, const floating[:, :] q_corner,
-                       const int8_t[:] kind, bint perspective, floating[:, :] bary,
-                       floating[:] q):
+def point_barycentrics(const floating[::1] x, const floating[::1] y, const int64_t[::1] tri,
+                       const floating[:, ::1] grad, const floating[::1] x0,
+                       const floating[::1] y0, const floating[:, ::1] q_corner,
+                       const int8_t[::1] kind, bint perspective, floating[:, ::1] bary,
+                       floating[::1] q):
     """pixel_barycentrics at points (x, y) (m,) of the screen instead of pixel centres."""
     cdef Py_ssize_t i, m = x.shape[0]
     cdef int64_t general = 0
+    if m == 0:
+        return 0
     with nogil:
         for i in range(m):
-            barycentric(x[i], y[i], tri[i], grad, x0, y0, q_corner, kind, perspective,
-                        &bary[i, 0], &q[i])
+            barycentric(x[i], y[i], tri[i], &grad[0, 0], &x0[0], &y0[0], &q_corner[0, 0],
+                        &kind[0], perspective, &bary[i, 0], &q[i])
             general += kind[tri[i]] == GENERAL
     return general
 
 
 # --------------------------------------------------------------------------- Phong
 
-cdef inline void interpolate(const floating[:, :] table, int64_t i0, int64_t i1, int64_t i2,
-                             floating w0, floating w1, floating w2, floating* out) noexcept nogil:
-    """out (3,) = sum_k w_k table[:, i_k], summed corner 0, 1, 2 (shader.interpolate_rows)."""
-    cdef int c
-    for c in range(3):
-        out[c] = w0 * table[c, i0]
-        out[c] += w1 * table[c, i1]
-        out[c] += w2 * table[c, i2]
+cdef inline void normalise_rows(floating* x, floating* y, floating* z,
+                                Py_ssize_t count) noexcept nogil:
+    """Vectors (x, y, z) (count,) / their length, zero where it is not > 0
+    (light.unit_rows)."""
+    cdef Py_ssize_t k
+    cdef floating length, safe, zero = 0
+    for k in range(count):
+        length = root(dot3(x[k], y[k], z[k], x[k], y[k], z[k]))
+        safe = length if length > 0 else 1
+        x[k] = x[k] / safe if length > 0 else zero
+        y[k] = y[k] / safe if length > 0 else zero
+        z[k] = z[k] / safe if length > 0 else zero
 
 
-cdef inline void normalise(floating* v) noexcept nogil:
-    """v (3,) / |v|, or zero where |v| is not > 0 (light.unit_rows)."""
-    cdef floating length = root(dot3(v[0], v[1], v[2], v[0], v[1], v[2]))
-    cdef int c
-    for c in range(3):
-        v[c] = v[c] / length if length > 0 else 0
-
-
-def phong_light_terms(const int64_t[:] face, const floating[:, :] bary,
-                      const int64_t[:, :] corner_rows, const int64_t[:, :] normal_corner_rows,
-                      const floating[:, :] position_rows, const floating[:, :] normal_rows,
-                      const uint8_t[:] lit_behind, const int64_t[:] face_object,
-                      const floating[:] ks_table, const floating[:] eye,
-                      const int64_t[:] light_kind, const int64_t[:] light_flags,
-                      const floating[:, :] light_vector, const floating[:, :] attenuation,
-                      const floating[:, :] spot_axis, const double[:] cutoff_cos,
-                      const floating[:, :, :] frame, const floating[:, :, :] flap_range,
-                      const uint8_t[:, :] flap_axis, floating[:, :] n_dot_l,
-                      floating[:, :] r_dot_v, floating[:, :] gain, floating[:, :] warn_base,
-                      uint8_t[:, :] light_mask):
+def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
+                      const int64_t[:, ::1] corner_rows, const int64_t[:, ::1] normal_corner_rows,
+                      const floating[:, ::1] position_rows, const floating[:, ::1] normal_rows,
+                      const uint8_t[::1] lit_behind, const int64_t[::1] face_object,
+                      const floating[::1] ks_table, const floating[::1] eye,
+                      const int64_t[::1] light_kind, const int64_t[::1] light_flags,
+                      const floating[:, ::1] light_vector, const floating[:, ::1] attenuation,
+                      const floating[:, ::1] spot_axis, const double[::1] cutoff_cos,
+                      const floating[:, :, ::1] frame, const floating[:, :, ::1] flap_range,
+                      const uint8_t[:, ::1] flap_axis, floating[:, ::1] n_dot_l,
+                      floating[:, ::1] r_dot_v, floating[:, ::1] gain, floating[:, ::1] warn_base,
+                      uint8_t[:, ::1] light_mask):
     """The first pass of Phong shading at m points: the geometry of each light.
 
     face : (m,) face ids; bary : (m, 3) barycentrics in them. corner_rows,
@@ -221,103 +225,138 @@ def phong_light_terms(const int64_t[:] face, const floating[:, :] bary,
     ks > 0 (0 elsewhere); gain f_att = 1 / max(a0 + a1 d + a2 d^2, 1e-12) (point, spot);
     warn_base max(-L.S, 0) (spot); light_mask IN_CONE, IN_FLAPS bits. Returns the number
     of points with ks > 0.
+
+    The points go CHUNK at a time, each step a short loop over the chunk's points held
+    as coordinate rows, so the steps of neighbouring points overlap in the CPU (one
+    point's chain of divisions and roots alone would leave it idle).
     """
-    cdef Py_ssize_t i, j, c, lights = light_kind.shape[0], m = face.shape[0]
-    cdef int64_t f, a, specular_points = 0
-    cdef floating p[3]
-    cdef floating n[3]
-    cdef floating v[3]
-    cdef floating to_light[3]
-    cdef floating offset[3]
-    cdef floating w0, w1, w2, scale, length, distance, denominator, ndl, twice, cos_angle
-    cdef floating coord, zero = 0
+    cdef Py_ssize_t start, i, k, j, c, count, a, lights = light_kind.shape[0]
+    cdef Py_ssize_t m = face.shape[0]
+    cdef int64_t f, specular_points = 0
+    cdef floating p[3][CHUNK]           # position, normal, V and L of the chunk's points
+    cdef floating n[3][CHUNK]
+    cdef floating v[3][CHUNK]
+    cdef floating to_light[3][CHUNK]
+    cdef uint8_t specular[CHUNK]
+    cdef floating w0, w1, w2, o0, o1, o2, scale, divisor, length, distance, denominator, ndl, twice
+    cdef floating r0, r1, r2, cos_angle, coord, zero = 0
     cdef floating smallest = <floating>(1.0 / 1e12)   # light.MAX_ATTENUATION_GAIN
     cdef uint8_t mask
-    cdef bint specular
+    if m == 0:
+        return 0
     with nogil:
-        for i in range(m):
-            f = face[i]
-            w0, w1, w2 = bary[i, 0], bary[i, 1], bary[i, 2]
-            # position and normal interpolated; the normal renormalised (Phong 1975)
-            interpolate(position_rows, corner_rows[0, f], corner_rows[1, f],
-                        corner_rows[2, f], w0, w1, w2, p)
-            interpolate(normal_rows, normal_corner_rows[0, f], normal_corner_rows[1, f],
-                        normal_corner_rows[2, f], w0, w1, w2, n)
-            normalise(n)
-            if lit_behind.shape[0] and lit_behind[f]:   # a transmitting face seen from behind
-                n[0], n[1], n[2] = -n[0], -n[1], -n[2]
-            for c in range(3):                           # V, towards the eye
-                v[c] = eye[c] - p[c]
-            normalise(v)
-            specular = ks_table[face_object[f]] > 0
-            specular_points += specular
-            for j in range(lights):
-                mask = IN_CONE | IN_FLAPS
-                if light_kind[j] == DIRECTIONAL:
-                    to_light[0], to_light[1], to_light[2] = \
-                        light_vector[j, 0], light_vector[j, 1], light_vector[j, 2]
-                else:
-                    # the offset scaled by its largest component, so d^2 cannot overflow
-                    for c in range(3):
-                        offset[c] = light_vector[j, c] - p[c]
-                    scale = larger(larger(fabs(offset[0]), fabs(offset[1])), fabs(offset[2]))
-                    for c in range(3):
-                        offset[c] = offset[c] / (scale if scale > 0 else 1)
-                    length = root(dot3(offset[0], offset[1], offset[2],
-                                       offset[0], offset[1], offset[2]))
-                    distance = scale * length
-                    for c in range(3):
-                        to_light[c] = offset[c] / length if length > 0 else 0
-                    # f_att = 1 / (a0 + a1 d + a2 d^2), an absent term dropped (no 0 * inf)
-                    denominator = attenuation[j, 0]
-                    if light_flags[j] & LINEAR_TERM:
-                        denominator = denominator + attenuation[j, 1] * distance
-                    if light_flags[j] & QUADRATIC_TERM:
-                        denominator = denominator + attenuation[j, 2] * distance * distance
-                    gain[j, i] = 1 / larger(denominator, smallest)
-                    if light_kind[j] == SPOT:
-                        # Warn: max(-L.S, 0)^m inside the cutoff cone (the power: numpy's)
-                        cos_angle = -dot_vector(to_light[0], to_light[1], to_light[2],
-                                                spot_axis[j, 0], spot_axis[j, 1],
-                                                spot_axis[j, 2])
-                        if not (<double>cos_angle >= cutoff_cos[j]):
-                            mask &= ~IN_CONE
-                        warn_base[j, i] = at_least_zero(cos_angle)
-                    if light_flags[j] & HAS_FLAPS:
-                        # Warn's flaps: lo <= the point's coordinate <= hi in the light frame
+        start = 0
+        while start < m:
+            count = min(<Py_ssize_t>CHUNK, m - start)
+            # position and normal interpolated (Phong 1975)
+            for k in range(count):
+                i = start + k
+                f = face[i]
+                w0, w1, w2 = bary[i, 0], bary[i, 1], bary[i, 2]
+                for c in range(3):
+                    p[c][k] = w0 * position_rows[c, corner_rows[0, f]]
+                    p[c][k] += w1 * position_rows[c, corner_rows[1, f]]
+                    p[c][k] += w2 * position_rows[c, corner_rows[2, f]]
+                    n[c][k] = w0 * normal_rows[c, normal_corner_rows[0, f]]
+                    n[c][k] += w1 * normal_rows[c, normal_corner_rows[1, f]]
+                    n[c][k] += w2 * normal_rows[c, normal_corner_rows[2, f]]
+                specular[k] = ks_table[face_object[f]] > 0
+                specular_points += specular[k]
+            # the normal renormalised, flipped toward the eye on a face lit from behind
+            normalise_rows(n[0], n[1], n[2], count)
+            if lit_behind.shape[0]:
+                for k in range(count):
+                    if lit_behind[face[start + k]]:
                         for c in range(3):
-                            offset[c] = p[c] - light_vector[j, c]
-                        for a in range(3):
-                            if not flap_axis[j, a]:
-                                continue
-                            coord = dot_vector(offset[0], offset[1], offset[2],
-                                               frame[j, a, 0], frame[j, a, 1], frame[j, a, 2])
-                            if not (coord >= flap_range[j, a, 0] and coord <= flap_range[j, a, 1]):
-                                mask &= ~IN_FLAPS
-                light_mask[j, i] = mask
-                ndl = dot3(n[0], n[1], n[2], to_light[0], to_light[1], to_light[2])
-                n_dot_l[j, i] = ndl
-                if specular:
-                    # Phong's reflection vector R = 2 (N.L) N - L
-                    twice = 2 * ndl
+                            n[c][k] = -n[c][k]
+            # V, towards the eye
+            for c in range(3):
+                for k in range(count):
+                    v[c][k] = eye[c] - p[c][k]
+            normalise_rows(v[0], v[1], v[2], count)
+            for j in range(lights):
+                if light_kind[j] == DIRECTIONAL:
                     for c in range(3):
-                        offset[c] = twice * n[c]
-                        offset[c] = offset[c] - to_light[c]
-                    r_dot_v[j, i] = at_most_one(at_least_zero(
-                        dot3(offset[0], offset[1], offset[2], v[0], v[1], v[2])))
+                        for k in range(count):
+                            to_light[c][k] = light_vector[j, c]
+                    for k in range(count):
+                        light_mask[j, start + k] = IN_CONE | IN_FLAPS
                 else:
-                    r_dot_v[j, i] = zero
+                    for k in range(count):
+                        i = start + k
+                        # the offset scaled by its largest component: d^2 cannot overflow
+                        o0 = light_vector[j, 0] - p[0][k]
+                        o1 = light_vector[j, 1] - p[1][k]
+                        o2 = light_vector[j, 2] - p[2][k]
+                        scale = larger(larger(fabs(o0), fabs(o1)), fabs(o2))
+                        divisor = scale if scale > 0 else 1
+                        o0, o1, o2 = o0 / divisor, o1 / divisor, o2 / divisor
+                        length = root(dot3(o0, o1, o2, o0, o1, o2))
+                        if length > 0:
+                            to_light[0][k] = o0 / length
+                            to_light[1][k] = o1 / length
+                            to_light[2][k] = o2 / length
+                        else:
+                            to_light[0][k] = to_light[1][k] = to_light[2][k] = 0
+                        distance = scale * length
+                        # f_att = 1 / (a0 + a1 d + a2 d^2), an absent term dropped (no 0 inf)
+                        denominator = attenuation[j, 0]
+                        if light_flags[j] & LINEAR_TERM:
+                            denominator = denominator + attenuation[j, 1] * distance
+                        if light_flags[j] & QUADRATIC_TERM:
+                            denominator = denominator + attenuation[j, 2] * distance * distance
+                        gain[j, i] = 1 / larger(denominator, smallest)
+                    for k in range(count):
+                        i = start + k
+                        mask = IN_CONE | IN_FLAPS
+                        if light_kind[j] == SPOT:
+                            # Warn: max(-L.S, 0)^m inside the cutoff cone (the power: numpy's)
+                            cos_angle = -dot_vector(to_light[0][k], to_light[1][k],
+                                                    to_light[2][k], spot_axis[j, 0],
+                                                    spot_axis[j, 1], spot_axis[j, 2])
+                            if not (<double>cos_angle >= cutoff_cos[j]):
+                                mask &= ~IN_CONE
+                            warn_base[j, i] = at_least_zero(cos_angle)
+                        if light_flags[j] & HAS_FLAPS:
+                            # Warn's flaps: lo <= the point's coordinate <= hi, light frame
+                            o0 = p[0][k] - light_vector[j, 0]
+                            o1 = p[1][k] - light_vector[j, 1]
+                            o2 = p[2][k] - light_vector[j, 2]
+                            for a in range(3):
+                                if flap_axis[j, a]:
+                                    coord = dot_vector(o0, o1, o2, frame[j, a, 0],
+                                                       frame[j, a, 1], frame[j, a, 2])
+                                    if not (coord >= flap_range[j, a, 0]
+                                            and coord <= flap_range[j, a, 1]):
+                                        mask &= ~IN_FLAPS
+                        light_mask[j, i] = mask
+                for k in range(count):
+                    i = start + k
+                    ndl = dot3(n[0][k], n[1][k], n[2][k],
+                               to_light[0][k], to_light[1][k], to_light[2][k])
+                    n_dot_l[j, i] = ndl
+                    if specular[k]:
+                        # Phong's reflection vector R = 2 (N.L) N - L
+                        twice = 2 * ndl
+                        r0 = twice * n[0][k] - to_light[0][k]
+                        r1 = twice * n[1][k] - to_light[1][k]
+                        r2 = twice * n[2][k] - to_light[2][k]
+                        r_dot_v[j, i] = at_most_one(at_least_zero(
+                            dot3(r0, r1, r2, v[0][k], v[1][k], v[2][k])))
+                    else:
+                        r_dot_v[j, i] = zero
+            start += CHUNK
     return specular_points
 
 
-def phong_combine(const int64_t[:] face, const int64_t[:] face_object,
-                  const floating[:, :] color_table, const floating[:] ka_table,
-                  const floating[:] kd_table, const floating[:] ks_table,
-                  const floating[:] ambient, const int64_t[:] light_kind,
-                  const int64_t[:] light_flags, const floating[:, :] light_color,
-                  const floating[:, :] n_dot_l, const floating[:, :] highlight_power,
-                  const floating[:, :] gain, const floating[:, :] warn_power,
-                  const uint8_t[:, :] light_mask, bint any_specular, floating[:, :] out):
+def phong_combine(const int64_t[::1] face, const int64_t[::1] face_object,
+                  const floating[:, ::1] color_table, const floating[::1] ka_table,
+                  const floating[::1] kd_table, const floating[::1] ks_table,
+                  const floating[::1] ambient, const int64_t[::1] light_kind,
+                  const int64_t[::1] light_flags, const floating[:, ::1] light_color,
+                  const floating[:, ::1] n_dot_l, const floating[:, ::1] highlight_power,
+                  const floating[:, ::1] gain, const floating[:, ::1] warn_power,
+                  const uint8_t[:, ::1] light_mask, bint any_specular, floating[:, ::1] out):
     """The second pass of Phong shading: out (m, 3) linear RGB (not clamped),
 
         I = ka Ia C + sum_l f_att Il [ kd C max(N.L, 0) + ks max(R.V, 0)^n ]

@@ -16,8 +16,15 @@ from cg4render.geometry.world import Geometry
 from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
 from cg4render.kernels import kernel
 from cg4render.pipeline.samples import PixelSamples, face_groups, sample_positions
-from cg4render.shading.light import (SPOT_KIND, Material, Surface, illuminate,
-                                     illuminate_rows, light_table, unit_rows)
+from cg4render.shading.light import (
+    SPOT_KIND,
+    Material,
+    Surface,
+    illuminate,
+    illuminate_rows,
+    light_table,
+    unit_rows,
+)
 
 SHADINGS = ("flat", "gouraud", "phong")
 # anti-aliasing: shade every sample, or once per (pixel, primitive)
@@ -200,10 +207,10 @@ class Shader:
         tables = (g.vertex_normals, g.material_color, g.material_ka, g.material_kd,
                   g.material_ks, g.material_shininess)
         if self.ideal is not None or dtype not in (np.float32, np.float64) or \
-                any(t.dtype != dtype for t in tables):
+                any(t.dtype != dtype or not t.flags.c_contiguous for t in tables):
             return None
-        self.corner_rows64 = self.corner_rows.astype(np.int64, copy=False)
-        self.normal_corner_rows64 = self.normal_corner_rows.astype(np.int64, copy=False)
+        self.corner_rows64 = np.ascontiguousarray(self.corner_rows, np.int64)
+        self.normal_corner_rows64 = np.ascontiguousarray(self.normal_corner_rows, np.int64)
         self.face_object64 = np.ascontiguousarray(g.face_object, np.int64)
         self.lit_behind8 = np.zeros(0, np.uint8) if self.lit_behind is None else \
             self.lit_behind.astype(np.uint8)
@@ -214,7 +221,8 @@ class Shader:
         of numpy's SIMD pow), its second pass."""
         g, t = self.g, self.light_table
         dtype = bary.dtype
-        face = face.astype(np.int64, copy=False)
+        face = np.ascontiguousarray(face, np.int64)
+        bary = np.ascontiguousarray(bary)
         lights, m = len(t.kind), len(face)
         n_dot_l, r_dot_v, gain, warn = (np.empty((lights, m), dtype) for _ in range(4))
         mask = np.empty((lights, m), np.uint8)
