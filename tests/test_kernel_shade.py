@@ -148,6 +148,8 @@ LIGHTS = {
 @pytest.mark.parametrize("precision", ["float64", "float32"])
 @pytest.mark.parametrize("lights", list(LIGHTS), ids=str)
 def test_light_kinds(monkeypatch, tmp_path, lights, precision):
+    """Each light kind and its edges: attenuation terms, cones, flaps, a light inside
+    the surface, lights far away (1e300: float32 cannot hold it, numpy works it out)."""
     path = lit_scene(tmp_path, LIGHTS[lights] + "\n  - {type: ambient, color: [0.1, 0.1, 0.1]}")
     out = render_both(monkeypatch, path, precision=precision)
     assert_same(out)
@@ -214,3 +216,4 @@ objects:
     for precision in ("float64", "float32"):
         for cull in (True, False):
             assert_same(render_both(monkeypatch, path, precision=precision, cull=cull))
+        assert_same(render_both(monkeypatch, path, precision=precision, shade="gouraud"))

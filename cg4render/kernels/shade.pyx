@@ -199,8 +199,8 @@ cdef inline void normalise_rows(floating* x, floating* y, floating* z,
 
 
 def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
-                      const int64_t[:, ::1] corner_rows, const int64_t[:, ::1] normal_corner_rows,
-                      const floating[:, ::1] position_rows, const floating[:, ::1] normal_rows,
+                      const int64_t[:, ::1] corners, const int64_t[:, ::1] normal_corners,
+                      const floating[:, ::1] positions, const floating[:, ::1] normals,
                       const uint8_t[::1] lit_behind, const int64_t[::1] face_object,
                       const floating[::1] ks_table, const floating[::1] eye,
                       const int64_t[::1] light_kind, const int64_t[::1] light_flags,
@@ -212,14 +212,16 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
                       uint8_t[:, ::1] light_mask):
     """The first pass of Phong shading at m points: the geometry of each light.
 
-    face : (m,) face ids; bary : (m, 3) barycentrics in them. corner_rows,
-    normal_corner_rows : (3, f) rows of position_rows (3, v) and normal_rows (3, v') per
-    face corner; lit_behind : (f,) 1 where the normal is flipped toward the eye, or (0,);
-    face_object : (f,); ks_table : (objects,); eye : (3,). Per light l that is not ambient:
-    light_kind, light_flags; light_vector (l, 3), the unit vector towards a directional
-    light or a point light's position; attenuation (l, 3) a0, a1, a2; spot_axis (l, 3)
-    the spot's unit direction S, cutoff_cos (l,) float64; frame (l, 3, 3) the light's
-    axes as rows, flap_range (l, 3, 2) lo and hi, flap_axis (l, 3) which axes have flaps.
+    face : (m,) face ids; bary : (m, 3) barycentrics in them. corners, normal_corners :
+    (f, 3) rows of positions (v, 3) and normals (v', 3) per face corner (a face's or a
+    vertex's values in one cache line, as the points' gathers want them); lit_behind :
+    (f,) 1 where the normal is flipped toward the eye, or (0,); face_object : (f,), or
+    (0,) for one object; ks_table : (objects,); eye : (3,). Per light l that is not
+    ambient: light_kind, light_flags; light_vector (l, 3), the unit vector towards a
+    directional light or a point light's position; attenuation (l, 3) a0, a1, a2;
+    spot_axis (l, 3) the spot's unit direction S, cutoff_cos (l,) float64; frame
+    (l, 3, 3) the light's axes as rows, flap_range (l, 3, 2) lo and hi, flap_axis (l, 3)
+    which axes have flaps.
 
     Writes (l, m): n_dot_l N.L; r_dot_v min(max(R.V, 0), 1) with R = 2 (N.L) N - L where
     ks > 0 (0 elsewhere); gain f_att = 1 / max(a0 + a1 d + a2 d^2, 1e-12) (point, spot);
@@ -232,7 +234,7 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
     """
     cdef Py_ssize_t start, i, k, j, c, count, a, lights = light_kind.shape[0]
     cdef Py_ssize_t m = face.shape[0]
-    cdef int64_t f, specular_points = 0
+    cdef int64_t f, i0, i1, i2, specular_points = 0
     cdef floating p[3][CHUNK]           # position, normal, V and L of the chunk's points
     cdef floating n[3][CHUNK]
     cdef floating v[3][CHUNK]
@@ -253,14 +255,18 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
                 i = start + k
                 f = face[i]
                 w0, w1, w2 = bary[i, 0], bary[i, 1], bary[i, 2]
+                # summed corner 0, 1, 2 in order (shader.interpolate_rows)
+                i0, i1, i2 = corners[f, 0], corners[f, 1], corners[f, 2]
                 for c in range(3):
-                    p[c][k] = w0 * position_rows[c, corner_rows[0, f]]
-                    p[c][k] += w1 * position_rows[c, corner_rows[1, f]]
-                    p[c][k] += w2 * position_rows[c, corner_rows[2, f]]
-                    n[c][k] = w0 * normal_rows[c, normal_corner_rows[0, f]]
-                    n[c][k] += w1 * normal_rows[c, normal_corner_rows[1, f]]
-                    n[c][k] += w2 * normal_rows[c, normal_corner_rows[2, f]]
-                specular[k] = ks_table[face_object[f]] > 0
+                    p[c][k] = w0 * positions[i0, c]
+                    p[c][k] += w1 * positions[i1, c]
+                    p[c][k] += w2 * positions[i2, c]
+                i0, i1, i2 = normal_corners[f, 0], normal_corners[f, 1], normal_corners[f, 2]
+                for c in range(3):
+                    n[c][k] = w0 * normals[i0, c]
+                    n[c][k] += w1 * normals[i1, c]
+                    n[c][k] += w2 * normals[i2, c]
+                specular[k] = ks_table[face_object[f] if face_object.shape[0] else 0] > 0
                 specular_points += specular[k]
             # the normal renormalised, flipped toward the eye on a face lit from behind
             normalise_rows(n[0], n[1], n[2], count)
@@ -362,8 +368,8 @@ def phong_combine(const int64_t[::1] face, const int64_t[::1] face_object,
         I = ka Ia C + sum_l f_att Il [ kd C max(N.L, 0) + ks max(R.V, 0)^n ]
 
     per channel, the specular term only where N.L > 0 and ks > 0, each light's Il scaled
-    by its Warn factor (warn_power inside the cone, 0 outside) and flaps. color_table
-    (objects, 3), ka, kd, ks tables (objects,); ambient (3,) the sum of the ambient
+    by its Warn factor (warn_power inside the cone, 0 outside) and flaps. face_object
+    (f,), or (0,) for one object; color_table (objects, 3), ka, kd, ks tables (objects,); ambient (3,) the sum of the ambient
     lights; light_color (l, 3); n_dot_l, gain, light_mask as phong_light_terms wrote them;
     highlight_power (l, m) max(R.V, 0)^n, warn_power (l, m) max(-L.S, 0)^m. any_specular:
     whether some point has ks > 0 (else the specular term is not added at all).
@@ -374,7 +380,7 @@ def phong_combine(const int64_t[::1] face, const int64_t[::1] face_object,
     cdef floating kd_lit, highlight, g, term, ks, zero = 0
     with nogil:
         for i in range(m):
-            obj = face_object[face[i]]
+            obj = face_object[face[i]] if face_object.shape[0] else 0
             ks = ks_table[obj]
             for c in range(3):                           # ambient: ka Ia C
                 intensity[c] = (ka_table[obj] * ambient[c]) * color_table[obj, c]
@@ -400,3 +406,37 @@ def phong_combine(const int64_t[::1] face, const int64_t[::1] face_object,
                     intensity[c] += term
             for c in range(3):
                 out[i, c] = intensity[c]
+
+
+# --------------------------------------------------------------------------- Gouraud
+
+def gouraud(const int64_t[::1] face, const floating[:, ::1] bary,
+            const int64_t[:, ::1] corners, const floating[:, ::1] colors,
+            const floating[:, ::1] colors_behind, const uint8_t[::1] lit_behind,
+            floating[:, ::1] out):
+    """Gouraud shading at m points: out (m, 3) = sum_k bary[:, k] colors[corner k].
+
+    face : (m,) face ids; bary : (m, 3); corners : (f, 3) rows of colors (v, 3), the
+    vertices' clamped colours; colors_behind : (v, 3) those lit with flipped normals,
+    taken where lit_behind (f,) is 1 (both (0, ...) when no face is lit from behind).
+    Summed as np.einsum("mk,mkc->mc") sums: from 0, corner 0, 1, 2 in order.
+    """
+    cdef Py_ssize_t i, c, m = face.shape[0]
+    cdef int64_t f, i0, i1, i2
+    cdef floating w0, w1, w2, total
+    cdef const floating* table
+    if m == 0:
+        return
+    with nogil:
+        for i in range(m):
+            f = face[i]
+            w0, w1, w2 = bary[i, 0], bary[i, 1], bary[i, 2]
+            i0, i1, i2 = corners[f, 0], corners[f, 1], corners[f, 2]
+            table = &colors_behind[0, 0] if lit_behind.shape[0] and lit_behind[f] \
+                else &colors[0, 0]
+            for c in range(3):
+                total = 0
+                total += w0 * table[3 * i0 + c]
+                total += w1 * table[3 * i1 + c]
+                total += w2 * table[3 * i2 + c]
+                out[i, c] = total

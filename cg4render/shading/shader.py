@@ -162,6 +162,9 @@ class Shader:
         return color[index.reshape(-1)]
 
     def _gouraud(self, face, bary):
+        shade = kernel("shade")
+        if shade is not None and bary.dtype == self.vertex_colors.dtype:
+            return self._gouraud_compiled(shade, face, bary)
         corners = self.g.shading_corners(face)                             # (m, 3)
         rgb = np.einsum("mk,mkc->mc", bary, np.take(self.vertex_colors, corners, axis=0))
         if self.lit_behind is not None:
@@ -169,6 +172,19 @@ class Shader:
             rgb[behind] = np.einsum("mk,mkc->mc", bary[behind],
                                     self.vertex_colors_behind[corners[behind]])
         return rgb
+
+    def _gouraud_compiled(self, shade, face, bary):
+        """_gouraud by the compiled kernel (the same sums in the same order)."""
+        g = self.g
+        corners = g.faces if g.normal_corners is None else g.normal_corners   # (f, 3)
+        behind = self.vertex_colors_behind
+        out = np.empty((len(face), 3), bary.dtype)
+        shade.gouraud(np.ascontiguousarray(face, np.int64), np.ascontiguousarray(bary),
+                      np.ascontiguousarray(corners, np.int64), self.vertex_colors,
+                      np.zeros((0, 3), bary.dtype) if behind is None else behind,
+                      np.zeros(0, np.uint8) if behind is None else
+                      np.ascontiguousarray(self.lit_behind).view(np.uint8), out)
+        return out
 
     def _phong(self, face, bary):
         out = np.empty((len(face), 3), dtype=bary.dtype)
@@ -204,16 +220,20 @@ class Shader:
         a geometry not all in one float dtype."""
         g = self.g
         dtype = g.positions.dtype
-        tables = (g.vertex_normals, g.material_color, g.material_ka, g.material_kd,
+        tables = (g.positions, g.vertex_normals, g.material_color, g.material_ka, g.material_kd,
                   g.material_ks, g.material_shininess)
         if self.ideal is not None or dtype not in (np.float32, np.float64) or \
                 any(t.dtype != dtype or not t.flags.c_contiguous for t in tables):
             return None
-        self.corner_rows64 = np.ascontiguousarray(self.corner_rows, np.int64)
-        self.normal_corner_rows64 = np.ascontiguousarray(self.normal_corner_rows, np.int64)
-        self.face_object64 = np.ascontiguousarray(g.face_object, np.int64)
+        # (f, 3) and (v, 3) rows: a face's corners, a vertex's coordinates in one cache line
+        self.corners64 = np.ascontiguousarray(g.faces, np.int64)
+        self.normal_corners64 = self.corners64 if g.normal_corners is None else \
+            np.ascontiguousarray(g.normal_corners, np.int64)
+        # one object: no gather of its id per point
+        self.face_object64 = np.ascontiguousarray(g.face_object, np.int64) \
+            if len(g.material_ka) > 1 else np.zeros(0, np.int64)
         self.lit_behind8 = np.zeros(0, np.uint8) if self.lit_behind is None else \
-            self.lit_behind.astype(np.uint8)
+            np.ascontiguousarray(self.lit_behind).view(np.uint8)
         return light_table(self.lights, dtype)
 
     def _phong_block_compiled(self, shade, face, bary, out):
@@ -227,8 +247,8 @@ class Shader:
         n_dot_l, r_dot_v, gain, warn = (np.empty((lights, m), dtype) for _ in range(4))
         mask = np.empty((lights, m), np.uint8)
         specular = shade.phong_light_terms(
-            face, bary, self.corner_rows64, self.normal_corner_rows64, self.position_rows,
-            self.normal_rows, self.lit_behind8, self.face_object64, g.material_ks,
+            face, bary, self.corners64, self.normal_corners64, g.positions, g.vertex_normals,
+            self.lit_behind8, self.face_object64, g.material_ks,
             self.eye.astype(dtype), t.kind, t.flags, t.vector, t.attenuation, t.spot_axis,
             t.cutoff_cos, t.frame, t.flap_range, t.flap_axis, n_dot_l, r_dot_v, gain, warn,
             mask)
@@ -237,7 +257,7 @@ class Shader:
             self.stats.add("specular points", specular)
         if specular:   # max(R.V, 0)^n: a scalar n for one material, as material_of gives
             shininess = g.material_shininess[0] if len(g.material_ka) == 1 else \
-                np.take(g.material_shininess, np.take(self.face_object64, face))
+                np.take(g.material_shininess, np.take(g.face_object, face))
             for j in range(lights):
                 np.power(r_dot_v[j], shininess, out=r_dot_v[j])
         for j in np.flatnonzero(t.kind == SPOT_KIND):   # Warn: max(-L.S, 0)^m
