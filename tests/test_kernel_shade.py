@@ -129,6 +129,12 @@ LIGHTS = {
                          "cutoff: 15, exponent: 40}",
     "spot, 90 degrees, no exponent": "  - {type: spot, position: [0.5, 2, 1], "
                                      "direction: [-0.2, -1, -0.5], cutoff: 90}",
+    # a cone wider than a half-space: points behind the spot are inside it, max(-L.S, 0)
+    # is 0 there, and 0^m is 0 (m > 0) or 1 (m = 0)
+    "spot, 150 degrees": "  - {type: spot, position: [0, 0.8, 1.2], direction: [0, 0, -1], "
+                         "cutoff: 150, exponent: 3}",
+    "spot, 150 degrees, no exponent": "  - {type: spot, position: [0, 0.8, 1.2], "
+                                      "direction: [0, 0, -1], cutoff: 150}",
     "spot, flaps": "  - {type: spot, position: [0, 3, 1], direction: [0, -1, -0.3], "
                    "cutoff: 40, exponent: 2, flaps: {x: [-0.5, 0.3], y: [-1, 1], z: [0, 3.5]}}",
     "point, flaps": "  - {type: point, position: [0, 2, 1], flaps: {x: [-0.4, 0.4]}}",

@@ -30,9 +30,13 @@ cdef enum:
     LINEAR_TERM = 1
     QUADRATIC_TERM = 2
     HAS_FLAPS = 4
-    # bits of the per-point `light_mask`: inside Warn's cone, inside every flap
+    # bits of the per-point `light_mask`: inside Warn's cone, inside every flap; the
+    # base of max(R.V, 0)^n or of max(-L.S, 0)^m is 0 (its power, exactly 0^n = 0 for
+    # n > 0 and 1 for n = 0, is taken here: numpy's pow is slow at 0)
     IN_CONE = 1
     IN_FLAPS = 2
+    ZERO_HIGHLIGHT = 4
+    ZERO_WARN = 8
     # pipeline.raster's triangle kinds: how the clipped triangle's corners sit in the face
     SWAP12 = 1
     GENERAL = 2
@@ -224,8 +228,9 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
     which axes have flaps.
 
     Writes (l, m): n_dot_l N.L; r_dot_v min(max(R.V, 0), 1) with R = 2 (N.L) N - L where
-    ks > 0 (0 elsewhere); gain f_att = 1 / max(a0 + a1 d + a2 d^2, 1e-12) (point, spot);
-    warn_base max(-L.S, 0) (spot); light_mask IN_CONE, IN_FLAPS bits. Returns the number
+    ks > 0; gain f_att = 1 / max(a0 + a1 d + a2 d^2, 1e-12) (point, spot); warn_base
+    max(-L.S, 0) inside a spot's cone; light_mask IN_CONE, IN_FLAPS, ZERO_HIGHLIGHT,
+    ZERO_WARN bits. Where a base is 0 or not used, it is 1 (a fast pow). Returns the number
     of points with ks > 0.
 
     The points go CHUNK at a time, each step a short loop over the chunk's points held
@@ -241,7 +246,7 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
     cdef floating to_light[3][CHUNK]
     cdef uint8_t specular[CHUNK]
     cdef floating w0, w1, w2, o0, o1, o2, scale, divisor, length, distance, denominator, ndl, twice
-    cdef floating r0, r1, r2, cos_angle, coord, zero = 0
+    cdef floating r0, r1, r2, cos_angle, coord, base
     cdef floating smallest = <floating>(1.0 / 1e12)   # light.MAX_ATTENUATION_GAIN
     cdef uint8_t mask
     if m == 0:
@@ -320,9 +325,14 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
                             cos_angle = -dot_vector(to_light[0][k], to_light[1][k],
                                                     to_light[2][k], spot_axis[j, 0],
                                                     spot_axis[j, 1], spot_axis[j, 2])
+                            base = at_least_zero(cos_angle)
                             if not (<double>cos_angle >= cutoff_cos[j]):
                                 mask &= ~IN_CONE
-                            warn_base[j, i] = at_least_zero(cos_angle)
+                                base = 1                     # not used: outside, 0
+                            elif base == 0:
+                                mask |= ZERO_WARN
+                                base = 1
+                            warn_base[j, i] = base
                         if light_flags[j] & HAS_FLAPS:
                             # Warn's flaps: lo <= the point's coordinate <= hi, light frame
                             o0 = p[0][k] - light_vector[j, 0]
@@ -347,10 +357,14 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
                         r0 = twice * n[0][k] - to_light[0][k]
                         r1 = twice * n[1][k] - to_light[1][k]
                         r2 = twice * n[2][k] - to_light[2][k]
-                        r_dot_v[j, i] = at_most_one(at_least_zero(
+                        base = at_most_one(at_least_zero(
                             dot3(r0, r1, r2, v[0][k], v[1][k], v[2][k])))
+                        if base == 0:
+                            light_mask[j, i] |= ZERO_HIGHLIGHT
+                            base = 1
+                        r_dot_v[j, i] = base
                     else:
-                        r_dot_v[j, i] = zero
+                        r_dot_v[j, i] = 1                # not used: no highlight
             start += CHUNK
     return specular_points
 
@@ -358,26 +372,29 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
 def phong_combine(const int64_t[::1] face, const int64_t[::1] face_object,
                   const floating[:, ::1] color_table, const floating[::1] ka_table,
                   const floating[::1] kd_table, const floating[::1] ks_table,
-                  const floating[::1] ambient, const int64_t[::1] light_kind,
+                  const floating[::1] shininess_table, const floating[::1] ambient, const int64_t[::1] light_kind,
                   const int64_t[::1] light_flags, const floating[:, ::1] light_color,
                   const floating[:, ::1] n_dot_l, const floating[:, ::1] highlight_power,
                   const floating[:, ::1] gain, const floating[:, ::1] warn_power,
-                  const uint8_t[:, ::1] light_mask, bint any_specular, floating[:, ::1] out):
+                  const double[::1] warn_exponent, const uint8_t[:, ::1] light_mask,
+                  bint any_specular, floating[:, ::1] out):
     """The second pass of Phong shading: out (m, 3) linear RGB (not clamped),
 
         I = ka Ia C + sum_l f_att Il [ kd C max(N.L, 0) + ks max(R.V, 0)^n ]
 
     per channel, the specular term only where N.L > 0 and ks > 0, each light's Il scaled
     by its Warn factor (warn_power inside the cone, 0 outside) and flaps. face_object
-    (f,), or (0,) for one object; color_table (objects, 3), ka, kd, ks tables (objects,); ambient (3,) the sum of the ambient
-    lights; light_color (l, 3); n_dot_l, gain, light_mask as phong_light_terms wrote them;
-    highlight_power (l, m) max(R.V, 0)^n, warn_power (l, m) max(-L.S, 0)^m. any_specular:
-    whether some point has ks > 0 (else the specular term is not added at all).
+    (f,), or (0,) for one object; color_table (objects, 3), ka, kd, ks, shininess
+    tables (objects,); ambient (3,) the sum of the ambient lights; light_color (l, 3);
+    n_dot_l, gain, light_mask as phong_light_terms wrote them; highlight_power (l, m)
+    max(R.V, 0)^n, warn_power (l, m) max(-L.S, 0)^m (numpy's pow of its bases),
+    warn_exponent (l,) m. any_specular: whether some point has ks > 0 (else the
+    specular term is not added at all).
     """
     cdef Py_ssize_t i, j, c, lights = light_kind.shape[0], m = face.shape[0]
     cdef int64_t obj
     cdef floating intensity[3]
-    cdef floating kd_lit, highlight, g, term, ks, zero = 0
+    cdef floating kd_lit, highlight, g, term, ks, power, zero = 0, one = 1
     with nogil:
         for i in range(m):
             obj = face_object[face[i]] if face_object.shape[0] else 0
@@ -388,10 +405,18 @@ def phong_combine(const int64_t[::1] face, const int64_t[::1] face_object,
                 kd_lit = at_least_zero(n_dot_l[j, i]) * kd_table[obj]   # Lambert
                 highlight = zero
                 if ks > 0 and n_dot_l[j, i] > 0:         # Phong's highlight
-                    highlight = ks * highlight_power[j, i]
+                    power = highlight_power[j, i]
+                    if light_mask[j, i] & ZERO_HIGHLIGHT:   # 0^n
+                        power = zero if shininess_table[obj] > 0 else one
+                    highlight = ks * power
                 g = gain[j, i]
                 if light_kind[j] == SPOT:
-                    g = g * (warn_power[j, i] if light_mask[j, i] & IN_CONE else zero)
+                    power = zero                         # outside the cone
+                    if light_mask[j, i] & IN_CONE:
+                        power = warn_power[j, i]
+                        if light_mask[j, i] & ZERO_WARN:     # 0^m
+                            power = zero if warn_exponent[j] > 0 else one
+                    g = g * power
                 if light_flags[j] & HAS_FLAPS:
                     g = g * (<floating>1 if light_mask[j, i] & IN_FLAPS else zero)
                 for c in range(3):

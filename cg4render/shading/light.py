@@ -283,7 +283,8 @@ class LightTable:
     (l, 3) the unit vector towards a directional light, else the light's position;
     color (l, 3) Il; attenuation (l, 3) a0, a1, a2; spot_axis (l, 3) unit S; cutoff_cos
     (l,) float64; frame (l, 3, 3) light_frame; flap_range (l, 3, 2) lo, hi; flap_axis
-    (l, 3) uint8; exponent: Warn's m per light (Python floats, numpy's pow takes them).
+    (l, 3) uint8; exponent: Warn's m per light (Python floats, numpy's pow takes them),
+    and as warn_exponent (l,) float64.
     """
 
     ambient: np.ndarray
@@ -298,6 +299,7 @@ class LightTable:
     flap_range: np.ndarray
     flap_axis: np.ndarray
     exponent: tuple
+    warn_exponent: np.ndarray
 
 
 KERNEL_KINDS = {"directional": 0, "point": 1, "spot": 2}
@@ -325,7 +327,8 @@ def light_table(lights, dtype) -> LightTable | None:
         attenuation=np.zeros((n, 3), dtype), spot_axis=np.zeros((n, 3), dtype),
         cutoff_cos=np.zeros(n, np.float64), frame=np.zeros((n, 3, 3), dtype),
         flap_range=np.zeros((n, 3, 2), dtype), flap_axis=np.zeros((n, 3), np.uint8),
-        exponent=tuple(l.exponent for l in direct))
+        exponent=tuple(l.exponent for l in direct),
+        warn_exponent=np.array([l.exponent for l in direct], np.float64))
     for j, light in enumerate(direct):
         if light.type == "directional":
             table.vector[j] = -unit_direction(light.direction).astype(dtype)

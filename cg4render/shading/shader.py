@@ -263,8 +263,9 @@ class Shader:
         for j in np.flatnonzero(t.kind == SPOT_KIND):   # Warn: max(-L.S, 0)^m
             warn[j] = np.power(warn[j], t.exponent[j])
         shade.phong_combine(face, self.face_object64, g.material_color, g.material_ka,
-                            g.material_kd, g.material_ks, t.ambient, t.kind, t.flags,
-                            t.color, n_dot_l, r_dot_v, gain, warn, mask, bool(specular), out)
+                            g.material_kd, g.material_ks, g.material_shininess, t.ambient,
+                            t.kind, t.flags, t.color, n_dot_l, r_dot_v, gain, warn,
+                            t.warn_exponent, mask, bool(specular), out)
 
     def _ideal_points(self, position, normal, face, obj):
         """`position` and `normal` moved onto the ideal surface of smooth primitives."""
