@@ -66,6 +66,7 @@ def assert_same(out):
         assert (x is None) == (y is None), name
         if x is not None:
             assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), name
+    assert a.stats.counts == b.stats.counts          # lit and specular points counted alike
 
 
 def test_kernel_is_built(monkeypatch):
@@ -75,6 +76,18 @@ def test_kernel_is_built(monkeypatch):
     assert kernel("shade") is not None
     monkeypatch.setenv(KERNELS_ENV, "numpy")
     assert kernel("shade") is None
+
+
+def test_two_threads(monkeypatch):
+    """Bands shaded on two threads at once (the kernel releases the GIL) give the bytes
+    of the numpy path on one."""
+    path = os.path.join(ROOT, "scenes", "lights.yaml")
+    monkeypatch.setenv(KERNELS_ENV, "numpy")
+    reference = render_scene(load_scene(path), RenderOptions(threads=1, band_pixels=2000))
+    monkeypatch.setenv(KERNELS_ENV, "compiled")
+    both = render_scene(load_scene(path), RenderOptions(threads=2, band_pixels=2000))
+    for name in ("rgb", "depth", "face"):
+        assert getattr(reference, name).tobytes() == getattr(both, name).tobytes(), name
 
 
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: os.path.relpath(p, ROOT))
