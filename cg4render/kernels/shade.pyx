@@ -1,10 +1,11 @@
-"""Per visible point: barycentrics at the pixel, and Phong shading with the Phong model.
+"""Per visible point: barycentrics at the pixel, Phong and Gouraud shading.
 
-The twins of hsr.visibility.face_barycentrics (pipeline.raster.barycentrics_at) and of
-shading.shader's Phong block (shader.interpolate_rows, light.illuminate_rows): the same
-formulas, term by term in numpy's order and dtype, so the bits are the numpy stage's.
-`floating` is float32 or float64 (the render's precision); every constant is cast to it,
-as numpy casts a Python scalar to the array's dtype.
+The twins of hsr.visibility.face_barycentrics (pipeline.raster.barycentrics_at), of
+shading.shader's Phong block (shader.interpolate_rows, light.illuminate_rows) and of its
+Gouraud interpolation: the same formulas, term by term in numpy's order and dtype, so
+the bits are the numpy stage's. `floating` is float32 or float64 (the render's
+precision); every constant is cast to it, as numpy casts a Python scalar to the array's
+dtype.
 
 The powers of the illumination model (Phong's max(R.V, 0)^n, Warn's max(-L.S, 0)^m) are
 not here: numpy computes them with its own SIMD pow, whose last bit a C pow does not
@@ -14,7 +15,6 @@ attenuation and Warn's base; `phong_combine` sums the model's terms from them.
 """
 
 from libc.math cimport fabs, sqrt, sqrtf
-
 from libc.stdint cimport int8_t, int64_t, uint8_t
 
 ctypedef fused floating:
