@@ -78,6 +78,15 @@ def test_kernel_is_built(monkeypatch):
     assert kernel("shade") is None
 
 
+def test_ideal_normals_stay_numpy(monkeypatch):
+    """The analytic reference (--normals ideal) is not the kernel's: its scenes run the
+    numpy code whatever the environment says, with the same bytes."""
+    out = render_both(monkeypatch, os.path.join(ROOT, "scenes", "lights.yaml"),
+                      normals="ideal")
+    assert_same(out)
+    assert out["kernel points"] == 0 and len(out["numpy"][1]) > 1000
+
+
 def test_two_threads(monkeypatch):
     """Bands shaded on two threads at once (the kernel releases the GIL) give the bytes
     of the numpy path on one."""
