@@ -245,8 +245,8 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
     cdef floating v[3][CHUNK]
     cdef floating to_light[3][CHUNK]
     cdef uint8_t specular[CHUNK]
-    cdef floating w0, w1, w2, o0, o1, o2, scale, divisor, length, distance, denominator, ndl, twice
-    cdef floating r0, r1, r2, cos_angle, coord, base
+    cdef floating w0, w1, w2, o0, o1, o2, scale, divisor, length, distance, denominator
+    cdef floating ndl, twice, r0, r1, r2, cos_angle, coord, base
     cdef floating smallest = <floating>(1.0 / 1e12)   # light.MAX_ATTENUATION_GAIN
     cdef uint8_t mask
     if m == 0:
@@ -372,8 +372,9 @@ def phong_light_terms(const int64_t[::1] face, const floating[:, ::1] bary,
 def phong_combine(const int64_t[::1] face, const int64_t[::1] face_object,
                   const floating[:, ::1] color_table, const floating[::1] ka_table,
                   const floating[::1] kd_table, const floating[::1] ks_table,
-                  const floating[::1] shininess_table, const floating[::1] ambient, const int64_t[::1] light_kind,
-                  const int64_t[::1] light_flags, const floating[:, ::1] light_color,
+                  const floating[::1] shininess_table, const floating[::1] ambient,
+                  const int64_t[::1] light_kind, const int64_t[::1] light_flags,
+                  const floating[:, ::1] light_color,
                   const floating[:, ::1] n_dot_l, const floating[:, ::1] highlight_power,
                   const floating[:, ::1] gain, const floating[:, ::1] warn_power,
                   const double[::1] warn_exponent, const uint8_t[:, ::1] light_mask,
