@@ -26,6 +26,7 @@ import warnings
 import numpy as np
 
 from cg4render.geometry.polygon import PolygonError, triangulate_polygons
+from cg4render.kernels import kernel
 
 SPACE, NEWLINE, SLASH, HASH = ord(" "), ord("\n"), ord("/"), ord("#")
 _OTHER_SPACE = b"\t\r\f\v"
@@ -69,9 +70,36 @@ def obj_tables(text: np.ndarray):
     """(kind (l,), counts (l,), values (the numbers of v and vn lines, float64), face
     values (the numbers of f lines, int64 or float64), normal indices or None): every
     line's keyword and number count, read from `text`, the file ending in a newline
-    (read_terminated), which is overwritten (whitespace and keywords blanked)."""
+    (read_terminated), which the numpy reader overwrites (whitespace and keywords
+    blanked). The compiled scan reads the plain OBJ files it accepts; numpy reads the
+    rest (parsed_tables), and names the line of any problem."""
     if text[:3].tobytes() == b"\xef\xbb\xbf":
         text = text[3:]
+    tables = scanned_tables(text)
+    return tables if tables is not None else parsed_tables(text)
+
+
+def scanned_tables(text: np.ndarray):
+    """obj_tables by the compiled scan (cg4render.kernels.objscan), two passes over the
+    bytes, or None where it is not built or declines the file. `text` is not changed."""
+    scan = kernel("objscan")
+    if scan is None:
+        return None
+    kind = np.empty(np.count_nonzero(text == NEWLINE) + 1, np.uint8)     # (l,)
+    counts = np.empty(len(kind), np.int64)                                # (l,)
+    sizes = scan.count_tables(text, kind, counts)
+    if sizes is None or not np.any(kind == ord("f")):   # no faces: numpy says which error
+        return None
+    values, face_values, normal_index = (np.empty(n, dtype) for n, dtype in
+                                         zip(sizes, (np.float64, np.int64, np.int64)))
+    if not scan.read_tables(text, kind, values, face_values, normal_index):
+        return None
+    return kind, counts, values, face_values, \
+        normal_index if np.any(kind == ord("n")) else None
+
+
+def parsed_tables(text: np.ndarray):
+    """obj_tables by numpy, in place over `text` (the reference of the compiled scan)."""
     check_text(text)
     for c in _OTHER_SPACE:                                             # tabs, CR: spaces
         text[text == c] = SPACE
@@ -295,7 +323,8 @@ def corner_normals(text, starts, kind, first) -> np.ndarray:
     slash = slash[kind[line] == ord("f")]                              # in face lines only
     blank = np.flatnonzero((text == SPACE) | (text == NEWLINE))
     token = np.searchsorted(blank, slash)                              # token id per slash
-    second = np.concatenate([[False], token[1:] == token[:-1]])        # 2nd slash of token
+    second = np.zeros(len(slash), bool)                                # 2nd slash of token
+    second[1:] = token[1:] == token[:-1]
     keep = np.full(len(text), SPACE, np.uint8)
     runs = slash[second] + 1
     stop = np.append(blank, len(text))[token[second]]
