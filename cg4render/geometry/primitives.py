@@ -36,11 +36,11 @@ def trimesh_creation():
 
 
 def make_primitive(name: str, params: dict) -> Mesh:
-    """The primitive `name` (one of scene.PRIMITIVES) built from its parameters."""
-    tc = trimesh_creation()
-
+    """The primitive `name` (one of scene.PRIMITIVES) built from its parameters; all but
+    the plane by trimesh (imported on first use: it takes longer than a small render)."""
     if name == "plane":
         return plane(params["size"], int(params.get("subdivisions", 0)))
+    tc = trimesh_creation()
     if name == "cube":
         return flat_shaded(tc.box(extents=[params["size"]] * 3))
     if name == "cylinder":
