@@ -12,6 +12,7 @@ dependencies); imports under `if TYPE_CHECKING:` are annotations only and skippe
 """
 
 import ast
+import os
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "cg4render"
@@ -126,7 +127,8 @@ def test_the_checks_see_a_violation(tmp_path, monkeypatch):
 
 def test_a_png_render_imports_only_what_it_runs(tmp_path):
     """`cg4render scene.yaml -o out.png` loads no halftone, compare, colour science or
-    trimesh code (a plain OBJ), though the render options name the halftone methods."""
+    trimesh code (a plain OBJ), though the render options name the halftone methods,
+    and asks numpy's BLAS for one thread (cli.one_blas_thread) unless told otherwise."""
     import subprocess
     import sys
 
@@ -139,6 +141,16 @@ def test_a_png_render_imports_only_what_it_runs(tmp_path):
         "heavy = [m for m in ('cg4render.post.halftone', 'cg4render.tools.compare', "
         "'cg4render.color.cie', 'trimesh', 'scipy') if m in sys.modules]\n"
         "assert not heavy, heavy\n"
+        "import os\n"
+        "print(os.environ.get('OPENBLAS_NUM_THREADS'))\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path)
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    out = subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path, env=env,
+                         capture_output=True, text=True).stdout
     assert (tmp_path / "out.png").stat().st_size > 0
+    assert out.split() == ["1"]              # numpy's BLAS was asked for one thread
+    # a number the user sets is kept
+    out = subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path,
+                         env={**env, "OPENBLAS_NUM_THREADS": "2"}, capture_output=True,
+                         text=True).stdout
+    assert out.split() == ["2"]

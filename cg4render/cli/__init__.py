@@ -7,6 +7,7 @@ comparison, colour-science or EXR machinery.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
 import click
@@ -15,6 +16,19 @@ import cg4render.cli.command as cli_command
 from cg4render import __version__
 from cg4render.cli.command import CONTEXT_SETTINGS, reader_gone
 from cg4render.errors import one_line
+
+# OpenBLAS, numpy's BLAS, starts a thread per core when numpy is imported and joins them
+# at exit: 60 ms of CPU and 60-130 ms of wall time per command on the 2-core machine, for
+# BLAS products that are at most (n, 3) x (3, 3); the render's own threads are --threads.
+# A value in the environment is kept.
+BLAS_THREADS_ENV = "OPENBLAS_NUM_THREADS"
+
+
+def one_blas_thread() -> None:
+    """Ask OpenBLAS for one thread (unless the environment names a number), before a
+    command imports numpy; processes the command starts (-j N workers) inherit it."""
+    os.environ.setdefault(BLAS_THREADS_ENV, "1")
+
 
 # name -> "module:attribute" of a click command, imported on first use
 SUBCOMMANDS = {
@@ -51,6 +65,7 @@ class DefaultRenderGroup(click.Group):
              **extra):
         """click's main, with its usage errors as one line: "cg4render: MESSAGE (see
         'COMMAND --help')", exit code 2 (click prints a usage block of three lines)."""
+        one_blas_thread()
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, False, **extra)
         cli_command.ENDS_PROCESS = True
