@@ -47,6 +47,26 @@ def test_clamped_encode_is_the_reference_bit_for_bit(dtype):
     assert ours.tobytes() == expected.tobytes()
 
 
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_encode_is_the_curve_over_every_value_bit_for_bit(dtype):
+    """The power taken only above the knee gives the bits of the curve taken at every
+    value and chosen by np.where: zeros (most of an image), signed zeros, the knee and
+    its neighbours, subnormals, values beyond 1, infinities and NaN."""
+    tiny = np.finfo(dtype).smallest_subnormal
+    knee = dtype(0.0031308)
+    special = np.array([0.0, -0.0, knee, np.nextafter(knee, dtype(0)),
+                        np.nextafter(knee, dtype(1)), -knee, tiny, -tiny, 1.0, 7.5, -7.5,
+                        np.inf, -np.inf, np.nan, -np.nan], dtype)
+    values = np.concatenate([special, samples(dtype), np.zeros(1000, dtype)])
+    values = np.random.default_rng(5).permutation(values)
+    mag = np.abs(values)
+    expected = np.copysign(np.where(mag <= 0.0031308, 12.92 * mag,
+                                    1.055 * mag ** (1.0 / 2.4) - 0.055), values)
+    ours = srgb_encode(values)
+    assert ours.dtype == expected.dtype == dtype
+    assert ours.tobytes() == expected.tobytes()
+
+
 def test_png_codes_are_the_reference_codes():
     # the writer's float32 and float64 paths both give rint(encode(v) * 255) of the reference
     for dtype in (np.float32, np.float64):

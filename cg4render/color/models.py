@@ -98,8 +98,12 @@ def srgb_encode(linear, clamp: bool = False) -> np.ndarray:
     """
     lin = _transfer_input(linear, clamp)
     mag = np.abs(lin)
-    # E = 12.92 L for L <= 0.0031308, else 1.055 L^(1/2.4) - 0.055
-    enc = np.where(mag <= _SRGB_LINEAR_LIMIT, 12.92 * mag, 1.055 * mag ** (1.0 / 2.4) - 0.055)
+    # E = 12.92 L for L <= 0.0031308, else 1.055 L^(1/2.4) - 0.055; the power is taken
+    # only where it is used (numpy's float32 power is 6x slower at 0, the background of
+    # an image), elementwise, so the bits are those of the power over every value
+    curve = ~(mag <= _SRGB_LINEAR_LIMIT)                    # NaN too, as np.where has it
+    power = np.power(mag, 1.0 / 2.4, out=np.zeros_like(mag), where=curve)
+    enc = np.where(curve, 1.055 * power - 0.055, 12.92 * mag)
     return np.copysign(enc, lin)
 
 
