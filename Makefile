@@ -51,7 +51,10 @@ $(BENCH_STAMP): $(STAMP)
 	touch $(BENCH_STAMP)
 
 ## bench: benchmark tables (never assertions); BENCH_ARGS=--quick for a short run
+# bytecode compiled first: start-up is timed as an installed package has it, also where
+# PYTHONDONTWRITEBYTECODE keeps an editable install from caching it (50 ms a process)
 bench: $(BENCH_STAMP)
+	$(BIN)/python -m compileall -q cg4render benchmarks
 	$(BIN)/python benchmarks/run.py $(BENCH_ARGS)
 
 ## stress: the stress table (scenes/stress, every HSR x shading x precision); exit 1 on NaN/crack
