@@ -80,7 +80,7 @@ def load_mesh_file(path: str, scene_path: str, line: int) -> Mesh:
             fail(f"cannot be read as PLY: {exc}")
         except MemoryError:
             fail("too large to load (out of memory)")
-    if not np.any(face_areas_nonzero(mesh.vertices, mesh.faces)):
+    if not some_face_has_area(mesh.vertices, mesh.faces):
         fail(f"all {len(mesh.faces)} faces have zero area (collinear or repeated corners): "
              "nothing to draw")
     return mesh
@@ -95,6 +95,18 @@ def mesh_binade_scaled(vertices: np.ndarray) -> np.ndarray:
     if 0.0 < largest < np.inf:
         v = np.ldexp(v, -np.frexp(largest)[1])
     return v
+
+
+# faces tried first by some_face_has_area: any real mesh has an area among them
+FIRST_FACES = 1024
+
+
+def some_face_has_area(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    """np.any(face_areas_nonzero(vertices, faces)), settled by the first FIRST_FACES
+    faces when one of them has an area, else by the rest."""
+    head, rest = faces[:FIRST_FACES], faces[FIRST_FACES:]
+    return bool(np.any(face_areas_nonzero(vertices, head))) or \
+        bool(len(rest) and np.any(face_areas_nonzero(vertices, rest)))
 
 
 def face_areas_nonzero(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
