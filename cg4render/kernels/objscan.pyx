@@ -3,11 +3,11 @@
 
 The scan reads the plain OBJ a writer produces: `v`, `vn` and `f` lines of decimal
 numbers (`f` corners `i`, `i/t`, `i/t/n`, `i//n`), any other line skipped, `#` to the end
-of a line a comment. Anything else it declines (returns False) and the numpy reader,
-the reference, reads the file and names the line of any problem: a NUL or non-ASCII
-byte, a token that is not a plain decimal (nan, inf, `+1`, `0x1p3`, `1.5` as a corner), a
-slash outside a face corner, a corner with more than two slashes or none before its
-first slash, an integer of more than 15 digits.
+of a line a comment. Anything else it declines (count_tables gives None, read_tables
+False), and the numpy reader, the reference, reads the file and names the line of any
+problem: a NUL or non-ASCII byte, a token that is not a plain decimal (nan, inf, `+1`,
+`0x1p3`, `1.5` as a corner), a slash outside a face corner, a corner with more than two
+slashes or none before its first slash, an integer of more than 15 digits.
 
 Numbers are the ones numpy's parser gives. A decimal d1 d2 ... dk x 10^e whose digits
 make an integer m < 2^53 and whose |e| <= 22 is m * 10^e (or m / 10^-e): both operands
