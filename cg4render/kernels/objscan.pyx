@@ -281,10 +281,8 @@ def read_tables(const uint8_t[::1] text, const uint8_t[::1] kind, double[::1] va
                     continue
                 if k == KIND_F:               # i, i/t, i/t/n, i//n: the vertex index first
                     end = integer_end(text, i, &index)
-                    if end < 0 or not (ends_token(text[end]) or text[end] == 47):
-                        declined = True
-                        break
-                    if nf == face_values.shape[0]:
+                    if end < 0 or not (ends_token(text[end]) or text[end] == 47) or \
+                            nf == face_values.shape[0]:   # full: the passes disagree
                         declined = True
                         break
                     face_values[nf] = index
@@ -299,10 +297,8 @@ def read_tables(const uint8_t[::1] text, const uint8_t[::1] kind, double[::1] va
                             slash2 = i
                     if slash2 >= 0:
                         end = integer_end(text, slash2 + 1, &index)
-                        if end < 0 or not ends_token(text[end]):
-                            declined = True
-                            break
-                        if nn == normal_index.shape[0]:
+                        if end < 0 or not ends_token(text[end]) or \
+                                nn == normal_index.shape[0]:
                             declined = True
                             break
                         normal_index[nn] = index
@@ -310,7 +306,7 @@ def read_tables(const uint8_t[::1] text, const uint8_t[::1] kind, double[::1] va
                         i = end
                     continue
                 end = decimal_end(text, i)                        # v, vn: a decimal
-                if end < 0:
+                if end < 0 or nv == values.shape[0]:
                     declined = True
                     break
                 x = fast_decimal(text, i, end, &exact)
@@ -319,9 +315,6 @@ def read_tables(const uint8_t[::1] text, const uint8_t[::1] kind, double[::1] va
                         x = PyOS_string_to_double(base + i, &stop, NULL)
                         if stop != base + end:
                             declined = True
-                if nv == values.shape[0]:
-                    declined = True
-                    break
                 values[nv] = x
                 nv += 1
                 i = end
