@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 
 import pytest
 import yaml
@@ -101,7 +102,10 @@ def check_outcome(case, scene, output, out_dir, preexisting, exit_code, stderr, 
 @pytest.mark.parametrize("case", CASES, ids=[c["file"] for c in CASES])
 def test_bad_input(case, tmp_path):
     scene, output, out_dir, preexisting = prepare(case, tmp_path)
-    result = CliRunner().invoke(main, [scene, "-o", output, *case.get("args", [])])
+    with warnings.catch_warnings(record=True) as printed:    # a warning is a line on stderr
+        warnings.simplefilter("always")
+        result = CliRunner().invoke(main, [scene, "-o", output, *case.get("args", [])])
+    assert [str(w.message) for w in printed] == []
     assert not isinstance(result.exception, Exception) or isinstance(
         result.exception, SystemExit), result.exception
     check_outcome(case, scene, output, out_dir, preexisting, result.exit_code, result.stderr,

@@ -32,7 +32,18 @@ def triangulate_polygons(vertices: np.ndarray, corners: np.ndarray,
     vertices : (v, 3) float; corners : (c,) int vertex index of every polygon corner, the
     polygons one after the other; size : (p,) corners per polygon (>= 3), summing to c.
     A polygon of k corners gives k - 2 triangles, counter-clockwise as the polygon is.
+
+    Coordinates beyond what the products of the plane fit and the turn tests hold (over
+    1e154), or not finite, give some triangulation silently: the mesh checks that follow
+    refuse such a mesh with their own line, so no RuntimeWarning may come first.
     """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return polygon_triangles(vertices, corners, size)
+
+
+def polygon_triangles(vertices: np.ndarray, corners: np.ndarray,
+                      size: np.ndarray) -> np.ndarray:
+    """triangulate_polygons without the floating-point guard."""
     size = np.asarray(size, np.int64)
     if np.all(size == 3):
         return np.arange(len(corners), dtype=np.int64).reshape(-1, 3)

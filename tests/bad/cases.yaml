@@ -306,6 +306,10 @@
   expect: beyond the 1e+75 that float64 renders
   line: 3
   why: a closed tetrahedron 1e308 across (the inside-out check's volume overflowed, and RuntimeWarnings printed lines before the message)
+- file: mesh_quad_1e300_obj.yaml
+  expect: beyond the 1e+75 that float64 renders
+  line: 3
+  why: a quad 1e300 across (the polygon triangulation's products overflowed, and RuntimeWarnings printed lines before the message)
 - file: mesh_zero_area_obj.yaml
   expect: all 3 faces have zero area
   line: 3
