@@ -6,6 +6,7 @@ cg4render.kernels falls back to the numpy stages, which are the reference the ke
 tested against.
 """
 
+import os
 from glob import glob
 
 from setuptools import Extension, setup
@@ -34,6 +35,13 @@ def kernel_extensions():
     return cythonize(extensions, compiler_directives=DIRECTIVES, quiet=True)
 
 
+def stale_library_removed(name: str):
+    """Remove an earlier build of kernel `name` from the source tree (an editable install
+    imports it from there), so a kernel that no longer compiles cannot run stale."""
+    for path in glob(name.replace(".", "/") + ".*.so"):
+        os.remove(path)
+
+
 class build_optional_ext(build_ext):
     """build_ext that leaves out a kernel it cannot compile, with one warning line.
 
@@ -52,6 +60,7 @@ class build_optional_ext(build_ext):
             except Exception as error:          # no compiler, no headers, a failed compile
                 print(f"warning: kernel {ext.name} not built ({error}); "
                       "its numpy stage runs in its place")
+                stale_library_removed(ext.name)
         self.extensions = built
 
 

@@ -7,8 +7,8 @@ when the environment says so:
 
     CG4RENDER_KERNELS=numpy cg4render scene.yaml -o out.png   # the numpy reference path
 
-Every kernel gives the bytes of its numpy stage (tests/test_kernels.py renders both ways
-and compares), so the choice changes speed only.
+Every kernel gives the bytes of its numpy stage (tests/test_kernel_*.py render both ways
+and compare), so the choice changes speed only.
 """
 
 from __future__ import annotations
