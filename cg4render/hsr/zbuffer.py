@@ -15,6 +15,7 @@ from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.layers import Layers, layers_of, order_by_depth, tri_kt
 from cg4render.hsr.layers import layer_rows as layer_rows  # the layered contract
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
+from cg4render.kernels import kernel
 from cg4render.pipeline.raster import (
     Band,
     ScreenTriangles,
@@ -35,6 +36,7 @@ class Prepared:
             {b.y0: np.zeros(0, np.int64) for b in bands}
         screen.setup(pool, workers)  # once here, not raced for by the first bands
         self.kt = None               # (n,) kt of each triangle (transmitting scenes)
+        self.kernel_arguments = None  # the compiled resolve's arrays (kernel_arguments)
 
 
 def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
@@ -85,27 +87,80 @@ def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> Visibil
     """Nearest fragment per pixel, the band's triangles rasterised in chunks of bounded
     fragment count (see raster.fragment_chunks); each chunk's nearest is merged into the
     running one, so the answer is the one all fragments at once would give."""
-    n_pixels = band.shape[0] * band.shape[1]
     chunks = fragment_chunks(prepared.edges, prepared.bins[band.y0], band)
+    nearest = compiled_nearest if kernel("zbuffer") is not None and \
+        kernel_arguments(prepared) is not None else numpy_nearest
     best_q = winner = None
     for tris in chunks:
-        frags = rasterize_band(prepared.screen, prepared.edges, tris, band)
-        if context.stats is not None:
-            context.stats.add("fragments", len(frags.tri))
+        chunk_q, chunk_winner, lo = nearest(prepared, tris, band, context.stats)
         if len(chunks) == 1:
-            pixels, won = nearest_at_pixels(frags.pixel, frags.tri, frags.q, n_pixels)
-            return visibility_at_pixels(prepared.screen, pixels, won, band,
-                                        context.perspective)
-        chunk_q, chunk_winner = nearest_dense(frags.pixel, frags.tri, frags.q, n_pixels)
+            covered = np.flatnonzero(chunk_winner != NONE)
+            return visibility_at_pixels(prepared.screen, covered + lo,
+                                        chunk_winner[covered], band, context.perspective)
+        part = slice(lo, lo + len(chunk_q))
         if best_q is None:
-            best_q, winner = chunk_q, chunk_winner
+            n_pixels = band.shape[0] * band.shape[1]
+            best_q = np.full(n_pixels, -np.inf, dtype=chunk_q.dtype)
+            winner = np.full(n_pixels, NONE, dtype=np.int64)
+            best_q[part], winner[part] = chunk_q, chunk_winner
             continue
         # nearer wins; on a tie the earlier chunk's triangle, whose index is lower
-        nearer = chunk_q > best_q
-        best_q[nearer], winner[nearer] = chunk_q[nearer], chunk_winner[nearer]
-    pixels = np.flatnonzero(winner >= 0)
+        nearer = np.flatnonzero(chunk_q > best_q[part]) + lo
+        best_q[nearer], winner[nearer] = chunk_q[nearer - lo], chunk_winner[nearer - lo]
+    pixels = np.flatnonzero(winner != NONE)
     return visibility_at_pixels(prepared.screen, pixels, winner[pixels], band,
                                 context.perspective)
+
+
+def numpy_nearest(prepared: Prepared, tris: np.ndarray, band: Band, stats):
+    """The depth buffer of triangles `tris` in `band`, from their fragments.
+
+    Returns ((p,) largest q, (p,) its lowest-index triangle, lo): pixels [lo, lo + p)
+    of the band, as nearest_dense with empty = NONE (NONE also where the largest q is
+    NaN); every pixel outside them is uncovered.
+    """
+    frags = rasterize_band(prepared.screen, prepared.edges, tris, band)
+    if stats is not None:
+        stats.add("fragments", len(frags.tri))
+    if len(frags.pixel) == 0:
+        return np.zeros(0, frags.q.dtype), np.zeros(0, np.int64), 0
+    first = int(frags.pixel.min())
+    best_q, winner = nearest_dense(frags.pixel - first, frags.tri, frags.q,
+                                   int(frags.pixel.max()) + 1 - first, empty=NONE)
+    return best_q, winner, first
+
+
+def compiled_nearest(prepared: Prepared, tris: np.ndarray, band: Band, stats):
+    """numpy_nearest by the compiled kernel (kernels/zbuffer.pyx): the same buffer, over
+    the rows the triangles cover, without fragment arrays."""
+    compiled = kernel("zbuffer")
+    edges = prepared.edges
+    row_lo, row_hi = compiled.covered_rows(edges.row_top, edges.row_bottom, tris,
+                                           band.y0, band.y1)
+    n_pixels = (row_hi - row_lo) * band.width
+    best_q, winner = np.empty(n_pixels), np.empty(n_pixels, np.int64)
+    fragments = compiled.nearest_in_band(*kernel_arguments(prepared), tris, band.y0,
+                                         band.y1, band.width, *band.columns, row_lo,
+                                         best_q, winner)
+    if stats is not None:
+        stats.add("fragments", fragments)
+    return best_q, winner, (row_lo - band.y0) * band.width
+
+
+def kernel_arguments(prepared: Prepared):
+    """The per-triangle arrays the kernel reads, contiguous, in one float dtype (float32
+    or float64); None when the triangles mix dtypes (the numpy path then resolves)."""
+    if prepared.kernel_arguments is None:
+        edges, s, screen = prepared.edges, prepared.screen.setup(), prepared.screen
+        floats = (edges.edge, screen.q, s.qa, s.qb, s.x0, s.y0)
+        if len({a.dtype for a in floats}) != 1 or \
+                edges.edge.dtype not in (np.float32, np.float64):
+            prepared.kernel_arguments = ()
+        else:
+            prepared.kernel_arguments = tuple(np.ascontiguousarray(a) for a in (
+                edges.edge, edges.long_left.view(np.uint8), edges.row_top, edges.row_mid,
+                edges.row_bottom, screen.q, s.qa, s.qb, s.x0, s.y0))
+    return prepared.kernel_arguments or None
 
 
 # ---------------------------------------------------------------------------------------
