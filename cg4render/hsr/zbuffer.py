@@ -17,6 +17,7 @@ from cg4render.hsr.layers import layer_rows as layer_rows  # the layered contrac
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
 from cg4render.kernels import kernel
 from cg4render.pipeline.raster import (
+    FRAGMENTS_PER_SAMPLE,
     Band,
     ScreenTriangles,
     bands_of_rows,
@@ -87,9 +88,11 @@ def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> Visibil
     """Nearest fragment per pixel, the band's triangles rasterised in chunks of bounded
     fragment count (see raster.fragment_chunks); each chunk's nearest is merged into the
     running one, so the answer is the one all fragments at once would give."""
-    chunks = fragment_chunks(prepared.edges, prepared.bins[band.y0], band)
-    nearest = compiled_nearest if kernel("zbuffer") is not None and \
-        kernel_arguments(prepared) is not None else numpy_nearest
+    tris = prepared.bins[band.y0]
+    if kernel("zbuffer") is not None and kernel_arguments(prepared) is not None:
+        nearest, chunks = compiled_nearest, compiled_chunks(prepared, tris, band)
+    else:
+        nearest, chunks = numpy_nearest, fragment_chunks(prepared.edges, tris, band)
     best_q = winner = None
     for tris in chunks:
         chunk_q, chunk_winner, lo = nearest(prepared, tris, band, context.stats)
@@ -133,18 +136,27 @@ def numpy_nearest(prepared: Prepared, tris: np.ndarray, band: Band, stats):
 def compiled_nearest(prepared: Prepared, tris: np.ndarray, band: Band, stats):
     """numpy_nearest by the compiled kernel (kernels/zbuffer.pyx): the same buffer, over
     the rows the triangles cover, without fragment arrays."""
-    compiled = kernel("zbuffer")
-    edges = prepared.edges
-    row_lo, row_hi = compiled.covered_rows(edges.row_top, edges.row_bottom, tris,
-                                           band.y0, band.y1)
+    compiled, arguments = kernel("zbuffer"), kernel_arguments(prepared)
+    row_lo, row_hi = compiled.covered_rows(arguments[2], arguments[4], tris, band.y0,
+                                           band.y1)
     n_pixels = (row_hi - row_lo) * band.width
     best_q, winner = np.empty(n_pixels), np.empty(n_pixels, np.int64)
-    fragments = compiled.nearest_in_band(*kernel_arguments(prepared), tris, band.y0,
+    fragments = compiled.nearest_in_band(*arguments, tris, band.y0,
                                          band.y1, band.width, *band.columns, row_lo,
                                          best_q, winner)
     if stats is not None:
         stats.add("fragments", fragments)
     return best_q, winner, (row_lo - band.y0) * band.width
+
+
+def compiled_chunks(prepared: Prepared, tris: np.ndarray, band: Band) -> list:
+    """raster.fragment_chunks, its bound summed by the kernel: one run when it fits."""
+    edge, _, row_top, _, row_bottom = kernel_arguments(prepared)[:5]
+    bound = kernel("zbuffer").fragment_bound(edge, row_top, row_bottom, tris, band.y0,
+                                             band.y1, band.width)
+    if len(tris) == 0 or bound <= FRAGMENTS_PER_SAMPLE * band.shape[0] * band.shape[1]:
+        return [tris]
+    return fragment_chunks(prepared.edges, tris, band)
 
 
 def kernel_arguments(prepared: Prepared):

@@ -12,8 +12,8 @@ precision (`floating` is the triangles' dtype; q is float64 in both precisions, 
 promotes it), so the buffer holds the numpy stage's bits.
 """
 
-from libc.math cimport INFINITY, ceil
-from libc.stdint cimport int64_t, uint8_t
+from libc.math cimport INFINITY, ceil, floor
+from libc.stdint cimport int64_t, uint8_t, uint64_t
 
 from cython cimport floating
 
@@ -41,31 +41,76 @@ cdef inline int64_t clip_int(int64_t v, int64_t lo, int64_t hi) noexcept nogil:
     return v
 
 
-cdef inline int64_t edge_crossing(floating[:, :, ::1] edge, Py_ssize_t t, int slot,
-                                  floating yc, floating right) noexcept nogil:
-    """First pixel centre at or right of where edge `slot` of triangle t crosses row yc.
+cdef inline floating nan_min(floating a, floating b) noexcept nogil:
+    """np.minimum of two numbers: NaN if either is."""
+    if a != a or b != b:
+        return a + b
+    return a if a < b else b
+
+
+cdef inline floating nan_max(floating a, floating b) noexcept nogil:
+    """np.maximum of two numbers: NaN if either is."""
+    if a != a or b != b:
+        return a + b
+    return a if a > b else b
+
+
+cdef inline floating clip_float(floating v, floating lo, floating hi) noexcept nogil:
+    """np.clip of one number: a NaN stays NaN."""
+    if v < lo:
+        v = lo
+    if v > hi:
+        v = hi
+    return v
+
+
+cdef inline int64_t edge_crossing(const floating *e, floating yc,
+                                  floating right) noexcept nogil:
+    """First pixel centre at or right of where edge e (px, py, qx, qy, dx/dy) crosses
+    the row of pixel centres yc.
 
     raster.edge_crossing: measured from the nearer endpoint, clipped to [-2, width + 2],
     then raster.first_centre_at_or_after (smallest k with k + 0.5 >= x, exactly).
     """
-    cdef floating above = yc - edge[t, slot, PY]
-    cdef floating below = edge[t, slot, QY] - yc
+    cdef floating above = yc - e[PY]
+    cdef floating below = e[QY] - yc
     cdef floating x, k
     if above <= below:
-        x = edge[t, slot, PX] + above * edge[t, slot, SLOPE]
+        x = e[PX] + above * e[SLOPE]
     else:
-        x = edge[t, slot, QX] - below * edge[t, slot, SLOPE]
-    # np.clip: a NaN stays NaN
-    if x < <floating>-2.0:
-        x = -2.0
-    if x > right:
-        x = right
+        x = e[QX] - below * e[SLOPE]
+    x = clip_float(x, -2.0, right)
     k = ceil(x - <floating>0.5)
     if k + <floating>0.5 < x:
         k = k + <floating>1.0
     if k - <floating>0.5 >= x:
         k = k - <floating>1.0
     return <int64_t>k
+
+
+def fragment_bound(floating[:, :, ::1] edge, const int64_t[::1] row_top,
+                   const int64_t[::1] row_bottom, const int64_t[::1] tris,
+                   Py_ssize_t band_y0, Py_ssize_t band_y1, Py_ssize_t width):
+    """The sum of raster.fragment_bounds: per triangle, its rows in the band times the
+    columns of its x extent (inside the width), in int64 arithmetic as numpy's sum."""
+    cdef Py_ssize_t i, t
+    cdef int64_t first, end
+    cdef floating x_top, x_mid, x_bottom, lo, hi, w = <floating>width
+    cdef uint64_t total = 0                      # wraps as numpy's int64 does
+    with nogil:
+        for i in range(tris.shape[0]):
+            t = tris[i]
+            first = clip_int(row_top[t], band_y0, band_y1)
+            end = clip_int(row_bottom[t], band_y0, band_y1)
+            # the corners' x: the long edge's ends, the upper edge's lower end
+            x_top, x_bottom = edge[t, LONG, PX], edge[t, LONG, QX]
+            x_mid = edge[t, UPPER, QX]
+            lo = clip_float(<floating>floor(nan_min(nan_min(x_top, x_mid), x_bottom)),
+                            0, w)
+            hi = clip_float(<floating>ceil(nan_max(nan_max(x_top, x_mid), x_bottom)) +
+                            <floating>1, 0, w)
+            total += <uint64_t>(end - first) * <uint64_t><int64_t>(hi - lo)
+    return <int64_t>total
 
 
 def covered_rows(const int64_t[::1] row_top, const int64_t[::1] row_bottom,
@@ -135,8 +180,8 @@ def nearest_in_band(floating[:, :, ::1] edge, const uint8_t[::1] long_left,
                     slot, seg_end = LOWER, end
                     continue
                 yc = <floating>row + <floating>0.5             # the row's pixel centres
-                k_long = edge_crossing(edge, t, LONG, yc, right)
-                k_short = edge_crossing(edge, t, slot, yc, right)
+                k_long = edge_crossing(&edge[t, LONG, 0], yc, right)
+                k_short = edge_crossing(&edge[t, slot, 0], yc, right)
                 # raster.bounded_span: the long edge is the left bound or the right one
                 if long_left[t]:
                     lo, hi = clip_int(k_long, 0, width), clip_int(k_short, 0, width)
