@@ -101,6 +101,48 @@ def random_soup(rng, n, width, height, spread=1.5):
     return xy, rng.uniform(0.1, 1.0, (n, 3))
 
 
+EXTREME_XY = [[(0.3, 0.2), (47.9, 35.1), (47.9001, 35.1002)],          # a diagonal needle
+              [(-1e6, -3e5), (1e6, 20.5), (-1e6, 4e5)],                  # far off screen
+              [(10.5, -1e30), (30.5, 18.5), (11.5, 1e30)],               # corners at 1e30
+              [(5.0, 5.0), (5.0 + 1e-12, 30.0), (5.0 + 2e-12, 5.0)],     # a sliver
+              [(2.0, 2.0), (40.0, 2.0 + 1e-300), (2.0 + 1e-300, 33.0)],  # 1/area overflows
+              [(-5.5, 10.5), (60.5, 10.5), (20.5, 10.5 + 1e-9)],         # one row, or none
+              [(12.25, 3.75), (12.75, 3.25), (12.5, 4.25)],              # inside one pixel
+              [(1.0, 1.0), (np.inf, 5.0), (3.0, 9.0)],                   # an infinite corner
+              [(1.0, np.nan), (7.0, 5.0), (3.0, 9.0)],                   # a NaN corner
+              [(0.5, 0.5), (20.5, 0.5), (10.5, 0.5)]]                    # all on one row
+EXTREME_Q = [[0.5, 0.6, 0.7], [0.2, 0.2, 0.2], [0.9, 0.1, 0.5], [0.3, 0.8, 0.3],
+             [0.4, 0.9, 0.1], [0.6, 0.6, 0.6], [1.0, 1.0, 1.0], [0.5, np.inf, 0.5],
+             [np.nan, 0.5, 0.5], [0.5, 0.5, 0.5]]
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+@pytest.mark.parametrize("seed", range(3))
+def test_edge_table_and_setup_are_the_numpy_tables(seed, dtype, monkeypatch):
+    """raster.edge_table and the triangle setup (kernels/raster.pyx) field by field,
+    on random soups and on corners at infinity, NaN, 1e30 and on one row (kept here
+    unfiltered, as the kernels must take whatever a caller builds)."""
+    from dataclasses import fields
+
+    from cg4render.pipeline.raster import edge_table, triangle_setup
+
+    rng = np.random.default_rng(seed)
+    xy, q = random_soup(rng, 200, 64, 48)
+    xy = np.concatenate([xy, EXTREME_XY]).astype(dtype)
+    q = np.concatenate([q, EXTREME_Q]).astype(dtype)
+    screen = ScreenTriangles(xy, q, np.zeros_like(q), np.arange(len(q)),
+                             np.broadcast_to(np.eye(3, dtype=dtype), (len(q), 3, 3)))
+    tables = {}
+    for mode in ("numpy", "compiled"):
+        monkeypatch.setenv(KERNELS_ENV, mode)
+        with np.errstate(all="ignore"):
+            tables[mode] = edge_table(screen), triangle_setup(screen)
+    for expected, actual in zip(tables["numpy"], tables["compiled"]):
+        for f in fields(expected):
+            e, a = getattr(expected, f.name), getattr(actual, f.name)
+            assert a.dtype == e.dtype and np.array_equal(a, e, equal_nan=True), f.name
+
+
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 @pytest.mark.parametrize("seed", range(6))
 def test_random_soups_every_band_layout(seed, dtype, monkeypatch):
@@ -141,16 +183,7 @@ def test_slivers_huge_and_off_screen_triangles(dtype, monkeypatch):
     """Needles thinner than a pixel, triangles a million pixels wide, corners at 1e30,
     and a triangle whose area is so small that its depth slopes are infinite or NaN."""
     width, height = 48, 36
-    xy = [[(0.3, 0.2), (47.9, 35.1), (47.9001, 35.1002)],          # a diagonal needle
-          [(-1e6, -3e5), (1e6, 20.5), (-1e6, 4e5)],                  # far beyond the edges
-          [(10.5, -1e30), (30.5, 18.5), (11.5, 1e30)],               # corners at 1e30
-          [(5.0, 5.0), (5.0 + 1e-12, 30.0), (5.0 + 2e-12, 5.0)],     # a zero-width sliver
-          [(2.0, 2.0), (40.0, 2.0 + 1e-300), (2.0 + 1e-300, 33.0)],  # 1/area overflows
-          [(-5.5, 10.5), (60.5, 10.5), (20.5, 10.5 + 1e-9)],         # one row, or none
-          [(12.25, 3.75), (12.75, 3.25), (12.5, 4.25)]]              # inside one pixel
-    q = [[0.5, 0.6, 0.7], [0.2, 0.2, 0.2], [0.9, 0.1, 0.5], [0.3, 0.8, 0.3],
-         [0.4, 0.9, 0.1], [0.6, 0.6, 0.6], [1.0, 1.0, 1.0]]
-    screen = soup(xy, q, dtype)
+    screen = soup(EXTREME_XY[:7], EXTREME_Q[:7], dtype)
     assert len(screen) >= 5
     for bands in layouts(width, height):
         assert_same_resolve(screen, bands, monkeypatch)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from cg4render.kernels import kernel
 from cg4render.pipeline.camera import viewport
 from cg4render.pipeline.clip import ClipTriangles
 
@@ -128,6 +129,13 @@ def concat_fields(parts):
                  for f in fields(cls) if f.init))
 
 
+def kernel_dtype(*arrays) -> bool:
+    """Whether a compiled kernel takes these arrays: one float dtype, float32 or float64
+    (the numpy path takes any mix, with numpy's promotions)."""
+    return len({a.dtype for a in arrays}) == 1 and arrays[0].dtype in (np.float32,
+                                                                        np.float64)
+
+
 def triangle_setup(screen: ScreenTriangles, pool=None, workers: int = 1) -> TriangleSetup:
     """Gradients and corner-0 values of every triangle, in row chunks over `pool`."""
     if pool is not None and workers > 1:
@@ -135,12 +143,21 @@ def triangle_setup(screen: ScreenTriangles, pool=None, workers: int = 1) -> Tria
 
         return concat_fields(map_chunks(pool, workers, lambda a, b: triangle_setup(
             screen.take(slice(a, b))), len(screen)))
-    """Gradients and corner-0 values of every triangle (the same bits as per pixel)."""
+    kind = screen.bary_kind if screen.bary_kind is not None else bary_kinds(screen.bary)
+    compiled = kernel("raster")
+    if compiled is not None and kernel_dtype(screen.xy, screen.q):
+        n, dtype = len(screen), screen.xy.dtype
+        s = TriangleSetup(np.empty((n, 4), dtype), *(np.empty(n, dtype) for _ in range(4)),
+                          kind)
+        compiled.triangle_setup(np.ascontiguousarray(screen.xy),
+                                np.ascontiguousarray(screen.q), s.grad, s.x0, s.y0, s.qa,
+                                s.qb)
+        return s
+    # the gradients and corner-0 values of every triangle (the same bits as per pixel)
     everything = slice(None)
     (a1, b1), (a2, b2) = barycentric_gradients(screen, everything)
     q = screen.q
     dq1, dq2 = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]
-    kind = screen.bary_kind if screen.bary_kind is not None else bary_kinds(screen.bary)
     return TriangleSetup(np.stack([a1, b1, a2, b2], axis=1), screen.xy[:, 0, 0].copy(),
                          screen.xy[:, 0, 1].copy(), dq1 * a1 + dq2 * a2, dq1 * b1 + dq2 * b2,
                          kind)
@@ -293,6 +310,16 @@ def edge_table(screen: ScreenTriangles, pool=None, workers: int = 1) -> EdgeTabl
         return concat_fields(map_chunks(pool, workers, lambda a, b: edge_table(
             ScreenTriangles(screen.xy[a:b], screen.q[a:b], screen.z[a:b],
                             screen.face[a:b], screen.bary[a:b])), len(screen)))
+    compiled = kernel("raster")
+    if compiled is not None and kernel_dtype(screen.xy):
+        n, dtype = len(screen), screen.xy.dtype
+        edges = EdgeTable(np.empty((n, 3, 5), dtype), np.empty(n, bool),
+                          *(np.empty(n, dtype) for _ in range(3)),
+                          *(np.empty(n, np.int64) for _ in range(3)))
+        compiled.edge_table(np.ascontiguousarray(screen.xy), edges.edge,
+                            edges.long_left.view(np.uint8), edges.y_top, edges.y_mid,
+                            edges.y_bottom, edges.row_top, edges.row_mid, edges.row_bottom)
+        return edges
     xy = screen.xy                                      # (n, 3, 2)
     y0, y1, y2 = xy[:, 0, 1], xy[:, 1, 1], xy[:, 2, 1]
     # rank the corners by y: top = the first lowest y, bottom = the last highest y (so
