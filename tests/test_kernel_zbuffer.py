@@ -119,12 +119,12 @@ EXTREME_Q = [[0.5, 0.6, 0.7], [0.2, 0.2, 0.2], [0.9, 0.1, 0.5], [0.3, 0.8, 0.3],
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 @pytest.mark.parametrize("seed", range(3))
 def test_edge_table_and_setup_are_the_numpy_tables(seed, dtype, monkeypatch):
-    """raster.edge_table and the triangle setup (kernels/raster.pyx) field by field,
-    on random soups and on corners at infinity, NaN, 1e30 and on one row (kept here
-    unfiltered, as the kernels must take whatever a caller builds)."""
+    """raster.edge_table, the triangle setup and the bins per band (kernels/raster.pyx)
+    field by field, on random soups and on corners at infinity, NaN, 1e30 and on one
+    row (kept here unfiltered, as the kernels must take whatever a caller builds)."""
     from dataclasses import fields
 
-    from cg4render.pipeline.raster import edge_table, triangle_setup
+    from cg4render.pipeline.raster import bands_of_rows, edge_table, triangle_setup
 
     rng = np.random.default_rng(seed)
     xy, q = random_soup(rng, 200, 64, 48)
@@ -136,11 +136,17 @@ def test_edge_table_and_setup_are_the_numpy_tables(seed, dtype, monkeypatch):
     for mode in ("numpy", "compiled"):
         monkeypatch.setenv(KERNELS_ENV, mode)
         with np.errstate(all="ignore"):
-            tables[mode] = edge_table(screen), triangle_setup(screen)
-    for expected, actual in zip(tables["numpy"], tables["compiled"]):
+            edges = edge_table(screen)
+            tables[mode] = edges, triangle_setup(screen), [
+                bands_of_rows(edges, image_bands(64, 48, rows * 64)) for rows in (1, 5, 48)]
+    for expected, actual in zip(tables["numpy"][:2], tables["compiled"][:2]):
         for f in fields(expected):
             e, a = getattr(expected, f.name), getattr(actual, f.name)
             assert a.dtype == e.dtype and np.array_equal(a, e, equal_nan=True), f.name
+    for expected, actual in zip(tables["numpy"][2], tables["compiled"][2]):
+        assert list(actual) == list(expected)
+        for y0, tris in expected.items():
+            assert actual[y0].dtype == tris.dtype and np.array_equal(actual[y0], tris)
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])

@@ -112,3 +112,49 @@ def triangle_setup(const floating[:, :, ::1] xy, const floating[:, ::1] q,
             dq1, dq2 = q[i, 1] - q[i, 0], q[i, 2] - q[i, 0]
             qa[i] = dq1 * a1 + dq2 * a2
             qb[i] = dq1 * b1 + dq2 * b2
+
+
+
+cdef inline int64_t clip_rows(int64_t row, Py_ssize_t height) noexcept nogil:
+    """np.clip(row, 0, height)."""
+    return 0 if row < 0 else (height if row > height else row)
+
+
+def count_per_band(const int64_t[::1] row_top, const int64_t[::1] row_bottom,
+                   Py_ssize_t height, Py_ssize_t rows, int64_t[::1] cuts):
+    """The first half of raster.bands_of_rows, a counting sort of (band, triangle) pairs.
+
+    row_top, row_bottom : (n,) int64, the rows [row_top, row_bottom) each triangle
+    covers in an image `height` rows tall, cut in bands of `rows` rows; cuts : (b + 1,)
+    int64 (b at least the number of bands the rows reach), written with the first
+    position of each band's triangles in the list fill_bands writes, and the total.
+    """
+    cdef Py_ssize_t t, band, n_bands = cuts.shape[0] - 1
+    cdef int64_t first, end
+    with nogil:
+        cuts[:] = 0
+        for t in range(row_top.shape[0]):
+            first, end = clip_rows(row_top[t], height), clip_rows(row_bottom[t], height)
+            if end > first:          # listed in every band holding one of its rows
+                for band in range(first // rows, (end - 1) // rows + 1):
+                    cuts[band + 1] += 1
+        for band in range(n_bands):
+            cuts[band + 1] += cuts[band]
+
+
+def fill_bands(const int64_t[::1] row_top, const int64_t[::1] row_bottom,
+               Py_ssize_t height, Py_ssize_t rows, int64_t[::1] at, int64_t[::1] tri):
+    """The second half: each triangle index into its bands, ascending within each.
+
+    at : (b,) int64, count_per_band's cuts without the total (advanced as it fills);
+    tri : (cuts[b],) int64, written band after band.
+    """
+    cdef Py_ssize_t t, band
+    cdef int64_t first, end
+    with nogil:
+        for t in range(row_top.shape[0]):
+            first, end = clip_rows(row_top[t], height), clip_rows(row_bottom[t], height)
+            if end > first:
+                for band in range(first // rows, (end - 1) // rows + 1):
+                    tri[at[band]] = t
+                    at[band] += 1

@@ -358,6 +358,16 @@ def bands_of_rows(edges: EdgeTable, bands) -> dict:
     """
     height = bands[-1].y1
     rows = bands[0].y1 - bands[0].y0
+    compiled = kernel("raster")
+    if compiled is not None:
+        # a counting sort by band: the same lists, without the (pairs,) temporaries
+        cuts = np.empty(max(len(bands), (height - 1) // rows + 1) + 1, np.int64)
+        row_top, row_bottom = (np.ascontiguousarray(edges.row_top),
+                               np.ascontiguousarray(edges.row_bottom))
+        compiled.count_per_band(row_top, row_bottom, height, rows, cuts)
+        tri = np.empty(cuts[-1], np.int64)
+        compiled.fill_bands(row_top, row_bottom, height, rows, cuts[:-1].copy(), tri)
+        return {b.y0: tri[cuts[i]:cuts[i + 1]] for i, b in enumerate(bands)}
     first = np.clip(edges.row_top, 0, height)
     end = np.clip(edges.row_bottom, 0, height)
     index = np.flatnonzero(end > first)
