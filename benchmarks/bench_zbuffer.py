@@ -5,8 +5,9 @@
 The view of bench_llvmpipe.py (1920x1080, back faces culled, float64, one thread):
 `prepare` (edge table, bins, triangle setup) and `resolve` (every band's resolve_band:
 spans, depth test, the VisibilityBuffer of the winners; depth and barycentrics are
-computed later, by the shading), median CPU ms of this process. CG4RENDER_KERNELS=numpy
-is the reference path (see cg4render.kernels). A table, never an assertion.
+computed later, by the shading), and the whole render after load (one thread, Phong),
+median CPU ms of this process. CG4RENDER_KERNELS=numpy is the reference path (see
+cg4render.kernels); other stages' kernels switch with it. A table, never an assertion.
 """
 
 from __future__ import annotations
@@ -54,6 +55,16 @@ def stage_times(screen, mode: str, repeat: int):
     return prepare_s, resolve_s, stats.counts["fragments"] // (repeat + 1)
 
 
+def render_time(path, mesh, mode: str, repeat: int) -> float:
+    """The CPU seconds of render_scene after load, one thread, in kernel mode `mode`."""
+    from cg4render.render import RenderOptions, render_scene
+
+    os.environ["CG4RENDER_KERNELS"] = mode
+    scene, options = lit_scene(path, mesh), RenderOptions(threads=1, keep_buffers=False)
+    return median_time(lambda: render_scene(scene, options, meshes=[mesh]), repeat,
+                       clock=time.process_time)[0]
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", choices=("bunny", "icosphere"), action="append")
@@ -64,15 +75,19 @@ def main(argv=None):
     rows = []
     for name in args.mesh or ("bunny", "icosphere"):
         mesh = load_mesh_file(BUNNY, BUNNY, None) if name == "bunny" else icosphere_mesh(8)
-        screen = screen_of(BUNNY if name == "bunny" else None, mesh)
+        path = BUNNY if name == "bunny" else None
+        screen = screen_of(path, mesh)
         for mode in ("numpy", "compiled"):
             prepare_s, resolve_s, fragments = stage_times(screen, mode, args.repeat)
+            render_s = render_time(path, mesh, mode, args.repeat)
             rows.append([name, len(screen), mode, fragments, f"{prepare_s * 1e3:.0f}",
-                         f"{resolve_s * 1e3:.0f}", f"{(prepare_s + resolve_s) * 1e3:.0f}"])
+                         f"{resolve_s * 1e3:.0f}", f"{(prepare_s + resolve_s) * 1e3:.0f}",
+                         f"{render_s * 1e3:.0f}"])
+    os.environ.pop("CG4RENDER_KERNELS")
     print(f"z-buffer stages, {WIDTH}x{HEIGHT}, float64, one thread; median CPU ms of "
           f"{args.repeat} runs")
-    print(format_table(["mesh", "triangles", "path", "fragments", "prepare", "resolve",
-                        "total"], rows))
+    print(format_table(["mesh", "front triangles", "path", "fragments", "prepare",
+                        "resolve", "prepare + resolve", "render"], rows))
 
 
 if __name__ == "__main__":
