@@ -14,6 +14,7 @@ BENCHMARKS = [
     ("bench_llvmpipe.py", []),
     ("bench_batch.py", []),
     ("bench_hsr.py", []),
+    ("bench_zbuffer.py", ["--repeat", "3"]),
     ("bench_samples.py", ["--repeat", "1"]),
     ("bench_glass.py", ["--repeat", "1"]),
     ("bench_halftone.py", ["--no-flip"]),
