@@ -16,6 +16,8 @@ import os
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from cg4render.hsr import zbuffer
 from cg4render.hsr.contract import HsrContext
@@ -160,6 +162,24 @@ def test_random_soups_every_band_layout(seed, dtype, monkeypatch):
         assert_same_resolve(screen, bands, monkeypatch)
 
 
+corner = st.tuples(st.integers(-40, 120).map(lambda v: v / 4),
+                   st.integers(-40, 100).map(lambda v: v / 4))
+depth = st.sampled_from([0.25, 0.5, 0.75]) | st.floats(0.01, 10.0)
+
+
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(triangles=st.lists(st.tuples(st.tuples(corner, corner, corner),
+                                    st.tuples(depth, depth, depth)), min_size=1, max_size=25),
+       dtype=st.sampled_from([np.float64, np.float32]), rows=st.integers(1, 25))
+def test_hypothesis_soups(triangles, dtype, rows, monkeypatch):
+    """Soups with corners on a quarter-pixel grid (on centres, edges and between) and
+    repeated depths (ties), in bands of `rows` rows."""
+    xy = np.array([t[0] for t in triangles])
+    q = np.array([t[1] for t in triangles])
+    assert_same_resolve(soup(xy, q, dtype), image_bands(25, 19, rows * 25), monkeypatch)
+
+
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_shared_edges_coplanar_duplicates_and_ties(dtype, monkeypatch):
     """A grid of quads split on alternating diagonals, vertices on pixel centres and
@@ -271,14 +291,14 @@ def assert_same_render(expected, actual):
     assert actual.stats.counts.get("fragments") == expected.stats.counts.get("fragments")
 
 
-OPAQUE_SCENES = [p for p in sorted(glob.glob(os.path.join(REPO, "scenes", "*.yaml")))
-                 if "opacity" not in open(p).read()]
+# the glass scene too: its layered path is numpy, its edge table and setup compiled
+SCENES = sorted(glob.glob(os.path.join(REPO, "scenes", "*.yaml")))
 STRESS_SCENES = [p for p in sorted(glob.glob(os.path.join(REPO, "scenes", "stress",
                                                           "*.yaml")))
                  if not p.endswith(("huge_image.yaml", "subpixel.yaml"))]
 
 
-@pytest.mark.parametrize("path", OPAQUE_SCENES + STRESS_SCENES,
+@pytest.mark.parametrize("path", SCENES + STRESS_SCENES,
                          ids=lambda p: os.path.relpath(p, REPO))
 def test_scenes_render_the_same(path, monkeypatch):
     scene = load_scene(path)

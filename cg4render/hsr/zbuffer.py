@@ -88,7 +88,7 @@ def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> Visibil
     """Nearest fragment per pixel, the band's triangles rasterised in chunks of bounded
     fragment count (see raster.fragment_chunks); each chunk's nearest is merged into the
     running one, so the answer is the one all fragments at once would give."""
-    tris = prepared.bins[band.y0]
+    tris = np.ascontiguousarray(prepared.bins[band.y0], np.int64)
     if kernel("zbuffer") is not None and kernel_arguments(prepared) is not None:
         nearest, chunks = compiled_nearest, compiled_chunks(prepared, tris, band)
     else:
