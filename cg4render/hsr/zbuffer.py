@@ -23,6 +23,7 @@ from cg4render.pipeline.raster import (
     bands_of_rows,
     edge_table,
     fragment_chunks,
+    kernel_dtype,
     rasterize_band,
 )
 
@@ -37,7 +38,8 @@ class Prepared:
             {b.y0: np.zeros(0, np.int64) for b in bands}
         screen.setup(pool, workers)  # once here, not raced for by the first bands
         self.kt = None               # (n,) kt of each triangle (transmitting scenes)
-        self.kernel_arguments = None  # the compiled resolve's arrays (kernel_arguments)
+        # the arrays the compiled resolve reads, None: the numpy path resolves
+        self.kernel_arguments = kernel_arguments(self) if kernel("zbuffer") else None
 
 
 def prepare(screen: ScreenTriangles, bands, context: HsrContext) -> Prepared:
@@ -87,9 +89,13 @@ def nearest_dense(pixel: np.ndarray, tri: np.ndarray, q: np.ndarray, n_pixels: i
 def resolve_band(prepared: Prepared, band: Band, context: HsrContext) -> VisibilityBuffer:
     """Nearest fragment per pixel, the band's triangles rasterised in chunks of bounded
     fragment count (see raster.fragment_chunks); each chunk's nearest is merged into the
-    running one, so the answer is the one all fragments at once would give."""
+    running one, so the answer is the one all fragments at once would give.
+
+    The compiled kernel (kernels/zbuffer.pyx) or the numpy scanline core give each
+    chunk's nearest, the same bits either way.
+    """
     tris = np.ascontiguousarray(prepared.bins[band.y0], np.int64)
-    if kernel("zbuffer") is not None and kernel_arguments(prepared) is not None:
+    if prepared.kernel_arguments is not None and kernel("zbuffer") is not None:
         nearest, chunks = compiled_nearest, compiled_chunks(prepared, tris, band)
     else:
         nearest, chunks = numpy_nearest, fragment_chunks(prepared.edges, tris, band)
@@ -136,14 +142,13 @@ def numpy_nearest(prepared: Prepared, tris: np.ndarray, band: Band, stats):
 def compiled_nearest(prepared: Prepared, tris: np.ndarray, band: Band, stats):
     """numpy_nearest by the compiled kernel (kernels/zbuffer.pyx): the same buffer, over
     the rows the triangles cover, without fragment arrays."""
-    compiled, arguments = kernel("zbuffer"), kernel_arguments(prepared)
+    compiled, arguments = kernel("zbuffer"), prepared.kernel_arguments
     row_lo, row_hi = compiled.covered_rows(arguments[2], arguments[4], tris, band.y0,
                                            band.y1)
     n_pixels = (row_hi - row_lo) * band.width
     best_q, winner = np.empty(n_pixels), np.empty(n_pixels, np.int64)
-    fragments = compiled.nearest_in_band(*arguments, tris, band.y0,
-                                         band.y1, band.width, *band.columns, row_lo,
-                                         best_q, winner)
+    fragments = compiled.nearest_in_band(*arguments, tris, band.y0, band.y1, band.width,
+                                         *band.columns, row_lo, best_q, winner)
     if stats is not None:
         stats.add("fragments", fragments)
     return best_q, winner, (row_lo - band.y0) * band.width
@@ -151,7 +156,7 @@ def compiled_nearest(prepared: Prepared, tris: np.ndarray, band: Band, stats):
 
 def compiled_chunks(prepared: Prepared, tris: np.ndarray, band: Band) -> list:
     """raster.fragment_chunks, its bound summed by the kernel: one run when it fits."""
-    edge, _, row_top, _, row_bottom = kernel_arguments(prepared)[:5]
+    edge, _, row_top, _, row_bottom = prepared.kernel_arguments[:5]
     bound = kernel("zbuffer").fragment_bound(edge, row_top, row_bottom, tris, band.y0,
                                              band.y1, band.width)
     if len(tris) == 0 or bound <= FRAGMENTS_PER_SAMPLE * band.shape[0] * band.shape[1]:
@@ -162,17 +167,12 @@ def compiled_chunks(prepared: Prepared, tris: np.ndarray, band: Band) -> list:
 def kernel_arguments(prepared: Prepared):
     """The per-triangle arrays the kernel reads, contiguous, in one float dtype (float32
     or float64); None when the triangles mix dtypes (the numpy path then resolves)."""
-    if prepared.kernel_arguments is None:
-        edges, s, screen = prepared.edges, prepared.screen.setup(), prepared.screen
-        floats = (edges.edge, screen.q, s.qa, s.qb, s.x0, s.y0)
-        if len({a.dtype for a in floats}) != 1 or \
-                edges.edge.dtype not in (np.float32, np.float64):
-            prepared.kernel_arguments = ()
-        else:
-            prepared.kernel_arguments = tuple(np.ascontiguousarray(a) for a in (
-                edges.edge, edges.long_left.view(np.uint8), edges.row_top, edges.row_mid,
-                edges.row_bottom, screen.q, s.qa, s.qb, s.x0, s.y0))
-    return prepared.kernel_arguments or None
+    edges, s, screen = prepared.edges, prepared.screen.setup(), prepared.screen
+    if not kernel_dtype(edges.edge, screen.q, s.qa, s.qb, s.x0, s.y0):
+        return None
+    return tuple(np.ascontiguousarray(a) for a in (
+        edges.edge, edges.long_left.view(np.uint8), edges.row_top, edges.row_mid,
+        edges.row_bottom, screen.q, s.qa, s.qb, s.x0, s.y0))
 
 
 # ---------------------------------------------------------------------------------------
