@@ -1,37 +1,28 @@
 # cython: language_level=3
-"""The scanline core's per-triangle tables: the edge table and the triangle setup.
+"""The scanline core's per-triangle tables: the edge table, the setup, the bins.
 
-The twins of `pipeline.raster.edge_table` and `pipeline.raster.triangle_setup`, one
+The twins of `pipeline.raster.edge_table`, `triangle_setup` and `bands_of_rows`, one
 triangle at a time in one pass instead of a dozen whole-array temporaries. Every value
 is computed by the numpy stage's formulas, in its operation order and in the triangles'
 precision (`floating`), so the tables hold the numpy stage's bits.
 """
 
-from libc.math cimport ceil
 from libc.stdint cimport int64_t, uint8_t
 
 from cython cimport floating
 
-# the columns of EdgeTable.edge and its edge slots (pipeline.raster)
-cdef enum:
-    PX = 0
-    PY = 1
-    QX = 2
-    QY = 3
-    SLOPE = 4
-    LONG = 0
-    UPPER = 1
-    LOWER = 2
-
-
-cdef inline int64_t first_centre_at_or_after(floating v) noexcept nogil:
-    """Smallest integer k with k + 0.5 >= v, exactly (raster.first_centre_at_or_after)."""
-    cdef floating k = ceil(v - <floating>0.5)
-    if k + <floating>0.5 < v:
-        k = k + <floating>1.0
-    if k - <floating>0.5 >= v:
-        k = k - <floating>1.0
-    return <int64_t>k
+from cg4render.kernels.scanline cimport (
+    LONG,
+    LOWER,
+    PX,
+    PY,
+    QX,
+    QY,
+    SLOPE,
+    UPPER,
+    clip_int,
+    first_centre_at_or_after,
+)
 
 
 cdef inline void put_edge(floating *e, const floating *upper,
@@ -115,11 +106,6 @@ def triangle_setup(const floating[:, :, ::1] xy, const floating[:, ::1] q,
 
 
 
-cdef inline int64_t clip_rows(int64_t row, Py_ssize_t height) noexcept nogil:
-    """np.clip(row, 0, height)."""
-    return 0 if row < 0 else (height if row > height else row)
-
-
 def count_per_band(const int64_t[::1] row_top, const int64_t[::1] row_bottom,
                    Py_ssize_t height, Py_ssize_t rows, int64_t[::1] cuts):
     """The first half of raster.bands_of_rows, a counting sort of (band, triangle) pairs.
@@ -134,7 +120,7 @@ def count_per_band(const int64_t[::1] row_top, const int64_t[::1] row_bottom,
     with nogil:
         cuts[:] = 0
         for t in range(row_top.shape[0]):
-            first, end = clip_rows(row_top[t], height), clip_rows(row_bottom[t], height)
+            first, end = clip_int(row_top[t], 0, height), clip_int(row_bottom[t], 0, height)
             if end > first:          # listed in every band holding one of its rows
                 for band in range(first // rows, (end - 1) // rows + 1):
                     cuts[band + 1] += 1
@@ -153,7 +139,7 @@ def fill_bands(const int64_t[::1] row_top, const int64_t[::1] row_bottom,
     cdef int64_t first, end
     with nogil:
         for t in range(row_top.shape[0]):
-            first, end = clip_rows(row_top[t], height), clip_rows(row_bottom[t], height)
+            first, end = clip_int(row_top[t], 0, height), clip_int(row_bottom[t], 0, height)
             if end > first:
                 for band in range(first // rows, (end - 1) // rows + 1):
                     tri[at[band]] = t

@@ -17,28 +17,22 @@ from libc.stdint cimport int64_t, uint8_t, uint64_t
 
 from cython cimport floating
 
-# the columns of EdgeTable.edge and its edge slots (pipeline.raster)
-cdef enum:
-    PX = 0
-    PY = 1
-    QX = 2
-    QY = 3
-    SLOPE = 4
-    LONG = 0
-    UPPER = 1
-    LOWER = 2
+from cg4render.kernels.scanline cimport (
+    LONG,
+    LOWER,
+    PX,
+    PY,
+    QX,
+    QY,
+    SLOPE,
+    UPPER,
+    clip_float,
+    clip_int,
+    first_centre_at_or_after,
+)
 
 # the winner of a pixel no fragment covers (hsr.zbuffer.NONE)
 cdef int64_t NONE = 0x7FFFFFFFFFFFFFFF
-
-
-cdef inline int64_t clip_int(int64_t v, int64_t lo, int64_t hi) noexcept nogil:
-    """np.clip of one integer: min(max(v, lo), hi)."""
-    if v < lo:
-        v = lo
-    if v > hi:
-        v = hi
-    return v
 
 
 cdef inline floating nan_min(floating a, floating b) noexcept nogil:
@@ -55,15 +49,6 @@ cdef inline floating nan_max(floating a, floating b) noexcept nogil:
     return a if a > b else b
 
 
-cdef inline floating clip_float(floating v, floating lo, floating hi) noexcept nogil:
-    """np.clip of one number: a NaN stays NaN."""
-    if v < lo:
-        v = lo
-    if v > hi:
-        v = hi
-    return v
-
-
 cdef inline int64_t edge_crossing(const floating *e, floating yc,
                                   floating right) noexcept nogil:
     """First pixel centre at or right of where edge e (px, py, qx, qy, dx/dy) crosses
@@ -74,18 +59,12 @@ cdef inline int64_t edge_crossing(const floating *e, floating yc,
     """
     cdef floating above = yc - e[PY]
     cdef floating below = e[QY] - yc
-    cdef floating x, k
+    cdef floating x
     if above <= below:
         x = e[PX] + above * e[SLOPE]
     else:
         x = e[QX] - below * e[SLOPE]
-    x = clip_float(x, -2.0, right)
-    k = ceil(x - <floating>0.5)
-    if k + <floating>0.5 < x:
-        k = k + <floating>1.0
-    if k - <floating>0.5 >= x:
-        k = k - <floating>1.0
-    return <int64_t>k
+    return first_centre_at_or_after(clip_float(x, -2.0, right))
 
 
 def fragment_bound(floating[:, :, ::1] edge, const int64_t[::1] row_top,
