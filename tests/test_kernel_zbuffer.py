@@ -123,9 +123,12 @@ EXTREME_Q = [[0.5, 0.6, 0.7], [0.2, 0.2, 0.2], [0.9, 0.1, 0.5], [0.3, 0.8, 0.3],
 def test_edge_table_and_setup_are_the_numpy_tables(seed, dtype, monkeypatch):
     """raster.edge_table, the triangle setup and the bins per band (kernels/raster.pyx)
     field by field, on random soups and on corners at infinity, NaN, 1e30 and on one
-    row (kept here unfiltered, as the kernels must take whatever a caller builds)."""
+    row (kept here unfiltered, as the kernels must take whatever a caller builds), on
+    one thread and in chunks over two."""
+    from concurrent.futures import ThreadPoolExecutor
     from dataclasses import fields
 
+    from cg4render.pipeline import chunks
     from cg4render.pipeline.raster import bands_of_rows, edge_table, triangle_setup
 
     rng = np.random.default_rng(seed)
@@ -134,21 +137,27 @@ def test_edge_table_and_setup_are_the_numpy_tables(seed, dtype, monkeypatch):
     q = np.concatenate([q, EXTREME_Q]).astype(dtype)
     screen = ScreenTriangles(xy, q, np.zeros_like(q), np.arange(len(q)),
                              np.broadcast_to(np.eye(3, dtype=dtype), (len(q), 3, 3)))
+    monkeypatch.setattr(chunks, "CHUNK_ROWS", 37)      # several chunks over the pool
     tables = {}
-    for mode in ("numpy", "compiled"):
-        monkeypatch.setenv(KERNELS_ENV, mode)
-        with np.errstate(all="ignore"):
-            edges = edge_table(screen)
-            tables[mode] = edges, triangle_setup(screen), [
-                bands_of_rows(edges, image_bands(64, 48, rows * 64)) for rows in (1, 5, 48)]
-    for expected, actual in zip(tables["numpy"][:2], tables["compiled"][:2]):
-        for f in fields(expected):
-            e, a = getattr(expected, f.name), getattr(actual, f.name)
-            assert a.dtype == e.dtype and np.array_equal(a, e, equal_nan=True), f.name
-    for expected, actual in zip(tables["numpy"][2], tables["compiled"][2]):
-        assert list(actual) == list(expected)
-        for y0, tris in expected.items():
-            assert actual[y0].dtype == tris.dtype and np.array_equal(actual[y0], tris)
+    with ThreadPoolExecutor(2) as pool:
+        for mode, workers in (("numpy", 1), ("compiled", 1), ("compiled", 2)):
+            monkeypatch.setenv(KERNELS_ENV, mode)
+            with np.errstate(all="ignore"):
+                edges = edge_table(screen, pool, workers)
+                tables[mode, workers] = edges, triangle_setup(screen, pool, workers), [
+                    bands_of_rows(edges, image_bands(64, 48, rows * 64))
+                    for rows in (1, 5, 48)]
+    reference = tables["numpy", 1]
+    for workers in (1, 2):
+        compiled = tables["compiled", workers]
+        for expected, actual in zip(reference[:2], compiled[:2]):
+            for f in fields(expected):
+                e, a = getattr(expected, f.name), getattr(actual, f.name)
+                assert a.dtype == e.dtype and np.array_equal(a, e, equal_nan=True), f.name
+        for expected, actual in zip(reference[2], compiled[2]):
+            assert list(actual) == list(expected)
+            for y0, tris in expected.items():
+                assert actual[y0].dtype == tris.dtype and np.array_equal(actual[y0], tris)
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])

@@ -138,21 +138,21 @@ def kernel_dtype(*arrays) -> bool:
 
 def triangle_setup(screen: ScreenTriangles, pool=None, workers: int = 1) -> TriangleSetup:
     """Gradients and corner-0 values of every triangle, in row chunks over `pool`."""
-    if pool is not None and workers > 1:
-        from cg4render.pipeline.chunks import map_chunks
+    from cg4render.pipeline.chunks import map_chunks
 
-        return concat_fields(map_chunks(pool, workers, lambda a, b: triangle_setup(
-            screen.take(slice(a, b))), len(screen)))
     kind = screen.bary_kind if screen.bary_kind is not None else bary_kinds(screen.bary)
     compiled = kernel("raster")
     if compiled is not None and kernel_dtype(screen.xy, screen.q):
         n, dtype = len(screen), screen.xy.dtype
         s = TriangleSetup(np.empty((n, 4), dtype), *(np.empty(n, dtype) for _ in range(4)),
                           kind)
-        compiled.triangle_setup(np.ascontiguousarray(screen.xy),
-                                np.ascontiguousarray(screen.q), s.grad, s.x0, s.y0, s.qa,
-                                s.qb)
+        xy, q = np.ascontiguousarray(screen.xy), np.ascontiguousarray(screen.q)
+        map_chunks(pool, workers, lambda a, b: compiled.triangle_setup(
+            xy[a:b], q[a:b], s.grad[a:b], s.x0[a:b], s.y0[a:b], s.qa[a:b], s.qb[a:b]), n)
         return s
+    if pool is not None and workers > 1:
+        return concat_fields(map_chunks(pool, workers, lambda a, b: triangle_setup(
+            screen.take(slice(a, b))), len(screen)))
     # the gradients and corner-0 values of every triangle (the same bits as per pixel)
     everything = slice(None)
     (a1, b1), (a2, b2) = barycentric_gradients(screen, everything)
@@ -304,22 +304,24 @@ def edge_table(screen: ScreenTriangles, pool=None, workers: int = 1) -> EdgeTabl
 
     pool, workers : a thread pool to compute it on, in row chunks (the same values).
     """
-    if pool is not None and workers > 1:
-        from cg4render.pipeline.chunks import map_chunks
+    from cg4render.pipeline.chunks import map_chunks
 
-        return concat_fields(map_chunks(pool, workers, lambda a, b: edge_table(
-            ScreenTriangles(screen.xy[a:b], screen.q[a:b], screen.z[a:b],
-                            screen.face[a:b], screen.bary[a:b])), len(screen)))
     compiled = kernel("raster")
     if compiled is not None and kernel_dtype(screen.xy):
         n, dtype = len(screen), screen.xy.dtype
         edges = EdgeTable(np.empty((n, 3, 5), dtype), np.empty(n, bool),
                           *(np.empty(n, dtype) for _ in range(3)),
                           *(np.empty(n, np.int64) for _ in range(3)))
-        compiled.edge_table(np.ascontiguousarray(screen.xy), edges.edge,
-                            edges.long_left.view(np.uint8), edges.y_top, edges.y_mid,
-                            edges.y_bottom, edges.row_top, edges.row_mid, edges.row_bottom)
+        xy, long_left = np.ascontiguousarray(screen.xy), edges.long_left.view(np.uint8)
+        map_chunks(pool, workers, lambda a, b: compiled.edge_table(
+            xy[a:b], edges.edge[a:b], long_left[a:b], edges.y_top[a:b], edges.y_mid[a:b],
+            edges.y_bottom[a:b], edges.row_top[a:b], edges.row_mid[a:b],
+            edges.row_bottom[a:b]), n)
         return edges
+    if pool is not None and workers > 1:
+        return concat_fields(map_chunks(pool, workers, lambda a, b: edge_table(
+            ScreenTriangles(screen.xy[a:b], screen.q[a:b], screen.z[a:b],
+                            screen.face[a:b], screen.bary[a:b])), len(screen)))
     xy = screen.xy                                      # (n, 3, 2)
     y0, y1, y2 = xy[:, 0, 1], xy[:, 1, 1], xy[:, 2, 1]
     # rank the corners by y: top = the first lowest y, bottom = the last highest y (so
