@@ -167,6 +167,8 @@ def test_random_soups_every_band_layout(seed, dtype, monkeypatch):
     width, height = 57, 41
     xy, q = random_soup(rng, 60, width, height)
     screen = soup(xy, q, dtype)
+    for corners in (screen.xy, screen.q):
+        corners.setflags(write=False)         # the kernels only read their inputs
     for bands in layouts(width, height):
         assert_same_resolve(screen, bands, monkeypatch)
 

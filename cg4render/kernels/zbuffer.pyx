@@ -67,7 +67,7 @@ cdef inline int64_t edge_crossing(const floating *e, floating yc,
     return first_centre_at_or_after(clip_float(x, -2.0, right))
 
 
-def fragment_bound(floating[:, :, ::1] edge, const int64_t[::1] row_top,
+def fragment_bound(const floating[:, :, ::1] edge, const int64_t[::1] row_top,
                    const int64_t[::1] row_bottom, const int64_t[::1] tris,
                    Py_ssize_t band_y0, Py_ssize_t band_y1, Py_ssize_t width):
     """The sum of raster.fragment_bounds: per triangle, its rows in the band times the
@@ -111,11 +111,12 @@ def covered_rows(const int64_t[::1] row_top, const int64_t[::1] row_bottom,
     return lo_row, hi_row
 
 
-def nearest_in_band(floating[:, :, ::1] edge, const uint8_t[::1] long_left,
+def nearest_in_band(const floating[:, :, ::1] edge, const uint8_t[::1] long_left,
                     const int64_t[::1] row_top, const int64_t[::1] row_mid,
-                    const int64_t[::1] row_bottom, floating[:, ::1] q_corner,
-                    floating[::1] qa, floating[::1] qb, floating[::1] x0,
-                    floating[::1] y0, const int64_t[::1] tris, Py_ssize_t band_y0,
+                    const int64_t[::1] row_bottom, const floating[:, ::1] q_corner,
+                    const floating[::1] qa, const floating[::1] qb,
+                    const floating[::1] x0, const floating[::1] y0,
+                    const int64_t[::1] tris, Py_ssize_t band_y0,
                     Py_ssize_t band_y1, Py_ssize_t width, Py_ssize_t col0,
                     Py_ssize_t col1, Py_ssize_t row_lo, double[::1] best_q,
                     int64_t[::1] winner):
