@@ -107,7 +107,7 @@ EXTREME_XY = [[(0.3, 0.2), (47.9, 35.1), (47.9001, 35.1002)],          # a diago
               [(-1e6, -3e5), (1e6, 20.5), (-1e6, 4e5)],                  # far off screen
               [(10.5, -1e30), (30.5, 18.5), (11.5, 1e30)],               # corners at 1e30
               [(5.0, 5.0), (5.0 + 1e-12, 30.0), (5.0 + 2e-12, 5.0)],     # a sliver
-              [(2.0, 2.0), (40.0, 2.0 + 1e-300), (2.0 + 1e-300, 33.0)],  # 1/area overflows
+              [(0.0, 0.0), (1e-160, 0.0), (0.0, 1e-160)],                # 1/area is inf
               [(-5.5, 10.5), (60.5, 10.5), (20.5, 10.5 + 1e-9)],         # one row, or none
               [(12.25, 3.75), (12.75, 3.25), (12.5, 4.25)],              # inside one pixel
               [(1.0, 1.0), (np.inf, 5.0), (3.0, 9.0)],                   # an infinite corner
@@ -221,7 +221,7 @@ def test_slivers_huge_and_off_screen_triangles(dtype, monkeypatch):
     and a triangle whose area is so small that its depth slopes are infinite or NaN."""
     width, height = 48, 36
     screen = soup(EXTREME_XY[:7], EXTREME_Q[:7], dtype)
-    assert len(screen) >= 5
+    assert len(screen) >= 4                   # float32 rounds three slivers to nothing
     for bands in layouts(width, height):
         assert_same_resolve(screen, bands, monkeypatch)
 
