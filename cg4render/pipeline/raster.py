@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from cg4render.kernels import kernel
 from cg4render.pipeline.camera import viewport
 from cg4render.pipeline.clip import ClipTriangles
 
@@ -128,19 +129,35 @@ def concat_fields(parts):
                  for f in fields(cls) if f.init))
 
 
+def kernel_dtype(*arrays) -> bool:
+    """Whether a compiled kernel takes these arrays: one float dtype, float32 or float64
+    (the numpy path takes any mix, with numpy's promotions)."""
+    return len({a.dtype for a in arrays}) == 1 and arrays[0].dtype in (np.float32,
+                                                                        np.float64)
+
+
 def triangle_setup(screen: ScreenTriangles, pool=None, workers: int = 1) -> TriangleSetup:
     """Gradients and corner-0 values of every triangle, in row chunks over `pool`."""
-    if pool is not None and workers > 1:
-        from cg4render.pipeline.chunks import map_chunks
+    from cg4render.pipeline.chunks import map_chunks
 
+    kind = screen.bary_kind if screen.bary_kind is not None else bary_kinds(screen.bary)
+    compiled = kernel("raster")
+    if compiled is not None and kernel_dtype(screen.xy, screen.q):
+        n, dtype = len(screen), screen.xy.dtype
+        s = TriangleSetup(np.empty((n, 4), dtype), *(np.empty(n, dtype) for _ in range(4)),
+                          kind)
+        xy, q = np.ascontiguousarray(screen.xy), np.ascontiguousarray(screen.q)
+        map_chunks(pool, workers, lambda a, b: compiled.triangle_setup(
+            xy[a:b], q[a:b], s.grad[a:b], s.x0[a:b], s.y0[a:b], s.qa[a:b], s.qb[a:b]), n)
+        return s
+    if pool is not None and workers > 1:
         return concat_fields(map_chunks(pool, workers, lambda a, b: triangle_setup(
             screen.take(slice(a, b))), len(screen)))
-    """Gradients and corner-0 values of every triangle (the same bits as per pixel)."""
+    # the gradients and corner-0 values of every triangle (the same bits as per pixel)
     everything = slice(None)
     (a1, b1), (a2, b2) = barycentric_gradients(screen, everything)
     q = screen.q
     dq1, dq2 = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]
-    kind = screen.bary_kind if screen.bary_kind is not None else bary_kinds(screen.bary)
     return TriangleSetup(np.stack([a1, b1, a2, b2], axis=1), screen.xy[:, 0, 0].copy(),
                          screen.xy[:, 0, 1].copy(), dq1 * a1 + dq2 * a2, dq1 * b1 + dq2 * b2,
                          kind)
@@ -287,9 +304,21 @@ def edge_table(screen: ScreenTriangles, pool=None, workers: int = 1) -> EdgeTabl
 
     pool, workers : a thread pool to compute it on, in row chunks (the same values).
     """
-    if pool is not None and workers > 1:
-        from cg4render.pipeline.chunks import map_chunks
+    from cg4render.pipeline.chunks import map_chunks
 
+    compiled = kernel("raster")
+    if compiled is not None and kernel_dtype(screen.xy):
+        n, dtype = len(screen), screen.xy.dtype
+        edges = EdgeTable(np.empty((n, 3, 5), dtype), np.empty(n, bool),
+                          *(np.empty(n, dtype) for _ in range(3)),
+                          *(np.empty(n, np.int64) for _ in range(3)))
+        xy, long_left = np.ascontiguousarray(screen.xy), edges.long_left.view(np.uint8)
+        map_chunks(pool, workers, lambda a, b: compiled.edge_table(
+            xy[a:b], edges.edge[a:b], long_left[a:b], edges.y_top[a:b], edges.y_mid[a:b],
+            edges.y_bottom[a:b], edges.row_top[a:b], edges.row_mid[a:b],
+            edges.row_bottom[a:b]), n)
+        return edges
+    if pool is not None and workers > 1:
         return concat_fields(map_chunks(pool, workers, lambda a, b: edge_table(
             ScreenTriangles(screen.xy[a:b], screen.q[a:b], screen.z[a:b],
                             screen.face[a:b], screen.bary[a:b])), len(screen)))
@@ -331,6 +360,16 @@ def bands_of_rows(edges: EdgeTable, bands) -> dict:
     """
     height = bands[-1].y1
     rows = bands[0].y1 - bands[0].y0
+    compiled = kernel("raster")
+    if compiled is not None:
+        # a counting sort by band: the same lists, without the (pairs,) temporaries
+        cuts = np.empty(max(len(bands), (height - 1) // rows + 1) + 1, np.int64)
+        row_top, row_bottom = (np.ascontiguousarray(edges.row_top),
+                               np.ascontiguousarray(edges.row_bottom))
+        compiled.count_per_band(row_top, row_bottom, height, rows, cuts)
+        tri = np.empty(cuts[-1], np.int64)
+        compiled.fill_bands(row_top, row_bottom, height, rows, cuts[:-1].copy(), tri)
+        return {b.y0: tri[cuts[i]:cuts[i + 1]] for i, b in enumerate(bands)}
     first = np.clip(edges.row_top, 0, height)
     end = np.clip(edges.row_bottom, 0, height)
     index = np.flatnonzero(end > first)
