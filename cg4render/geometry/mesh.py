@@ -14,6 +14,7 @@ import numpy as np
 from cg4render.errors import UserError
 from cg4render.geometry.meshdata import Mesh
 from cg4render.geometry.vector import cross_rows, dot_rows3, unit
+from cg4render.kernels import kernel
 from cg4render.scene import SceneObject, Transform
 
 MESH_FORMATS = (".obj", ".ply")
@@ -442,6 +443,22 @@ def face_normals(corners: np.ndarray) -> np.ndarray:
     cross /= np.where(keep, length, 1.0)[:, None]
     cross[~keep] = 0.0
     return cross
+
+
+def mesh_face_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """face_normals of the faces (f, 3) int of positions (v, 3) float: (f, 3).
+
+    The compiled kernel `normals` when built (no (f, 3, 3) gather), else numpy; both give
+    the same bytes.
+    """
+    compiled = kernel("normals")
+    if compiled is None or positions.dtype not in (np.float32, np.float64):
+        return face_normals(np.take(positions, faces, axis=0))
+    out = np.empty((len(faces), 3), positions.dtype)
+    tol = DEGENERATE_SIN_ULPS * np.finfo(positions.dtype).eps
+    compiled.face_normals(np.ascontiguousarray(positions),
+                          np.ascontiguousarray(faces, np.int64), tol, out)
+    return out
 
 
 def binade_scaled(v: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ import numpy as np
 
 from cg4render.geometry.mesh import coincident_groups
 from cg4render.geometry.vector import unit
+from cg4render.kernels import kernel
 from cg4render.scene.model import DEFAULT_CREASE_ANGLE
 
 
@@ -51,15 +52,10 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     `vertex` is arange(v).
     """
     faces = np.asarray(faces, np.int64)
-    n_faces = len(faces)
     position = coincident_groups(vertices)                            # (v,)
     corner_position = position[faces]                                 # (f, 3)
-    group = corner_groups(corner_position, face_n, crease_angle)      # (3f,) ids
-    n_groups = int(group.max()) + 1 if n_faces else 0
-    summed = np.zeros((n_groups, 3), dtype=face_n.dtype)
-    for axis in range(3):  # sum N_i per group, in corner order (the plain average's order)
-        summed[:, axis] = np.bincount(group, weights=np.repeat(face_n[:, axis], 3),
-                                      minlength=n_groups)
+    group, summed = grouped_normal_sums(corner_position, face_n, crease_angle)
+    n_groups = len(summed)
     group_n = unit(summed)                                            # (g, 3)
     corner_vertex = faces.reshape(-1)                                 # (3f,)
     vertex_group = np.zeros(len(vertices), np.int64)
@@ -75,6 +71,41 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     unique_key, row = unique_inverse(key)
     return ShadingNormals(group_n[unique_key % n_groups], row.reshape(-1, 3).astype(np.int64),
                           (unique_key // n_groups).astype(np.int64))
+
+
+def grouped_normal_sums(corner_position: np.ndarray, face_n: np.ndarray, crease_angle: float):
+    """((3f,) int64 smoothing group of each corner (corner_groups), (g, 3) sum of N_i over
+    each group's corners in corner order, in face_n's dtype (the plain average's order)).
+
+    The compiled kernel `normals` when built, else numpy; both give the same bytes.
+    """
+    compiled = kernel("normals")
+    face_n = np.ascontiguousarray(face_n)
+    if compiled is None:
+        group = corner_groups(corner_position, face_n, crease_angle)
+        n_groups = int(group.max()) + 1 if len(group) else 0
+        summed = np.zeros((n_groups, 3), dtype=face_n.dtype)
+        for axis in range(3):
+            summed[:, axis] = np.bincount(group, weights=np.repeat(face_n[:, axis], 3),
+                                          minlength=n_groups)
+        return group, summed
+    position = np.ascontiguousarray(corner_position, np.int64).reshape(-1)     # (3f,)
+    n = len(position)
+    start = np.empty((int(position.max()) + 2) if n else 1, np.int64)
+    corners, group = np.empty(n, np.int64), np.empty(n, np.int64)
+    most = compiled.position_corners(position, start, corners)
+    n_groups = compiled.corner_groups(position, face_n, smooth_cosine(crease_angle), start,
+                                      corners, np.empty(6 * most + 1, np.int64),
+                                      np.empty(most + 1, np.int64), group)
+    summed = np.empty((n_groups, 3), face_n.dtype)
+    compiled.group_sums(group, face_n, np.empty((n_groups, 3)), summed)
+    return group, summed
+
+
+def smooth_cosine(crease_angle: float) -> float:
+    """The least N_1 . N_2 of two faces smooth across their edge: cos(angle), less a
+    rounding margin."""
+    return float(np.cos(np.radians(crease_angle)) - 1e-12)
 
 
 def unique_inverse(key: np.ndarray):
@@ -215,7 +246,7 @@ def smooth_edges(e1: np.ndarray, e2: np.ndarray, face_n: np.ndarray, crease_angl
     n1 = np.take(face_n, f1, axis=0).astype(np.float64, copy=False)
     n2 = np.take(face_n, f2, axis=0).astype(np.float64, copy=False)
     cos = np.einsum("si,si->s", n1, n2)
-    smooth = cos >= np.cos(np.radians(crease_angle)) - 1e-12
+    smooth = cos >= smooth_cosine(crease_angle)
     if smooth.all():
         return e1, e2
     degenerate = (face_n[:, 0] == 0) & (face_n[:, 1] == 0) & (face_n[:, 2] == 0)  # (f,)

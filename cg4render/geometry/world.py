@@ -8,7 +8,7 @@ import numpy as np
 
 from cg4render.geometry.mesh import (
     apply_affine,
-    face_normals,
+    mesh_face_normals,
     world_from_object,
 )
 from cg4render.geometry.normals import joined_shading_normals
@@ -107,7 +107,7 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
 
     def normals():
         """(face normals (f, 3), ShadingNormals or None when no vertex normals are needed)."""
-        fn = face_normals(np.take(positions, faces, axis=0))
+        fn = mesh_face_normals(positions, faces)
         if not need_vertex_normals:
             return fn, None
         return fn, joined_shading_normals(
