@@ -54,8 +54,17 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     faces = np.asarray(faces, np.int64)
     position = coincident_groups(vertices)                            # (v,)
     corner_position = position[faces]                                 # (f, 3)
-    group, summed = grouped_normal_sums(corner_position, face_n, crease_angle)
-    n_groups = len(summed)
+    compiled = kernel("normals")
+    if compiled is not None and face_n.dtype in (np.float32, np.float64) and \
+            3 * len(faces) < 2 ** 31 and len(vertices) < 2 ** 31:
+        return compiled_crease_normals(compiled, len(vertices), faces, corner_position,
+                                       face_n, crease_angle)
+    group = corner_groups(corner_position, face_n, crease_angle)      # (3f,) ids
+    n_groups = int(group.max()) + 1 if len(group) else 0
+    summed = np.zeros((n_groups, 3), dtype=face_n.dtype)
+    for axis in range(3):  # sum N_i per group, in corner order (the plain average's order)
+        summed[:, axis] = np.bincount(group, weights=np.repeat(face_n[:, axis], 3),
+                                      minlength=n_groups)
     group_n = unit(summed)                                            # (g, 3)
     corner_vertex = faces.reshape(-1)                                 # (3f,)
     vertex_group = np.zeros(len(vertices), np.int64)
@@ -66,40 +75,53 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
         used[corner_vertex] = True
         normals[~used] = 0.0
         return ShadingNormals(normals, faces, np.arange(len(vertices), dtype=np.int64))
-    # one new vertex per (mesh vertex, group) pair, in vertex order
+    return split_vertices(corner_vertex, group, group_n)
+
+
+def split_vertices(corner_vertex: np.ndarray, group: np.ndarray,
+                   group_n: np.ndarray) -> ShadingNormals:
+    """One new vertex per (mesh vertex, group) pair, in vertex order, then group order.
+
+    corner_vertex, group : (3f,) int64 mesh vertex and smoothing group of each corner;
+    group_n : (g, 3) the groups' unit normals.
+    """
+    n_groups = len(group_n)
     key = corner_vertex * n_groups + group
     unique_key, row = unique_inverse(key)
     return ShadingNormals(group_n[unique_key % n_groups], row.reshape(-1, 3).astype(np.int64),
                           (unique_key // n_groups).astype(np.int64))
 
 
-def grouped_normal_sums(corner_position: np.ndarray, face_n: np.ndarray, crease_angle: float):
-    """((3f,) int64 smoothing group of each corner (corner_groups), (g, 3) sum of N_i over
-    each group's corners in corner order, in face_n's dtype (the plain average's order)).
+def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
+                            corner_position: np.ndarray, face_n: np.ndarray,
+                            crease_angle: float) -> ShadingNormals:
+    """crease_normals by the compiled kernel `normals`, the same bytes: the corners are
+    listed by welded position and grouped position by position.
 
-    The compiled kernel `normals` when built, else numpy; both give the same bytes.
+    Its groups are numbered by position, then by lowest corner (corner_groups numbers
+    them by lowest corner): the two orders agree on the groups of any one vertex, the
+    only order the result keeps.
     """
-    compiled = kernel("normals")
-    face_n = np.ascontiguousarray(face_n)
-    if compiled is None:
-        group = corner_groups(corner_position, face_n, crease_angle)
-        n_groups = int(group.max()) + 1 if len(group) else 0
-        summed = np.zeros((n_groups, 3), dtype=face_n.dtype)
-        for axis in range(3):
-            summed[:, axis] = np.bincount(group, weights=np.repeat(face_n[:, axis], 3),
-                                          minlength=n_groups)
-        return group, summed
-    position = np.ascontiguousarray(corner_position, np.int64).reshape(-1)     # (3f,)
+    position = corner_position.reshape(-1)                             # (3f,)
+    corner_vertex = faces.reshape(-1)
     n = len(position)
-    start = np.empty((int(position.max()) + 2) if n else 1, np.int64)
-    corners, group = np.empty(n, np.int64), np.empty(n, np.int64)
-    most = compiled.position_corners(position, start, corners)
-    n_groups = compiled.corner_groups(position, face_n, smooth_cosine(crease_angle), start,
-                                      corners, np.empty(6 * most + 1, np.int64),
-                                      np.empty(most + 1, np.int64), group)
-    summed = np.empty((n_groups, 3), face_n.dtype)
-    compiled.group_sums(group, face_n, np.empty((n_groups, 3)), summed)
-    return group, summed
+    face_n = np.ascontiguousarray(face_n)
+    start = np.empty(int(position.max()) + 2 if n else 1, np.int64)
+    table = np.empty(max(n, 1) * compiled.CORNER_AT_BYTES, np.uint8)  # CornerAt rows
+    most = compiled.position_corners(position, corner_vertex, face_n, start, table) if n \
+        else 0
+    n_groups = compiled.corner_groups(start, table, smooth_cosine(crease_angle),
+                                      np.empty(6 * most + 1, np.int64),
+                                      np.empty(most + 1, np.int64), np.empty((most + 1, 3)))
+    group_n = np.empty((n_groups, 3), face_n.dtype)
+    vertex_group = np.full(n_vertices, -1, np.int64)
+    normals = np.empty((n_vertices, 3), face_n.dtype)
+    table = table[:n * compiled.CORNER_AT_BYTES]
+    if n == 0 or not compiled.group_normals(table, group_n, vertex_group, normals):
+        return ShadingNormals(normals, faces, np.arange(n_vertices, dtype=np.int64))
+    group = np.empty(n, np.int64)
+    compiled.corner_group_ids(table, group)
+    return split_vertices(corner_vertex, group, group_n)
 
 
 def smooth_cosine(crease_angle: float) -> float:

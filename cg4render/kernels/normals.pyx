@@ -8,7 +8,8 @@ float64 in float64), so the results are the numpy stage's, bit for bit.
 # cython: language_level=3
 
 from libc.math cimport frexp, frexpf, isnan, ldexp, ldexpf, sqrt, sqrtf
-from libc.stdint cimport int64_t
+from libc.stdint cimport int32_t, int64_t, uint32_t, uint64_t
+from libc.string cimport memcpy
 from libc.stdlib cimport qsort
 
 ctypedef fused real:
@@ -30,10 +31,41 @@ cdef inline real largest_magnitude(real x, real y, real z) noexcept nogil:
 
 cdef inline void binade_scale(real *v) noexcept nogil:
     """v (3,) times 2^-k, k the binary exponent of its largest |component| (frexp, ldexp:
-    exact; zero, inf and NaN rows unchanged, as frexp gives them the exponent 0)."""
+    exact; zero, inf and NaN rows unchanged, as frexp gives them the exponent 0).
+
+    Where that component is normal and 2^-k is too, k comes from the exponent bits and
+    the product by 2^-k is ldexp's result (both are exact, or rounded alike where a
+    small component turns subnormal); other rows take frexp and ldexp themselves.
+    """
     cdef int exponent = 0
-    cdef real largest = largest_magnitude(v[0], v[1], v[2])
     cdef int k
+    cdef uint64_t bits, biased = 0
+    cdef uint32_t bits32, biased32 = 0
+    cdef double scale
+    cdef float scale32
+    if real is double:
+        for k in range(3):
+            memcpy(&bits, &v[k], 8)
+            if (bits >> 52) & 0x7FF > biased:
+                biased = (bits >> 52) & 0x7FF
+        if 1 <= biased <= 2044:          # largest = m 2^(biased - 1022), m in [0.5, 1)
+            bits = (2045 - biased) << 52
+            memcpy(&scale, &bits, 8)
+            for k in range(3):
+                v[k] = v[k] * scale
+            return
+    else:
+        for k in range(3):
+            memcpy(&bits32, &v[k], 4)
+            if (bits32 >> 23) & 0xFF > biased32:
+                biased32 = (bits32 >> 23) & 0xFF
+        if 1 <= biased32 <= 252:         # largest = m 2^(biased - 126)
+            bits32 = (253 - biased32) << 23
+            memcpy(&scale32, &bits32, 4)
+            for k in range(3):
+                v[k] = v[k] * scale32
+            return
+    cdef real largest = largest_magnitude(v[0], v[1], v[2])
     if real is float:
         frexpf(largest, &exponent)
         for k in range(3):
@@ -109,7 +141,18 @@ cdef inline int64_t previous_corner(int64_t c) noexcept nogil:
 cdef struct EdgeEnd:
     int64_t other       # the welded position at the edge's far end
     int64_t slot        # the edge slot: it runs from corner `slot` to next_corner(slot)
-    int64_t corner      # the slot's corner at this end, as an index into this position's
+    int64_t member      # the slot's corner here, as an index among this position's corners
+
+
+cdef struct CornerAt:
+    # one face corner, in the list of the corners at its welded position
+    int32_t corner      # c = 3 face + k
+    int32_t vertex      # the mesh vertex of the corner, faces[face, k]
+    int32_t next        # the welded positions of corners k + 1 and k - 1 of the face:
+    int32_t previous    # the far ends of the edge slots leaving and arriving at c
+    int32_t group       # the corner's smoothing group (corner_groups)
+    int32_t unused
+    double normal[3]    # the face's normal, and at a group's first corner the group's
 
 
 cdef inline bint edge_before(EdgeEnd a, EdgeEnd b) noexcept nogil:
@@ -148,15 +191,23 @@ cdef inline int64_t find_root(int64_t *parent, int64_t i) noexcept nogil:
     return i
 
 
-def position_corners(const int64_t[::1] position, int64_t[::1] start, int64_t[::1] corners):
+CORNER_AT_BYTES = sizeof(CornerAt)
+
+
+def position_corners(const int64_t[::1] position, const int64_t[::1] vertex,
+                     const real[:, ::1] face_n, int64_t[::1] start, unsigned char[::1] table):
     """The corners at each welded position, in corner order (a counting sort).
 
-    position : (3f,) welded position of each corner, in 0..p-1; start : (p + 1,) int64,
-    out: the corners at position P are corners[start[P]:start[P + 1]]; corners : (3f,)
-    int64, out. Returns the largest number of corners at one position.
+    position : (3f,) welded position of each corner, in 0..p-1; vertex : (3f,) its mesh
+    vertex (faces flattened); face_n : (f, 3); start : (p + 1,) int64, out: the corners at
+    position P are the CornerAt rows start[P]:start[P + 1] of table, (3f CORNER_AT_BYTES,)
+    bytes, out. Returns the largest number of corners at one position.
     """
     cdef Py_ssize_t n = position.shape[0], n_positions = start.shape[0] - 1, c, i
     cdef int64_t most = 0
+    cdef CornerAt *at = <CornerAt *> &table[0]
+    cdef CornerAt *row
+    cdef int k
     with nogil:
         start[:] = 0
         for c in range(n):
@@ -166,105 +217,144 @@ def position_corners(const int64_t[::1] position, int64_t[::1] start, int64_t[::
                 most = start[i + 1]
             start[i + 1] += start[i]
         for c in range(n):
-            corners[start[position[c]]] = c
+            row = &at[start[position[c]]]
             start[position[c]] += 1
+            row.corner, row.vertex = <int32_t> c, <int32_t> vertex[c]
+            row.next = <int32_t> position[next_corner(c)]
+            row.previous = <int32_t> position[previous_corner(c)]
+            for k in range(3):
+                row.normal[k] = face_n[c // 3, k]
         for i in range(n_positions, 0, -1):       # back to each position's first corner
             start[i] = start[i - 1]
         start[0] = 0
     return most
 
 
-def corner_groups(const int64_t[::1] position, const real[:, ::1] face_n, double cos_min,
-                  const int64_t[::1] start, const int64_t[::1] corners,
-                  int64_t[::1] ends, int64_t[::1] parent, int64_t[::1] group):
-    """Smoothing-group id of every face corner (normals.corner_groups), into group.
+def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos_min,
+                  int64_t[::1] ends, int64_t[::1] parent, double[:, ::1] total):
+    """The smoothing group of every corner (normals.corner_groups) and its summed normal.
 
-    position : (3f,) welded position of each corner; face_n : (f, 3) unit face normals,
-    zero for degenerate faces; cos_min : the cosine of the crease angle (less the
-    tolerance); start, corners : the corners at each position (position_corners);
-    ends, parent : int64 scratch of 6 and 1 times the most corners at one position
-    (ends holds an EdgeEnd, three int64, for each of two slots per corner);
-    group : (3f,) int64, out. Returns the number of groups.
+    start, table : the corners at each position (position_corners), whose `group` is set
+    here; cos_min : the cosine of the crease angle (less the tolerance); ends, parent,
+    total : scratch of 6, 1 and (1, 3) times the most corners at one position (ends holds
+    an EdgeEnd, three int64, for each of two slots per corner). Returns the number of
+    groups.
 
     Faces on an edge are smooth when N_1 . N_2 >= cos_min, or when either normal is zero.
     The slots of one edge, in slot order, are paired neighbour with neighbour (k faces
     on an edge: a chain of k - 1 pairs, as shared_edges pairs them); collapsed edges pair
     with nothing. A smooth pair joins the slots' corners at each end, so a group never
     leaves its position: each position's corners are grouped on their own (union-find,
-    the lower corner the root), and groups are numbered by their lowest corner.
+    the lower corner the root). Groups are numbered position by position, each position's
+    by their lowest corner. A group's N = sum N_i over its corners in corner order (as
+    np.bincount adds, in float64) goes to the normal of its first corner in the table.
     """
-    cdef Py_ssize_t n = position.shape[0], n_positions = start.shape[0] - 1
-    cdef Py_ssize_t p, i, j, k, m
-    cdef int64_t c, other, s1, s2, n_groups = 0
+    cdef Py_ssize_t n_positions = start.shape[0] - 1
+    cdef Py_ssize_t p, i, j, k, m, r
+    cdef int64_t a, b, n_groups = 0
+    cdef CornerAt *at = <CornerAt *> &table[0]
+    cdef CornerAt *here
     cdef EdgeEnd *end = <EdgeEnd *> &ends[0]
     cdef int64_t *up = &parent[0]
     cdef double cos
-    cdef const real *n1
-    cdef const real *n2
+    cdef double *n1
+    cdef double *n2
     with nogil:
         for p in range(n_positions):
+            here = &at[start[p]]
             k = start[p + 1] - start[p]
             # the two edge slots through each corner here: the one leaving it and the
             # one arriving at it; a collapsed edge (far end here too) has no neighbour
             m = 0
             for i in range(k):
-                c = corners[start[p] + i]
                 up[i] = i
-                other = position[next_corner(c)]
-                if other != p:
-                    end[m].other, end[m].slot, end[m].corner = other, c, i
+                if here[i].next != p:
+                    end[m].other, end[m].slot, end[m].member = here[i].next, here[i].corner, i
                     m += 1
-                other = position[previous_corner(c)]
-                if other != p:
-                    end[m].other, end[m].slot, end[m].corner = other, previous_corner(c), i
+                if here[i].previous != p:
+                    end[m].other, end[m].member = here[i].previous, i
+                    end[m].slot = previous_corner(here[i].corner)
                     m += 1
             sort_ends(end, m)
             for j in range(m - 1):
                 if end[j].other != end[j + 1].other:
                     continue
-                s1, s2 = end[j].slot, end[j + 1].slot
-                n1 = &face_n[s1 // 3, 0]
-                n2 = &face_n[s2 // 3, 0]
+                n1 = here[end[j].member].normal
+                n2 = here[end[j + 1].member].normal
                 # the dihedral test N_1 . N_2 >= cos(angle), in float64 (smooth_edges)
-                cos = (<double> n1[0] * n2[0] + <double> n1[2] * n2[2]) + \
-                    <double> n1[1] * n2[1]
+                cos = (n1[0] * n2[0] + n1[2] * n2[2]) + n1[1] * n2[1]
                 if not (cos >= cos_min or (n1[0] == 0 and n1[1] == 0 and n1[2] == 0)
                         or (n2[0] == 0 and n2[1] == 0 and n2[2] == 0)):
                     continue
-                # join, under the lower root: corners here run in corner order, so a
-                # root is its tree's lowest corner
-                i, c = find_root(up, end[j].corner), find_root(up, end[j + 1].corner)
-                if i < c:
-                    up[c] = i
-                elif c < i:
-                    up[i] = c
-            for i in range(k):          # each corner's lowest corner of its group, for now
-                group[corners[start[p] + i]] = corners[start[p] + find_root(up, i)]
-        # number the groups by their lowest corner (each precedes the rest of its group)
-        for c in range(n):
-            if group[c] == c:
-                group[c] = n_groups
-                n_groups += 1
-            else:
-                group[c] = group[group[c]]
+                # join under the lower root: the corners here are in corner order, so
+                # a root is the lowest corner of its tree
+                a, b = find_root(up, end[j].member), find_root(up, end[j + 1].member)
+                if a < b:
+                    up[b] = a
+                elif b < a:
+                    up[a] = b
+            # number the groups and sum their normals, corner after corner
+            for i in range(k):
+                r = find_root(up, i)
+                if r == i:
+                    here[i].group = <int32_t> n_groups
+                    n_groups += 1
+                    total[i, 0], total[i, 1], total[i, 2] = 0.0, 0.0, 0.0
+                else:
+                    here[i].group = here[r].group
+                for j in range(3):
+                    total[r, j] += here[i].normal[j]
+            for i in range(k):
+                if find_root(up, i) == i:
+                    for j in range(3):
+                        here[i].normal[j] = total[i, j]
     return n_groups
 
 
-def group_sums(const int64_t[::1] group, const real[:, ::1] face_n, double[:, ::1] total,
-               real[:, ::1] out):
-    """Sum of N_i over the corners of each group, in corner order, into out (g, 3).
+def group_normals(unsigned char[::1] table, real[:, ::1] group_n, int64_t[::1] vertex_group,
+                  real[:, ::1] vertex_n):
+    """Each group's unit normal, and each vertex's group and normal where no vertex has
+    corners in two groups. Returns True when some vertex does (it must then be split).
 
-    np.bincount(group, weights=np.repeat(face_n[:, axis], 3)) per axis: a float64
-    accumulator per group (total, (g, 3), zeroed here) added to corner after corner, then
-    rounded to face_n's dtype.
+    table : the grouped corners (corner_groups); group_n : (g, 3), out: N / |N| of each
+    group's N rounded to group_n's dtype (vector.unit: zero where |N| = 0);
+    vertex_group : (v,) int64, -1 on entry, out: the group of each vertex's corners;
+    vertex_n : (v, 3), out: its group's normal, zero for a vertex of no face.
     """
-    cdef Py_ssize_t n = group.shape[0], g = out.shape[0], c, i
+    cdef Py_ssize_t n = table.shape[0] // sizeof(CornerAt), n_vertices = vertex_n.shape[0]
+    cdef Py_ssize_t i, v
+    cdef int64_t g, n_done = 0
+    cdef CornerAt *at = <CornerAt *> &table[0]
+    cdef real length
+    cdef real total[3]
+    cdef bint split = False
     cdef int k
     with nogil:
-        total[:, :] = 0.0
-        for c in range(n):
+        for i in range(n):
+            g = at[i].group
+            if g == n_done:           # a group's first corner, which holds its N
+                for k in range(3):
+                    total[k] = <real> at[i].normal[k]
+                length = root(dot3(total, total))
+                for k in range(3):
+                    group_n[g, k] = total[k] / length if length > 0 else 0.0
+                n_done += 1
+            v = at[i].vertex
+            if vertex_group[v] < 0:
+                vertex_group[v] = g
+            elif vertex_group[v] != g:
+                split = True
+        for v in range(n_vertices):
+            g = vertex_group[v]
             for k in range(3):
-                total[group[c], k] += face_n[c // 3, k]
-        for i in range(g):
-            for k in range(3):
-                out[i, k] = <real> total[i, k]
+                vertex_n[v, k] = group_n[g, k] if g >= 0 else 0.0
+    return split
+
+
+def corner_group_ids(unsigned char[::1] table, int64_t[::1] group):
+    """(3f,) int64 group of every corner, out, from the grouped table (corner_groups)."""
+    cdef Py_ssize_t n = table.shape[0] // sizeof(CornerAt), i
+    cdef CornerAt *at = <CornerAt *> &table[0]
+    with nogil:
+        for i in range(n):
+            group[at[i].corner] = at[i].group
