@@ -35,6 +35,7 @@ from cg4render.geometry.mesh import (
     inside_out,
     load_object_mesh,
     recentred,
+    vertex_boxes,
     world_from_object,
 )
 from cg4render.hsr.contract import HsrContext
@@ -244,8 +245,9 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
         with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
     warn_inside_out(scene, meshes, stats)
-    scene = recentred(scene, meshes)   # far from the origin: move it there, in float64
-    check_extent(scene, meshes, options.precision)
+    boxes = vertex_boxes(meshes)
+    scene = recentred(scene, meshes, boxes)   # far from the origin: move it there, in float64
+    check_extent(scene, meshes, options.precision, boxes)
     check_precision_limits(scene, options.precision)
     model = options.shading_model
     workers = max(1, options.threads)

@@ -179,8 +179,15 @@ def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """V = sum a . (b x c) / 6 over the faces (a, b, c): the divergence theorem."""
     v = np.asarray(vertices, np.float64)
-    a, b, c = (np.take(v, faces[:, k], axis=0) for k in range(3))        # (f, 3) each
-    return float(dot_rows3(a, cross_rows(b, c)).sum() / 6.0)
+    compiled = kernel("faces")
+    if compiled is None:
+        a, b, c = (np.take(v, faces[:, k], axis=0) for k in range(3))    # (f, 3) each
+        terms = dot_rows3(a, cross_rows(b, c))
+    else:                          # the same terms, read through the face indices
+        terms = np.empty(len(faces))
+        compiled.volume_terms(np.ascontiguousarray(v), np.ascontiguousarray(faces, np.int64),
+                              terms)
+    return float(terms.sum() / 6.0)
 
 
 def inside_out(mesh: Mesh) -> bool:
@@ -293,14 +300,23 @@ MAX_EXTENT = {"float32": 1e9, "float64": 1e75}
 MIN_EXTENT = {"float32": 1e-12, "float64": 1e-75}
 
 
-def world_bounds(scene, meshes):
-    """(lo, hi) float64 (3,) corners of the box around every object in world space."""
+def vertex_boxes(meshes) -> list:
+    """Per mesh, the (2, 3) float rows (min, max) of its vertices, or None for a mesh of
+    none: the object-space boxes world_bounds transforms (one pass per mesh and render)."""
+    return [np.stack([m.vertices.min(axis=0), m.vertices.max(axis=0)])
+            if len(m.vertices) else None for m in meshes]
+
+
+def world_bounds(scene, meshes, boxes=None):
+    """(lo, hi) float64 (3,) corners of the box around every object in world space.
+
+    boxes : the meshes' vertex_boxes, if at hand.
+    """
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
-    for obj, mesh in zip(scene.objects, meshes):
-        if len(mesh.vertices) == 0:
+    for obj, box in zip(scene.objects, vertex_boxes(meshes) if boxes is None else boxes):
+        if box is None:
             continue
-        box = np.stack([mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)])   # (2, 3)
         corners = np.stack(np.meshgrid(box[:, 0], box[:, 1], box[:, 2]), -1).reshape(-1, 3)
         with np.errstate(over="ignore", invalid="ignore"):
             world = apply_affine(world_from_object(obj.transform), corners)[:, :3]  # (8, 3)
@@ -308,9 +324,9 @@ def world_bounds(scene, meshes):
     return lo, hi
 
 
-def check_extent(scene, meshes, precision: str) -> None:
+def check_extent(scene, meshes, precision: str, boxes=None) -> None:
     """UserError if the (recentred) scene reaches farther, or less far, than `precision`
-    can render.
+    can render (boxes: the meshes' vertex_boxes, if at hand).
 
     Beyond MAX_EXTENT the products in normals and culling overflow to inf and NaN;
     below MIN_EXTENT (all of the scene, camera included, that small) they underflow
@@ -318,8 +334,9 @@ def check_extent(scene, meshes, precision: str) -> None:
     """
     from cg4render.errors import UserError
 
-    reach = [float(np.max(np.abs(world_bounds(replace_objects(scene, [o]), [m]))))
-             if len(m.vertices) else 0.0 for o, m in zip(scene.objects, meshes)]
+    boxes = vertex_boxes(meshes) if boxes is None else boxes
+    reach = [float(np.max(np.abs(world_bounds(replace_objects(scene, [o]), [m], [box]))))
+             if box is not None else 0.0 for o, m, box in zip(scene.objects, meshes, boxes)]
     line = scene.objects[int(np.nanargmax(reach))].line if reach else None
     if scene.camera is not None:
         camera = float(np.max(np.abs([scene.camera.eye, scene.camera.look_at])))
@@ -378,7 +395,7 @@ def replace_objects(scene, objects):
     return replace(scene, objects=tuple(objects))
 
 
-def recentred(scene, meshes):
+def recentred(scene, meshes, boxes=None):
     """The same scene moved so that its objects' bounds are centred on the origin.
 
     Rendering is invariant under a translation of everything (objects, camera, lights),
@@ -388,11 +405,11 @@ def recentred(scene, meshes):
     for t near the origin), before anything is cast to the core's precision. Scenes whose
     bounds already contain the origin are returned unchanged (same bits as before).
 
-    meshes : the objects' Mesh, in scene order.
+    meshes : the objects' Mesh, in scene order; boxes : their vertex_boxes, if at hand.
     """
     from dataclasses import replace
 
-    lo, hi = world_bounds(scene, meshes)
+    lo, hi = world_bounds(scene, meshes, boxes)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
         return scene                          # no vertices at all: nothing to move
     centre = lo / 2.0 + hi / 2.0              # halves first: no overflow near the limits

@@ -14,6 +14,7 @@ from cg4render import stages
 from cg4render.geometry.mesh import apply_affine
 from cg4render.geometry.vector import cross_rows
 from cg4render.geometry.world import Geometry, geometry_without_normals
+from cg4render.kernels import kernel
 from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
 from cg4render.pipeline.chunks import map_chunks
 from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
@@ -110,12 +111,22 @@ def camera_matrices(scene: Scene, positions: np.ndarray, width: int, height: int
 
 def front_faces(g: Geometry, eye, pool=None, workers: int = 1) -> np.ndarray:
     """(f,) front_facing of every face, in row chunks: the corners are gathered per
-    chunk and never stored (the face normals are computed apart, by mesh.face_normals)."""
+    chunk and never stored (the face normals are computed apart, by mesh.face_normals).
+    The compiled kernel `faces` reads them through the face indices (the same bytes)."""
     front = np.empty(len(g.faces), bool)
+    compiled = kernel("faces")
+    if compiled is not None and g.positions.dtype in (np.float32, np.float64):
+        positions = np.ascontiguousarray(g.positions)
+        faces = np.ascontiguousarray(g.faces, np.int64)
+        view = np.ascontiguousarray(eye, positions.dtype)
+        flags = front.view(np.uint8)
 
-    def chunk(a, b):
-        c0, c1, c2 = (np.take(g.positions, g.faces[a:b, k], axis=0) for k in range(3))
-        front[a:b] = front_facing_cross(c0, cross_rows(c1 - c0, c2 - c0), eye)
+        def chunk(a, b):
+            compiled.front_faces(positions, faces[a:b], view, flags[a:b])
+    else:
+        def chunk(a, b):
+            c0, c1, c2 = (np.take(g.positions, g.faces[a:b, k], axis=0) for k in range(3))
+            front[a:b] = front_facing_cross(c0, cross_rows(c1 - c0, c2 - c0), eye)
 
     map_chunks(pool, workers, chunk, len(g.faces))
     return front

@@ -1,0 +1,70 @@
+"""Per-face passes over an indexed mesh, as plain loops: the back-face test and the terms
+of the signed volume.
+
+The twins of cg4render.pipeline.screen.front_faces and geometry.mesh.signed_volume: the
+same formulas in the same operation order (vector.cross_rows, vector.dot_rows3), reading
+the corners through the face indices instead of gathering (f, 3) copies of them.
+"""
+
+# cython: language_level=3
+
+from libc.stdint cimport int64_t
+
+ctypedef fused real:
+    float
+    double
+
+
+cdef inline real dot3(const real *a, const real *b) noexcept nogil:
+    """a . b in np.einsum's order for rows of 3: (x0 y0 + x2 y2) + x1 y1 in float64,
+    left to right in float32 (geometry.vector.dot_rows3)."""
+    if real is double:
+        return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
+    return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
+
+
+cdef inline void cross3(const real *u, const real *v, real *out) noexcept nogil:
+    """out = u x v, component by component (vector.cross_rows)."""
+    out[0] = u[1] * v[2] - u[2] * v[1]
+    out[1] = u[2] * v[0] - u[0] * v[2]
+    out[2] = u[0] * v[1] - u[1] * v[0]
+
+
+def front_faces(const real[:, ::1] positions, const int64_t[:, ::1] faces,
+                const real[::1] eye, unsigned char[::1] front):
+    """Back-face culling's test of every face (cull.front_facing), into front.
+
+    positions : (v, 3); faces : (f, 3) int64; eye : (3,) in positions' dtype;
+    front : (f,) bool viewed as uint8, out. With V = a - eye and N = (b - a) x (c - a), the face (a, b, c)
+    is seen from its front when V . N < 0 (edge-on faces, V . N = 0, are not).
+    """
+    cdef Py_ssize_t n_faces = faces.shape[0], f
+    cdef int64_t ia, ib, ic
+    cdef real e1[3]
+    cdef real e2[3]
+    cdef real n[3]
+    cdef real view[3]
+    cdef int k
+    with nogil:
+        for f in range(n_faces):
+            ia, ib, ic = faces[f, 0], faces[f, 1], faces[f, 2]
+            for k in range(3):
+                e1[k] = positions[ib, k] - positions[ia, k]
+                e2[k] = positions[ic, k] - positions[ia, k]
+                view[k] = positions[ia, k] - eye[k]
+            cross3(e1, e2, n)
+            front[f] = dot3(view, n) < 0
+
+
+def volume_terms(const double[:, ::1] positions, const int64_t[:, ::1] faces,
+                 double[::1] out):
+    """a . (b x c) of every face (a, b, c), into out (f,) (mesh.signed_volume's terms,
+    whose np.sum / 6 is the volume)."""
+    cdef Py_ssize_t n_faces = faces.shape[0], f
+    cdef int64_t ia, ib, ic
+    cdef double n[3]
+    with nogil:
+        for f in range(n_faces):
+            ia, ib, ic = faces[f, 0], faces[f, 1], faces[f, 2]
+            cross3(&positions[ib, 0], &positions[ic, 0], n)
+            out[f] = dot3(&positions[ia, 0], n)
