@@ -33,6 +33,13 @@ from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
 
 
+@pytest.fixture(autouse=True, params=["compiled", "numpy"])
+def kernels_mode(request, monkeypatch):
+    """Every test here runs on the compiled kernels and on the numpy reference."""
+    monkeypatch.setenv("CG4RENDER_KERNELS", request.param)
+    return request.param
+
+
 def hinge(angle_degrees: float):
     """Two triangles on the edge (0,0,0)-(1,0,0), their normals `angle` degrees apart.
 

@@ -56,7 +56,7 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     corner_position = position[faces]                                 # (f, 3)
     compiled = kernel("normals")
     if compiled is not None and face_n.dtype in (np.float32, np.float64) and \
-            3 * len(faces) < 2 ** 31 and len(vertices) < 2 ** 31:
+            0 < 3 * len(faces) < 2 ** 31 and len(vertices) < 2 ** 31:
         return compiled_crease_normals(compiled, len(vertices), faces, corner_position,
                                        face_n, crease_angle)
     group = corner_groups(corner_position, face_n, crease_angle)      # (3f,) ids
@@ -106,18 +106,16 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
     corner_vertex = faces.reshape(-1)
     n = len(position)
     face_n = np.ascontiguousarray(face_n)
-    start = np.empty(int(position.max()) + 2 if n else 1, np.int64)
-    table = np.empty(max(n, 1) * compiled.CORNER_AT_BYTES, np.uint8)  # CornerAt rows
-    most = compiled.position_corners(position, corner_vertex, face_n, start, table) if n \
-        else 0
+    start = np.empty(int(position.max()) + 2, np.int64)
+    table = np.empty(n * compiled.CORNER_AT_BYTES, np.uint8)          # CornerAt rows
+    most = compiled.position_corners(position, corner_vertex, face_n, start, table)
     n_groups = compiled.corner_groups(start, table, smooth_cosine(crease_angle),
                                       np.empty(6 * most + 1, np.int64),
                                       np.empty(most + 1, np.int64), np.empty((most + 1, 3)))
     group_n = np.empty((n_groups, 3), face_n.dtype)
     vertex_group = np.full(n_vertices, -1, np.int64)
     normals = np.empty((n_vertices, 3), face_n.dtype)
-    table = table[:n * compiled.CORNER_AT_BYTES]
-    if n == 0 or not compiled.group_normals(table, group_n, vertex_group, normals):
+    if not compiled.group_normals(table, group_n, vertex_group, normals):
         return ShadingNormals(normals, faces, np.arange(n_vertices, dtype=np.int64))
     group = np.empty(n, np.int64)
     compiled.corner_group_ids(table, group)

@@ -1,0 +1,226 @@
+"""The compiled kernels `normals` and `faces` against their numpy stages: the same arrays.
+
+Face normals, crease-angle vertex normals (with their vertex splits), the back-face test
+and the signed volume are computed both ways (CG4RENDER_KERNELS=numpy is the reference)
+on the repository's meshes and primitives, on meshes built to break the common case
+(open, non-manifold, inconsistently wound, unwelded, degenerate, a fan of thousands of
+faces, extreme scales) and on random meshes, in float32 and float64, and must agree to
+the bit, dtype included; whole renders must give the same bytes.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import types
+
+import numpy as np
+import pytest
+from conftest import SCENES
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cg4render.geometry.mesh import (
+    inside_out,
+    load_mesh_file,
+    mesh_face_normals,
+    signed_volume,
+)
+from cg4render.geometry.normals import crease_normals
+from cg4render.geometry.primitives import make_primitive
+from cg4render.kernels import KERNELS_ENV, kernel, kernels_mode
+from cg4render.pipeline.screen import front_faces
+from cg4render.render import RenderOptions, render_scene
+from cg4render.scene import load_scene
+from cg4render.scene.model import PRIMITIVES
+
+DTYPES = (np.float64, np.float32)
+ANGLES = (0.0, 30.0, 180.0)
+
+
+def test_the_kernels_are_built():
+    """CI tests the compiled path, not the numpy one twice."""
+    if kernels_mode() == "numpy":
+        pytest.skip(f"{KERNELS_ENV}=numpy")
+    assert kernel("normals") is not None and kernel("faces") is not None
+
+
+def both_ways(monkeypatch, compute):
+    """compute() on the numpy path, then on the compiled one."""
+    monkeypatch.setenv(KERNELS_ENV, "numpy")
+    reference = compute()
+    monkeypatch.setenv(KERNELS_ENV, "compiled")
+    return reference, compute()
+
+
+def assert_same(a, b):
+    """The same array, to the bit and the dtype (NaN where NaN)."""
+    assert a.dtype == b.dtype and a.shape == b.shape
+    assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+
+
+def check_mesh(monkeypatch, vertices, faces, dtype=np.float64, angles=ANGLES):
+    """Face normals and crease normals of one mesh agree both ways, at every angle."""
+    v = np.ascontiguousarray(vertices, dtype)
+    f = np.ascontiguousarray(faces, np.int64)
+    fn_ref, fn = both_ways(monkeypatch, lambda: mesh_face_normals(v, f))
+    assert_same(fn_ref, fn)
+    for angle in angles:
+        ref, got = both_ways(monkeypatch, lambda a=angle: crease_normals(v, f, fn, a))
+        for name in ("normals", "corners", "vertex"):
+            assert_same(getattr(ref, name), getattr(got, name))
+        assert (ref.corners is f) == (got.corners is f)    # "nothing split" said alike
+
+
+def check_faces(monkeypatch, vertices, faces, dtype=np.float64):
+    """The back-face test from several eyes and the signed volume agree both ways."""
+    v = np.ascontiguousarray(vertices, dtype)
+    g = types.SimpleNamespace(positions=v, faces=np.ascontiguousarray(faces, np.int64))
+    centre = v.mean(axis=0) if len(v) else np.zeros(3, dtype)
+    for eye in (centre + 5.0, centre, centre - [0.0, 0.0, 3.0]):
+        ref, got = both_ways(monkeypatch, lambda e=eye: front_faces(g, np.asarray(e, dtype)))
+        assert_same(ref, got)
+    ref, got = both_ways(monkeypatch, lambda: signed_volume(vertices, faces))
+    assert ref == got or (np.isnan(ref) and np.isnan(got))
+
+
+def repository_meshes():
+    """(name, Mesh) of every mesh file under scenes/ and every primitive."""
+    paths = sorted(glob.glob(os.path.join(SCENES, "**", "*.obj"), recursive=True)
+                   + glob.glob(os.path.join(SCENES, "**", "*.ply"), recursive=True))
+    found = [(os.path.relpath(p, SCENES), p) for p in paths]
+    return found + [(name, None) for name in PRIMITIVES]
+
+
+@pytest.mark.parametrize("name, path", repository_meshes(), ids=lambda x: x)
+def test_repository_meshes_agree(monkeypatch, name, path):
+    mesh = load_mesh_file(path, path, None) if path else make_primitive(name, PRIMITIVES[name])
+    for dtype in DTYPES:
+        check_mesh(monkeypatch, mesh.vertices, mesh.faces, dtype)
+        check_faces(monkeypatch, mesh.vertices, mesh.faces, dtype)
+    ref, got = both_ways(monkeypatch, lambda: inside_out(mesh))
+    assert ref == got
+
+
+def icosphere(subdivisions=2):
+    m = make_primitive("icosphere", {"subdivisions": subdivisions, "radius": 1.0})
+    return m.vertices, m.faces
+
+
+def fin():
+    """Four faces on one edge (0, 1): a non-manifold edge, two of them wound against."""
+    v = np.array([[0, 0, 0], [1, 0, 0], [0.5, 1, 0], [0.5, -1, 0], [0.5, 0, 1],
+                  [0.5, 0, -1]], float)
+    f = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4], [0, 1, 5]])
+    return v, f
+
+
+def special_meshes():
+    """Meshes outside the closed, consistently wound, welded common case."""
+    v, f = icosphere()
+    flipped = f.copy()
+    flipped[::7] = flipped[::7, ::-1]                        # inconsistent winding
+    unwelded_v = v[f].reshape(-1, 3)                         # every corner its own vertex
+    unwelded_f = np.arange(len(unwelded_v)).reshape(-1, 3)
+    n = 4096                                                 # a fan of n faces around 0
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    fan_v = np.vstack([[0, 0, 0], np.stack([np.cos(t), np.sin(t), 0.3 * np.sin(5 * t)], 1)])
+    fan_f = np.stack([np.zeros(n, int), 1 + np.arange(n), 1 + (np.arange(n) + 1) % n], 1)
+    degenerate_f = np.vstack([f, [[0, 0, 1], [2, 2, 2], [3, 4, 3]]])     # collapsed edges
+    line_v = np.vstack([v, [[0, 0, 0], [1, 1, 1], [2, 2, 2]]])           # collinear face
+    line_f = np.vstack([f, [[len(v), len(v) + 1, len(v) + 2]]])
+    unused_v = np.vstack([v, [[5.0, 5.0, 5.0]]])                         # a vertex of no face
+    return {
+        "open": (v, f[: len(f) // 2]),
+        "non-manifold": fin(),
+        "inconsistent winding": (v, flipped),
+        "coincident vertices": (unwelded_v, unwelded_f),
+        "fan of 4096": (fan_v, fan_f),
+        "degenerate faces": (v, degenerate_f),
+        "collinear face": (line_v, line_f),
+        "unused vertex": (unused_v, f),
+        "one face": (v, f[:1]),
+        "empty": (v[:0], f[:0]),
+    }
+
+
+@pytest.mark.parametrize("name", list(special_meshes()))
+@pytest.mark.parametrize("dtype", DTYPES, ids=lambda d: d.__name__)
+def test_meshes_outside_the_common_case_agree(monkeypatch, name, dtype):
+    vertices, faces = special_meshes()[name]
+    check_mesh(monkeypatch, vertices, faces, dtype, angles=(0.0, 30.0, 89.0, 180.0))
+    check_faces(monkeypatch, vertices, faces, dtype)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-30, 1e-9, 1.0, 1e9, 1e30, 1e300])
+@pytest.mark.parametrize("dtype", DTYPES, ids=lambda d: d.__name__)
+def test_extreme_scales_agree(monkeypatch, scale, dtype):
+    """Edges whose binade scaling leaves the fast path (subnormal or near-overflow
+    components, inf and NaN where the dtype cannot hold the mesh) give numpy's bits."""
+    vertices, faces = icosphere(1)
+    with np.errstate(all="ignore"):
+        v = (vertices * scale + [scale, 0.0, 0.0]).astype(dtype)
+        check_mesh(monkeypatch, v, faces, dtype, angles=(30.0,))
+        check_faces(monkeypatch, v, faces, dtype)
+
+
+def test_subnormal_and_non_finite_edges_agree(monkeypatch):
+    v = np.array([[0, 0, 0], [4e-320, 0, 0], [0, 3e-321, 0], [np.inf, 0, 0], [0, np.nan, 0],
+                  [1e308, 0, 0], [-1e308, 1e308, 0]], float)
+    f = np.array([[0, 1, 2], [0, 1, 3], [0, 4, 2], [0, 5, 6], [3, 4, 5], [1, 2, 6]])
+    with np.errstate(all="ignore"):
+        for dtype in DTYPES:
+            ref, got = both_ways(monkeypatch,
+                                 lambda d=dtype: mesh_face_normals(v.astype(d), f))
+            assert_same(ref, got)
+
+
+@st.composite
+def random_meshes(draw):
+    """Small meshes on a coarse grid: coincident vertices, shared and non-manifold edges,
+    collapsed and zero-area faces, random winding."""
+    n_vertices = draw(st.integers(1, 12))
+    grid = draw(st.lists(st.tuples(*[st.integers(-2, 2)] * 3), min_size=n_vertices,
+                         max_size=n_vertices))
+    n_faces = draw(st.integers(1, 24))      # a mesh of no faces is refused at load
+    faces = draw(st.lists(st.tuples(*[st.integers(0, n_vertices - 1)] * 3),
+                          min_size=n_faces, max_size=n_faces))
+    return (np.array(grid, float).reshape(-1, 3) * 0.5,
+            np.array(faces, np.int64).reshape(-1, 3))
+
+
+@settings(max_examples=150, deadline=None)
+@given(mesh=random_meshes(), angle=st.sampled_from([0.0, 30.0, 45.0, 90.0, 180.0]),
+       dtype=st.sampled_from(DTYPES))
+def test_random_meshes_agree(mesh, angle, dtype):
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        check_mesh(monkeypatch, *mesh, dtype, angles=(angle,))
+        check_faces(monkeypatch, *mesh, dtype)
+
+
+def scene_files():
+    return sorted(glob.glob(os.path.join(SCENES, "*.yaml")) +
+                  glob.glob(os.path.join(SCENES, "stress", "*.yaml")))
+
+
+@pytest.mark.parametrize("path", scene_files(), ids=os.path.basename)
+def test_renders_give_the_same_bytes(monkeypatch, path):
+    """Every scene, small, in both precisions, culled and not: the same images."""
+    scene = load_scene(path)
+    for precision, cull, shade in (("float64", True, "phong"), ("float32", False, "gouraud")):
+        options = RenderOptions(width=96, height=72, precision=precision, cull=cull,
+                                shade=shade, threads=1)
+        results = []
+        for mode in ("numpy", "compiled"):
+            monkeypatch.setenv(KERNELS_ENV, mode)
+            try:
+                results.append(render_scene(scene, options))
+            except Exception as error:   # a scene refused: refused alike on both paths
+                results.append(type(error))
+        ref, got = results
+        if isinstance(ref, type):
+            assert ref is got
+            continue
+        assert_same(ref.rgb, got.rgb)
+        assert_same(ref.face, got.face)
+        assert ref.stats.warnings == got.stats.warnings
