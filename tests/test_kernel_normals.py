@@ -1,4 +1,4 @@
-"""The compiled kernels `normals` and `faces` against their numpy stages: the same arrays.
+"""The compiled kernels `normals` and `mesh` against their numpy stages: the same arrays.
 
 Face normals, crease-angle vertex normals (with their vertex splits), the back-face test
 and the signed volume are computed both ways (CG4RENDER_KERNELS=numpy is the reference)
@@ -21,6 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cg4render.geometry.mesh import (
+    apply_affine,
     inside_out,
     load_mesh_file,
     mesh_face_normals,
@@ -29,6 +30,7 @@ from cg4render.geometry.mesh import (
 from cg4render.geometry.normals import crease_normals
 from cg4render.geometry.primitives import make_primitive
 from cg4render.kernels import KERNELS_ENV, kernel, kernels_mode
+from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
 from cg4render.pipeline.screen import front_faces
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
@@ -42,7 +44,7 @@ def test_the_kernels_are_built():
     """CI tests the compiled path, not the numpy one twice."""
     if kernels_mode() == "numpy":
         pytest.skip(f"{KERNELS_ENV}=numpy")
-    assert kernel("normals") is not None and kernel("faces") is not None
+    assert kernel("normals") is not None and kernel("mesh") is not None
 
 
 def both_ways(monkeypatch, compute):
@@ -196,6 +198,27 @@ def test_random_meshes_agree(mesh, angle, dtype):
     with pytest.MonkeyPatch.context() as monkeypatch:
         check_mesh(monkeypatch, *mesh, dtype, angles=(angle,))
         check_faces(monkeypatch, *mesh, dtype)
+
+
+@pytest.mark.parametrize("dtype", DTYPES, ids=lambda d: d.__name__)
+def test_affine_maps_and_the_framing_sphere_agree(monkeypatch, dtype):
+    """World and clip transforms of a mesh (and of NaN, inf and huge points) and the
+    automatic camera framing it give numpy's bits."""
+    vertices, _ = icosphere(3)
+    rng = np.random.default_rng(7)
+    with np.errstate(over="ignore"):     # 1e300 is inf in float32
+        points = np.vstack([vertices * 3.7 + [1e3, -2.0, 0.5], rng.normal(size=(50, 3)) * 1e5,
+                            [[np.nan, 0, 0], [np.inf, 1, 2], [1e300, -1e300, 0]]]).astype(dtype)
+    world = np.array([[0.3, -1.2, 0.5, 4.0], [0.9, 0.1, -0.7, -3.0], [0.2, 0.8, 1.1, 0.25],
+                      [0, 0, 0, 1]])
+    clip = perspective(40.0, 1.5, 0.1, 100.0) @ lookat((3, 2, 5), (0, 0, 0), (0, 1, 0))
+    with np.errstate(all="ignore"):
+        for m in (world, clip):
+            ref, got = both_ways(monkeypatch, lambda m=m: apply_affine(m, points))
+            assert_same(ref, got)
+    for part in (vertices * 3.7 + [1e3, -2.0, 0.5], rng.normal(size=(1000, 3))):
+        ref, got = both_ways(monkeypatch, lambda p=part: frame_bounding_sphere(p, 64, 48))
+        assert ref == got
 
 
 def scene_files():

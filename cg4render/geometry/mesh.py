@@ -179,7 +179,7 @@ def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """V = sum a . (b x c) / 6 over the faces (a, b, c): the divergence theorem."""
     v = np.asarray(vertices, np.float64)
-    compiled = kernel("faces")
+    compiled = kernel("mesh")
     if compiled is None:
         a, b, c = (np.take(v, faces[:, k], axis=0) for k in range(3))    # (f, 3) each
         terms = dot_rows3(a, cross_rows(b, c))
@@ -285,6 +285,12 @@ def apply_affine(m: np.ndarray, points: np.ndarray) -> np.ndarray:
     Written out column by column (not a BLAS matmul) so the same vertex always maps to
     the same bits, whatever the array's length or alignment: shared edges stay shared.
     """
+    compiled = kernel("mesh")
+    if compiled is not None and points.dtype in (np.float32, np.float64):
+        out = np.empty((len(points), 4), points.dtype)
+        compiled.apply_affine(np.ascontiguousarray(m, points.dtype),
+                              np.ascontiguousarray(points), out)
+        return out
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
     m = m.astype(points.dtype)
     return np.stack([x * m[i, 0] + y * m[i, 1] + z * m[i, 2] + m[i, 3] for i in range(4)],

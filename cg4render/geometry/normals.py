@@ -109,16 +109,15 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
     start = np.empty(int(position.max()) + 2, np.int64)
     table = np.empty(n * compiled.CORNER_AT_BYTES, np.uint8)          # CornerAt rows
     most = compiled.position_corners(position, corner_vertex, face_n, start, table)
-    n_groups = compiled.corner_groups(start, table, smooth_cosine(crease_angle),
-                                      np.empty(6 * most + 1, np.int64),
-                                      np.empty(most + 1, np.int64), np.empty((most + 1, 3)))
-    group_n = np.empty((n_groups, 3), face_n.dtype)
     vertex_group = np.full(n_vertices, -1, np.int64)
-    normals = np.empty((n_vertices, 3), face_n.dtype)
-    if not compiled.group_normals(table, group_n, vertex_group, normals):
+    normals = np.zeros((n_vertices, 3), face_n.dtype)
+    n_groups, split = compiled.corner_groups(
+        start, table, smooth_cosine(crease_angle), np.empty(6 * most + 1, np.int64),
+        np.empty(most + 1, np.int64), np.empty((most + 1, 3)), vertex_group, normals)
+    if not split:
         return ShadingNormals(normals, faces, np.arange(n_vertices, dtype=np.int64))
-    group = np.empty(n, np.int64)
-    compiled.corner_group_ids(table, group)
+    group_n, group = np.empty((n_groups, 3), face_n.dtype), np.empty(n, np.int64)
+    compiled.split_groups(table, group_n, group)
     return split_vertices(corner_vertex, group, group_n)
 
 

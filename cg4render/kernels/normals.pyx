@@ -231,14 +231,20 @@ def position_corners(const int64_t[::1] position, const int64_t[::1] vertex,
 
 
 def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos_min,
-                  int64_t[::1] ends, int64_t[::1] parent, double[:, ::1] total):
-    """The smoothing group of every corner (normals.corner_groups) and its summed normal.
+                  int64_t[::1] ends, int64_t[::1] parent, double[:, ::1] total,
+                  int64_t[::1] vertex_group, real[:, ::1] vertex_n):
+    """The smoothing groups of the corners (normals.corner_groups), their unit normals,
+    and each vertex's group and normal.
 
-    start, table : the corners at each position (position_corners), whose `group` is set
-    here; cos_min : the cosine of the crease angle (less the tolerance); ends, parent,
-    total : scratch of 6, 1 and (1, 3) times the most corners at one position (ends holds
-    an EdgeEnd, three int64, for each of two slots per corner). Returns the number of
-    groups.
+    start, table : the corners at each position (position_corners): each row's `group`
+    is set here, and a group's first row holds the group's normal N / |N| afterwards;
+    cos_min : the cosine of the crease angle (less the tolerance); ends, parent, total :
+    int64, int64 and float64 scratch of 6, 1 and (1, 3) times the most corners at one
+    position (ends holds an EdgeEnd, three int64, for each of two slots per corner);
+    vertex_group : (v,) int64, -1 on entry, out: the group of each vertex's first corner;
+    vertex_n : (v, 3), zero on entry, out: that group's normal (a vertex of no face keeps
+    zero). Returns (number of groups, whether some vertex has corners in two groups and
+    must be split).
 
     Faces on an edge are smooth when N_1 . N_2 >= cos_min, or when either normal is zero.
     The slots of one edge, in slot order, are paired neighbour with neighbour (k faces
@@ -246,12 +252,13 @@ def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos
     with nothing. A smooth pair joins the slots' corners at each end, so a group never
     leaves its position: each position's corners are grouped on their own (union-find,
     the lower corner the root). Groups are numbered position by position, each position's
-    by their lowest corner. A group's N = sum N_i over its corners in corner order (as
-    np.bincount adds, in float64) goes to the normal of its first corner in the table.
+    by their lowest corner. N = sum N_i over a group's corners in corner order, in float64
+    (as np.bincount adds), then rounded to vertex_n's dtype and normalised (vector.unit:
+    zero where |N| = 0).
     """
     cdef Py_ssize_t n_positions = start.shape[0] - 1
     cdef Py_ssize_t p, i, j, k, m, r
-    cdef int64_t a, b, n_groups = 0
+    cdef int64_t a, b, v, n_groups = 0
     cdef CornerAt *at = <CornerAt *> &table[0]
     cdef CornerAt *here
     cdef EdgeEnd *end = <EdgeEnd *> &ends[0]
@@ -259,6 +266,9 @@ def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos
     cdef double cos
     cdef double *n1
     cdef double *n2
+    cdef real length
+    cdef real summed[3]
+    cdef bint split = False
     with nogil:
         for p in range(n_positions):
             here = &at[start[p]]
@@ -296,6 +306,7 @@ def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos
             # number the groups and sum their normals, corner after corner
             for i in range(k):
                 r = find_root(up, i)
+                up[i] = r
                 if r == i:
                     here[i].group = <int32_t> n_groups
                     n_groups += 1
@@ -304,57 +315,39 @@ def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos
                     here[i].group = here[r].group
                 for j in range(3):
                     total[r, j] += here[i].normal[j]
+            # each group's unit normal, into its first row
             for i in range(k):
-                if find_root(up, i) == i:
+                if up[i] != i:
+                    continue
+                for j in range(3):
+                    summed[j] = <real> total[i, j]
+                length = root(dot3(summed, summed))
+                for j in range(3):
+                    here[i].normal[j] = summed[j] / length if length > 0 else 0.0
+            # a vertex takes its first corner's group; a second group splits it
+            for i in range(k):
+                v = here[i].vertex
+                if vertex_group[v] < 0:
+                    vertex_group[v] = here[i].group
                     for j in range(3):
-                        here[i].normal[j] = total[i, j]
-    return n_groups
+                        vertex_n[v, j] = <real> here[up[i]].normal[j]
+                elif vertex_group[v] != here[i].group:
+                    split = True
+    return n_groups, split
 
 
-def group_normals(unsigned char[::1] table, real[:, ::1] group_n, int64_t[::1] vertex_group,
-                  real[:, ::1] vertex_n):
-    """Each group's unit normal, and each vertex's group and normal where no vertex has
-    corners in two groups. Returns True when some vertex does (it must then be split).
-
-    table : the grouped corners (corner_groups); group_n : (g, 3), out: N / |N| of each
-    group's N rounded to group_n's dtype (vector.unit: zero where |N| = 0);
-    vertex_group : (v,) int64, -1 on entry, out: the group of each vertex's corners;
-    vertex_n : (v, 3), out: its group's normal, zero for a vertex of no face.
-    """
-    cdef Py_ssize_t n = table.shape[0] // sizeof(CornerAt), n_vertices = vertex_n.shape[0]
-    cdef Py_ssize_t i, v
+def split_groups(unsigned char[::1] table, real[:, ::1] group_n, int64_t[::1] group):
+    """Each group's normal into group_n (g, 3) and each corner's group into group (3f,)
+    int64, from the grouped table (corner_groups)."""
+    cdef Py_ssize_t n = table.shape[0] // sizeof(CornerAt), i
     cdef int64_t g, n_done = 0
     cdef CornerAt *at = <CornerAt *> &table[0]
-    cdef real length
-    cdef real total[3]
-    cdef bint split = False
     cdef int k
     with nogil:
         for i in range(n):
             g = at[i].group
-            if g == n_done:           # a group's first corner, which holds its N
+            group[at[i].corner] = g
+            if g == n_done:           # a group's first row holds its normal
                 for k in range(3):
-                    total[k] = <real> at[i].normal[k]
-                length = root(dot3(total, total))
-                for k in range(3):
-                    group_n[g, k] = total[k] / length if length > 0 else 0.0
+                    group_n[g, k] = <real> at[i].normal[k]
                 n_done += 1
-            v = at[i].vertex
-            if vertex_group[v] < 0:
-                vertex_group[v] = g
-            elif vertex_group[v] != g:
-                split = True
-        for v in range(n_vertices):
-            g = vertex_group[v]
-            for k in range(3):
-                vertex_n[v, k] = group_n[g, k] if g >= 0 else 0.0
-    return split
-
-
-def corner_group_ids(unsigned char[::1] table, int64_t[::1] group):
-    """(3f,) int64 group of every corner, out, from the grouped table (corner_groups)."""
-    cdef Py_ssize_t n = table.shape[0] // sizeof(CornerAt), i
-    cdef CornerAt *at = <CornerAt *> &table[0]
-    with nogil:
-        for i in range(n):
-            group[at[i].corner] = at[i].group

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from cg4render.kernels import kernel
 from cg4render.scene import Camera
 
 AUTO_FOV = 45.0
@@ -68,7 +69,12 @@ def frame_bounding_sphere(points: np.ndarray, width: int, height: int) -> Camera
     """
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = (lo + hi) / 2.0
-    radius = float(np.sqrt(((points - centre) ** 2).sum(axis=1).max()))
+    compiled = kernel("mesh")
+    if compiled is None or points.dtype != np.float64:
+        radius = float(np.sqrt(((points - centre) ** 2).sum(axis=1).max()))
+    else:                                       # the same, without (n, 3) temporaries
+        radius = math.sqrt(compiled.largest_squared_distance(np.ascontiguousarray(points),
+                                                             centre))
     # a point (radius 0) still gets a frame: relative to its distance from the origin
     radius = max(radius, 1e-12 * float(np.abs(centre).max()), np.finfo(np.float64).tiny)
     half = math.radians(AUTO_FOV) / 2.0

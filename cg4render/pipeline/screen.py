@@ -112,9 +112,9 @@ def camera_matrices(scene: Scene, positions: np.ndarray, width: int, height: int
 def front_faces(g: Geometry, eye, pool=None, workers: int = 1) -> np.ndarray:
     """(f,) front_facing of every face, in row chunks: the corners are gathered per
     chunk and never stored (the face normals are computed apart, by mesh.face_normals).
-    The compiled kernel `faces` reads them through the face indices (the same bytes)."""
+    The compiled kernel `mesh` reads them through the face indices (the same bytes)."""
     front = np.empty(len(g.faces), bool)
-    compiled = kernel("faces")
+    compiled = kernel("mesh")
     if compiled is not None and g.positions.dtype in (np.float32, np.float64):
         positions = np.ascontiguousarray(g.positions)
         faces = np.ascontiguousarray(g.faces, np.int64)

@@ -1,13 +1,15 @@
-"""Per-face passes over an indexed mesh, as plain loops: the back-face test and the terms
-of the signed volume.
+"""Per-vertex and per-face passes over an indexed mesh, as plain loops: the affine map,
+the bounding sphere's radius, the back-face test and the terms of the signed volume.
 
-The twins of cg4render.pipeline.screen.front_faces and geometry.mesh.signed_volume: the
-same formulas in the same operation order (vector.cross_rows, vector.dot_rows3), reading
-the corners through the face indices instead of gathering (f, 3) copies of them.
+The twins of cg4render.geometry.mesh.apply_affine, pipeline.camera.frame_bounding_sphere's
+radius, pipeline.screen.front_faces and geometry.mesh.signed_volume: the same formulas in
+the same operation order (vector.cross_rows, vector.dot_rows3), reading the corners
+through the face indices instead of gathering (f, 3) copies of them.
 """
 
 # cython: language_level=3
 
+from libc.math cimport isnan
 from libc.stdint cimport int64_t
 
 ctypedef fused real:
@@ -28,6 +30,37 @@ cdef inline void cross3(const real *u, const real *v, real *out) noexcept nogil:
     out[0] = u[1] * v[2] - u[2] * v[1]
     out[1] = u[2] * v[0] - u[0] * v[2]
     out[2] = u[0] * v[1] - u[1] * v[0]
+
+
+def apply_affine(const real[:, ::1] m, const real[:, ::1] points, real[:, ::1] out):
+    """out (n, 4) = m (4, 4) applied to points (n, 3) as (x, y, z, 1), each row of m as
+    x m_i0 + y m_i1 + z m_i2 + m_i3, added left to right (mesh.apply_affine)."""
+    cdef Py_ssize_t n = points.shape[0], j
+    cdef real x, y, z
+    cdef int i
+    with nogil:
+        for j in range(n):
+            x, y, z = points[j, 0], points[j, 1], points[j, 2]
+            for i in range(4):
+                out[j, i] = x * m[i, 0] + y * m[i, 1] + z * m[i, 2] + m[i, 3]
+
+
+def largest_squared_distance(const double[:, ::1] points, const double[::1] centre):
+    """max over the points (n, 3) of |P - centre|^2, each summed x, y, z left to right
+    (((points - centre) ** 2).sum(axis=1).max(): a NaN wins)."""
+    cdef Py_ssize_t n = points.shape[0], j
+    cdef double dx, dy, dz, d, best = -1.0
+    with nogil:
+        for j in range(n):
+            dx = points[j, 0] - centre[0]
+            dy = points[j, 1] - centre[1]
+            dz = points[j, 2] - centre[2]
+            d = (dx * dx + dy * dy) + dz * dz
+            if d > best or isnan(d):
+                best = d
+                if isnan(d):
+                    break
+    return best
 
 
 def front_faces(const real[:, ::1] positions, const int64_t[:, ::1] faces,
