@@ -25,12 +25,14 @@ from cg4render.geometry.mesh import (
     inside_out,
     load_mesh_file,
     mesh_face_normals,
+    points_box,
     signed_volume,
 )
 from cg4render.geometry.normals import crease_normals
 from cg4render.geometry.primitives import make_primitive
 from cg4render.kernels import KERNELS_ENV, kernel, kernels_mode
 from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
+from cg4render.pipeline.clip import clip_planes, inside_planes
 from cg4render.pipeline.screen import front_faces
 from cg4render.render import RenderOptions, render_scene
 from cg4render.scene import load_scene
@@ -202,8 +204,8 @@ def test_random_meshes_agree(mesh, angle, dtype):
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=lambda d: d.__name__)
 def test_affine_maps_and_the_framing_sphere_agree(monkeypatch, dtype):
-    """World and clip transforms of a mesh (and of NaN, inf and huge points) and the
-    automatic camera framing it give numpy's bits."""
+    """World and clip transforms of a mesh (and of NaN, inf and huge points), their clip
+    test, bounding boxes and the automatic camera framing them give numpy's bits."""
     vertices, _ = icosphere(3)
     rng = np.random.default_rng(7)
     with np.errstate(over="ignore"):     # 1e300 is inf in float32
@@ -212,13 +214,24 @@ def test_affine_maps_and_the_framing_sphere_agree(monkeypatch, dtype):
     world = np.array([[0.3, -1.2, 0.5, 4.0], [0.9, 0.1, -0.7, -3.0], [0.2, 0.8, 1.1, 0.25],
                       [0, 0, 0, 1]])
     clip = perspective(40.0, 1.5, 0.1, 100.0) @ lookat((3, 2, 5), (0, 0, 0), (0, 1, 0))
+    planes = clip_planes(0.1, 100.0, 64, 48)
     with np.errstate(all="ignore"):
         for m in (world, clip):
             ref, got = both_ways(monkeypatch, lambda m=m: apply_affine(m, points))
             assert_same(ref, got)
-    for part in (vertices * 3.7 + [1e3, -2.0, 0.5], rng.normal(size=(1000, 3))):
-        ref, got = both_ways(monkeypatch, lambda p=part: frame_bounding_sphere(p, 64, 48))
-        assert ref == got
+            ref, got = both_ways(monkeypatch, lambda c=got: inside_planes(c, planes))
+            assert_same(ref, got)
+    # boxes: without zeros (the kernel's answer), with zeros of either sign and NaN
+    # (numpy's own), and the framing sphere around them
+    for part in (vertices * 3.7 + [1e3, -2.0, 0.5], rng.normal(size=(1000, 3)), vertices,
+                 np.vstack([vertices, [[-0.0, 0.0, -0.0]]]), points):
+        part = part.astype(dtype)
+        ref, got = both_ways(monkeypatch, lambda p=part: points_box(p))
+        assert_same(ref, got)
+        if np.isfinite(part).all():
+            ref, got = both_ways(monkeypatch,
+                                 lambda p=part: frame_bounding_sphere(p.astype(float), 64, 48))
+            assert ref == got
 
 
 def scene_files():

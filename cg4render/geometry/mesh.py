@@ -306,11 +306,21 @@ MAX_EXTENT = {"float32": 1e9, "float64": 1e75}
 MIN_EXTENT = {"float32": 1e-12, "float64": 1e-75}
 
 
+def points_box(points: np.ndarray) -> np.ndarray:
+    """(2, 3) rows (min, max) of points (n >= 1, 3): np.min and np.max over the rows, by
+    the compiled kernel `mesh` wherever its answer is theirs (no NaN, no zero bound)."""
+    compiled = kernel("mesh")
+    if compiled is not None and points.dtype in (np.float32, np.float64):
+        box = np.empty((2, 3), points.dtype)
+        if compiled.bounding_box(np.ascontiguousarray(points), box):
+            return box
+    return np.stack([points.min(axis=0), points.max(axis=0)])
+
+
 def vertex_boxes(meshes) -> list:
     """Per mesh, the (2, 3) float rows (min, max) of its vertices, or None for a mesh of
     none: the object-space boxes world_bounds transforms (one pass per mesh and render)."""
-    return [np.stack([m.vertices.min(axis=0), m.vertices.max(axis=0)])
-            if len(m.vertices) else None for m in meshes]
+    return [points_box(m.vertices) if len(m.vertices) else None for m in meshes]
 
 
 def world_bounds(scene, meshes, boxes=None):

@@ -1,10 +1,13 @@
-"""Per-vertex and per-face passes over an indexed mesh, as plain loops: the affine map,
-the bounding sphere's radius, the back-face test and the terms of the signed volume.
+"""Per-vertex and per-face passes over an indexed mesh, as plain loops: the bounding box,
+the affine map, the clip-plane test, the bounding sphere's radius, the back-face test
+and the terms of the signed volume.
 
-The twins of cg4render.geometry.mesh.apply_affine, pipeline.camera.frame_bounding_sphere's
-radius, pipeline.screen.front_faces and geometry.mesh.signed_volume: the same formulas in
-the same operation order (vector.cross_rows, vector.dot_rows3), reading the corners
-through the face indices instead of gathering (f, 3) copies of them.
+The twins of np.min / np.max over the rows, geometry.mesh.apply_affine, the clip test of
+pipeline.screen.visible_screen_triangles (clip.plane_distance), pipeline.camera.
+frame_bounding_sphere's radius, pipeline.screen.front_faces and geometry.mesh.
+signed_volume: the same formulas in the same operation order (vector.cross_rows,
+vector.dot_rows3), reading the corners through the face indices instead of gathering
+(f, 3) copies of them.
 """
 
 # cython: language_level=3
@@ -32,6 +35,34 @@ cdef inline void cross3(const real *u, const real *v, real *out) noexcept nogil:
     out[2] = u[0] * v[1] - u[1] * v[0]
 
 
+def bounding_box(const real[:, ::1] points, real[:, ::1] box):
+    """box (2, 3) = the least and the greatest coordinate of the points (n >= 1, 3) on
+    each axis. Returns False, leaving box unfinished, where numpy's own min / max must
+    decide: a NaN, or a zero (whose sign bit np.min picks by its own order)."""
+    cdef Py_ssize_t n = points.shape[0], j
+    cdef real x
+    cdef bint decided = True
+    cdef int k
+    with nogil:
+        for k in range(3):
+            box[0, k] = box[1, k] = points[0, k]
+        for j in range(n):
+            for k in range(3):
+                x = points[j, k]
+                if isnan(x):
+                    decided = False
+                elif x < box[0, k]:
+                    box[0, k] = x
+                elif x > box[1, k]:
+                    box[1, k] = x
+            if not decided:
+                break
+        for k in range(3):
+            if box[0, k] == 0 or box[1, k] == 0:
+                decided = False
+    return decided
+
+
 def apply_affine(const real[:, ::1] m, const real[:, ::1] points, real[:, ::1] out):
     """out (n, 4) = m (4, 4) applied to points (n, 3) as (x, y, z, 1), each row of m as
     x m_i0 + y m_i1 + z m_i2 + m_i3, added left to right (mesh.apply_affine)."""
@@ -43,6 +74,23 @@ def apply_affine(const real[:, ::1] m, const real[:, ::1] points, real[:, ::1] o
             x, y, z = points[j, 0], points[j, 1], points[j, 2]
             for i in range(4):
                 out[j, i] = x * m[i, 0] + y * m[i, 1] + z * m[i, 2] + m[i, 3]
+
+
+def inside_planes(const real[:, ::1] clip, const real[:, ::1] planes,
+                  const real[::1] offsets, unsigned char[::1] inside):
+    """inside (n,) bool viewed as uint8, out: the clip-space points (n, 4) on the inner
+    side of every plane, ((x p0 + y p1) + z p2 + w p3) + offset >= 0 (clip.plane_distance,
+    every term computed, as 0 * inf is NaN)."""
+    cdef Py_ssize_t n = clip.shape[0], m = planes.shape[0], j, i
+    cdef bint keep
+    with nogil:
+        for j in range(n):
+            keep = True
+            for i in range(m):
+                keep = keep & ((clip[j, 0] * planes[i, 0] + clip[j, 1] * planes[i, 1]
+                                + clip[j, 2] * planes[i, 2] + clip[j, 3] * planes[i, 3]
+                                + offsets[i]) >= 0)
+            inside[j] = keep
 
 
 def largest_squared_distance(const double[:, ::1] points, const double[::1] centre):

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from cg4render.geometry.mesh import points_box
 from cg4render.kernels import kernel
 from cg4render.scene import Camera
 
@@ -67,7 +68,7 @@ def frame_bounding_sphere(points: np.ndarray, width: int, height: int) -> Camera
     portrait images: the eye is at distance (1 + margin) r / sin(fov / 2), where the
     grown sphere's silhouette cone just fills the view.
     """
-    lo, hi = points.min(axis=0), points.max(axis=0)
+    lo, hi = points_box(points)
     centre = (lo + hi) / 2.0
     compiled = kernel("mesh")
     if compiled is None or points.dtype != np.float64:

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cg4render.kernels import kernel
+
 # guard band: pixel coordinates stay within this many pixels outside the image
 GUARD_BAND_PIXELS = 8192.0
 
@@ -90,6 +92,23 @@ def plane_distance(clip: np.ndarray, plane: np.ndarray, offset: float) -> np.nda
     dt = clip.dtype.type
     return (clip[..., 0] * dt(plane[0]) + clip[..., 1] * dt(plane[1])
             + clip[..., 2] * dt(plane[2]) + clip[..., 3] * dt(plane[3]) + dt(offset))
+
+
+def inside_planes(clip: np.ndarray, planes) -> np.ndarray:
+    """(n,) bool: the clip-space points (n, 4) with plane_distance >= 0 for every plane
+    of `planes` (clip_planes' list); by the compiled kernel `mesh` when built."""
+    compiled = kernel("mesh")
+    if compiled is None or clip.dtype not in (np.float32, np.float64):
+        inside = np.ones(len(clip), dtype=bool)
+        for _, plane, offset in planes:
+            inside &= plane_distance(clip, plane, offset) >= 0
+        return inside
+    inside = np.empty(len(clip), bool)
+    compiled.inside_planes(np.ascontiguousarray(clip),
+                           np.array([plane for _, plane, _ in planes], clip.dtype),
+                           np.array([offset for _, _, offset in planes], clip.dtype),
+                           inside.view(np.uint8))
+    return inside
 
 
 def _rotate_to(tris: ClipTriangles, d: np.ndarray, first: np.ndarray):

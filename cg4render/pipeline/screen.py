@@ -17,7 +17,7 @@ from cg4render.geometry.world import Geometry, geometry_without_normals
 from cg4render.kernels import kernel
 from cg4render.pipeline.camera import frame_bounding_sphere, lookat, perspective
 from cg4render.pipeline.chunks import map_chunks
-from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, plane_distance
+from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, inside_planes
 from cg4render.pipeline.cull import front_facing, front_facing_cross
 from cg4render.pipeline.raster import (
     ScreenTriangles,
@@ -156,10 +156,7 @@ def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, h
 
         def transform_and_test(a, b):
             clip = apply_affine(clip_from_world, g.positions[a:b])      # (k, 4) per vertex
-            inside = np.ones(len(clip), dtype=bool)
-            for _, plane, offset in planes:
-                inside &= plane_distance(clip, plane, offset) >= 0
-            return clip, inside
+            return clip, inside_planes(clip, planes)
 
         parts = map_chunks(pool, workers, transform_and_test, len(g.positions))
         clip_v, inside_v = parts[0] if len(parts) == 1 else (
