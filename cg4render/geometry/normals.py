@@ -109,16 +109,25 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
     start = np.empty(int(position.max()) + 2, np.int64)
     table = np.empty(n * compiled.CORNER_AT_BYTES, np.uint8)          # CornerAt rows
     most = compiled.position_corners(position, corner_vertex, face_n, start, table)
-    vertex_group = np.full(n_vertices, -1, np.int64)
-    normals = np.zeros((n_vertices, 3), face_n.dtype)
-    n_groups, split = compiled.corner_groups(
-        start, table, smooth_cosine(crease_angle), np.empty(6 * most + 1, np.int64),
-        np.empty(most + 1, np.int64), np.empty((most + 1, 3)), vertex_group, normals)
-    if not split:
-        return ShadingNormals(normals, faces, np.arange(n_vertices, dtype=np.int64))
-    group_n, group = np.empty((n_groups, 3), face_n.dtype), np.empty(n, np.int64)
-    compiled.split_groups(table, group_n, group)
-    return split_vertices(corner_vertex, group, group_n)
+    row_group = np.empty(n, np.int32)
+    # room for two groups per position (more only where many vertices split)
+    group_n = np.empty((2 * len(start) + 64, 3), face_n.dtype)
+    while True:
+        vertex_group = np.full(n_vertices, -1, np.int64)
+        normals = np.zeros((n_vertices, 3), face_n.dtype)
+        n_groups, split = compiled.corner_groups(
+            start, table, smooth_cosine(crease_angle), np.empty(6 * most + 1, np.int64),
+            np.empty(most + 1, np.int64), np.empty((most + 1, 3)),
+            np.empty((most + 1, 3), face_n.dtype), row_group, group_n, vertex_group,
+            normals)
+        if not split:
+            return ShadingNormals(normals, faces, np.arange(n_vertices, dtype=np.int64))
+        if n_groups <= len(group_n):
+            break
+        group_n = np.empty((n_groups, 3), face_n.dtype)         # once more, with room
+    group = np.empty(n, np.int64)
+    compiled.corner_group_ids(table, row_group, group)
+    return split_vertices(corner_vertex, group, group_n[:n_groups])
 
 
 def smooth_cosine(crease_angle: float) -> float:

@@ -150,9 +150,7 @@ cdef struct CornerAt:
     int32_t vertex      # the mesh vertex of the corner, faces[face, k]
     int32_t next        # the welded positions of corners k + 1 and k - 1 of the face:
     int32_t previous    # the far ends of the edge slots leaving and arriving at c
-    int32_t group       # the corner's smoothing group (corner_groups)
-    int32_t unused
-    double normal[3]    # the face's normal, and at a group's first corner the group's
+    double normal[3]    # the face's normal
 
 
 cdef inline bint edge_before(EdgeEnd a, EdgeEnd b) noexcept nogil:
@@ -230,21 +228,22 @@ def position_corners(const int64_t[::1] position, const int64_t[::1] vertex,
     return most
 
 
-def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos_min,
+def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, double cos_min,
                   int64_t[::1] ends, int64_t[::1] parent, double[:, ::1] total,
+                  real[:, ::1] unit_n, int32_t[::1] row_group, real[:, ::1] group_n,
                   int64_t[::1] vertex_group, real[:, ::1] vertex_n):
     """The smoothing groups of the corners (normals.corner_groups), their unit normals,
     and each vertex's group and normal.
 
-    start, table : the corners at each position (position_corners): each row's `group`
-    is set here, and a group's first row holds the group's normal N / |N| afterwards;
-    cos_min : the cosine of the crease angle (less the tolerance); ends, parent, total :
-    int64, int64 and float64 scratch of 6, 1 and (1, 3) times the most corners at one
-    position (ends holds an EdgeEnd, three int64, for each of two slots per corner);
-    vertex_group : (v,) int64, -1 on entry, out: the group of each vertex's first corner;
-    vertex_n : (v, 3), zero on entry, out: that group's normal (a vertex of no face keeps
-    zero). Returns (number of groups, whether some vertex has corners in two groups and
-    must be split).
+    start, table : the corners at each position (position_corners); cos_min : the cosine
+    of the crease angle (less the tolerance); ends, parent, total, unit_n : scratch of
+    6, 1, (1, 3) and (1, 3) times the most corners at one position (ends holds an
+    EdgeEnd, three int64, for each of two slots per corner); row_group : (3f,) int32,
+    out: the group of each row of the table; group_n : (capacity, 3), out: the groups'
+    unit normals, those that fit; vertex_group : (v,) int64, -1 on entry, out: the group
+    of each vertex's first corner; vertex_n : (v, 3), zero on entry, out: that group's
+    normal (a vertex of no face keeps zero). Returns (number of groups, whether some
+    vertex has corners in two groups and must be split).
 
     Faces on an edge are smooth when N_1 . N_2 >= cos_min, or when either normal is zero.
     The slots of one edge, in slot order, are paired neighbour with neighbour (k faces
@@ -256,23 +255,24 @@ def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos
     (as np.bincount adds), then rounded to vertex_n's dtype and normalised (vector.unit:
     zero where |N| = 0).
     """
-    cdef Py_ssize_t n_positions = start.shape[0] - 1
+    cdef Py_ssize_t n_positions = start.shape[0] - 1, capacity = group_n.shape[0]
     cdef Py_ssize_t p, i, j, k, m, r
-    cdef int64_t a, b, v, n_groups = 0
-    cdef CornerAt *at = <CornerAt *> &table[0]
-    cdef CornerAt *here
+    cdef int64_t a, b, v, g, first, n_groups = 0
+    cdef const CornerAt *at = <const CornerAt *> &table[0]
+    cdef const CornerAt *here
     cdef EdgeEnd *end = <EdgeEnd *> &ends[0]
     cdef int64_t *up = &parent[0]
     cdef double cos
-    cdef double *n1
-    cdef double *n2
+    cdef const double *n1
+    cdef const double *n2
     cdef real length
     cdef real summed[3]
     cdef bint split = False
     with nogil:
         for p in range(n_positions):
-            here = &at[start[p]]
-            k = start[p + 1] - start[p]
+            first = start[p]
+            here = &at[first]
+            k = start[p + 1] - first
             # the two edge slots through each corner here: the one leaving it and the
             # one arriving at it; a collapsed edge (far end here too) has no neighbour
             m = 0
@@ -308,46 +308,42 @@ def corner_groups(const int64_t[::1] start, unsigned char[::1] table, double cos
                 r = find_root(up, i)
                 up[i] = r
                 if r == i:
-                    here[i].group = <int32_t> n_groups
+                    row_group[first + i] = <int32_t> n_groups
                     n_groups += 1
                     total[i, 0], total[i, 1], total[i, 2] = 0.0, 0.0, 0.0
                 else:
-                    here[i].group = here[r].group
+                    row_group[first + i] = row_group[first + r]
                 for j in range(3):
                     total[r, j] += here[i].normal[j]
-            # each group's unit normal, into its first row
+            # each group's unit normal
             for i in range(k):
                 if up[i] != i:
                     continue
                 for j in range(3):
                     summed[j] = <real> total[i, j]
                 length = root(dot3(summed, summed))
+                g = row_group[first + i]
                 for j in range(3):
-                    here[i].normal[j] = summed[j] / length if length > 0 else 0.0
+                    unit_n[i, j] = summed[j] / length if length > 0 else 0.0
+                    if g < capacity:
+                        group_n[g, j] = unit_n[i, j]
             # a vertex takes its first corner's group; a second group splits it
             for i in range(k):
                 v = here[i].vertex
                 if vertex_group[v] < 0:
-                    vertex_group[v] = here[i].group
+                    vertex_group[v] = row_group[first + i]
                     for j in range(3):
-                        vertex_n[v, j] = <real> here[up[i]].normal[j]
-                elif vertex_group[v] != here[i].group:
+                        vertex_n[v, j] = unit_n[up[i], j]
+                elif vertex_group[v] != row_group[first + i]:
                     split = True
     return n_groups, split
 
 
-def split_groups(unsigned char[::1] table, real[:, ::1] group_n, int64_t[::1] group):
-    """Each group's normal into group_n (g, 3) and each corner's group into group (3f,)
-    int64, from the grouped table (corner_groups)."""
-    cdef Py_ssize_t n = table.shape[0] // sizeof(CornerAt), i
-    cdef int64_t g, n_done = 0
-    cdef CornerAt *at = <CornerAt *> &table[0]
-    cdef int k
+def corner_group_ids(const unsigned char[::1] table, const int32_t[::1] row_group,
+                     int64_t[::1] group):
+    """(3f,) int64 group of every corner, out, from the group of each table row."""
+    cdef Py_ssize_t n = row_group.shape[0], i
+    cdef const CornerAt *at = <const CornerAt *> &table[0]
     with nogil:
         for i in range(n):
-            g = at[i].group
-            group[at[i].corner] = g
-            if g == n_done:           # a group's first row holds its normal
-                for k in range(3):
-                    group_n[g, k] = <real> at[i].normal[k]
-                n_done += 1
+            group[at[i].corner] = row_group[i]
