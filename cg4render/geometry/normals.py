@@ -125,9 +125,15 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
         if n_groups <= len(group_n):
             break
         group_n = np.empty((n_groups, 3), face_n.dtype)         # once more, with room
-    group = np.empty(n, np.int64)
-    compiled.corner_group_ids(table, row_group, group)
-    return split_vertices(corner_vertex, group, group_n[:n_groups])
+    pairs, row_start = np.empty(3 * most + 3, np.int64), np.zeros(n_vertices + 1, np.int64)
+    none = np.empty(0, np.int64)
+    n_rows = compiled.split_vertices(start, table, row_group, group_n, pairs, row_start,
+                                     np.empty((0, 3), face_n.dtype), none, none)  # counts
+    normals = np.empty((n_rows, 3), face_n.dtype)
+    corners, vertex = np.empty(n, np.int64), np.empty(n_rows, np.int64)
+    compiled.split_vertices(start, table, row_group, group_n, pairs, row_start, normals,
+                            corners, vertex)
+    return ShadingNormals(normals, corners.reshape(-1, 3), vertex)
 
 
 def smooth_cosine(crease_angle: float) -> float:

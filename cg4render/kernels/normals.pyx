@@ -339,11 +339,95 @@ def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, doub
     return n_groups, split
 
 
-def corner_group_ids(const unsigned char[::1] table, const int32_t[::1] row_group,
-                     int64_t[::1] group):
-    """(3f,) int64 group of every corner, out, from the group of each table row."""
-    cdef Py_ssize_t n = row_group.shape[0], i
+cdef struct VertexGroup:
+    int64_t vertex      # a corner's mesh vertex,
+    int64_t group       # its smoothing group,
+    int64_t member      # and its index among the corners at its position
+
+
+cdef inline bint pair_before(VertexGroup a, VertexGroup b) noexcept nogil:
+    """Order of the corners at one position: by vertex, then group, then corner."""
+    return a.vertex < b.vertex or (a.vertex == b.vertex and (
+        a.group < b.group or (a.group == b.group and a.member < b.member)))
+
+
+cdef int compare_pairs(const void *a, const void *b) noexcept nogil:
+    """qsort's comparison for pair_before."""
+    cdef VertexGroup x = (<VertexGroup *> a)[0], y = (<VertexGroup *> b)[0]
+    return -1 if pair_before(x, y) else (1 if pair_before(y, x) else 0)
+
+
+cdef void sort_pairs(VertexGroup *pairs, Py_ssize_t k) noexcept nogil:
+    """Sort k (vertex, group, corner) entries: insertion sort for a few, qsort beyond."""
+    cdef Py_ssize_t i, j
+    cdef VertexGroup e
+    if k > 32:
+        qsort(pairs, k, sizeof(VertexGroup), compare_pairs)
+        return
+    for i in range(1, k):
+        e = pairs[i]
+        j = i
+        while j > 0 and pair_before(e, pairs[j - 1]):
+            pairs[j] = pairs[j - 1]
+            j -= 1
+        pairs[j] = e
+
+
+cdef Py_ssize_t position_pairs(const CornerAt *here, const int32_t *groups, Py_ssize_t k,
+                               VertexGroup *pairs) noexcept nogil:
+    """The (vertex, group, corner) entries of the k corners at one position, sorted."""
+    cdef Py_ssize_t i
+    for i in range(k):
+        pairs[i].vertex, pairs[i].group, pairs[i].member = here[i].vertex, groups[i], i
+    sort_pairs(pairs, k)
+    return k
+
+
+def split_vertices(const int64_t[::1] start, const unsigned char[::1] table,
+                   const int32_t[::1] row_group, const real[:, ::1] group_n,
+                   int64_t[::1] pairs, int64_t[::1] row_start, real[:, ::1] normals,
+                   int64_t[::1] corners, int64_t[::1] vertex):
+    """One new vertex per (mesh vertex, group) pair of the corners, in vertex order, then
+    group order (normals.split_vertices), in two calls.
+
+    start, table, row_group : the grouped corners (corner_groups); group_n : (g, 3) the
+    groups' normals; pairs : int64 scratch of 3 times the most corners at one position.
+    First call (normals empty): row_start (v + 1,) int64, zero on entry, out: the first
+    new vertex of each mesh vertex; returns the number of new vertices. Second call:
+    normals (n, 3), corners (3f,) and vertex (n,) int64, out: the new vertices' normals,
+    each corner's new vertex, and each new vertex's mesh vertex.
+    The groups of one vertex lie at one position, where this numbering orders them by
+    their lowest corner, as normals.corner_groups does.
+    """
+    cdef Py_ssize_t n_positions = start.shape[0] - 1, n_vertices = row_start.shape[0] - 1
+    cdef Py_ssize_t p, t, k, i
+    cdef int64_t row = -1, rank = 0
     cdef const CornerAt *at = <const CornerAt *> &table[0]
+    cdef VertexGroup *pair = <VertexGroup *> &pairs[0]
+    cdef bint fill = normals.shape[0] > 0
+    cdef int j
     with nogil:
-        for i in range(n):
-            group[at[i].corner] = row_group[i]
+        for p in range(n_positions):
+            k = position_pairs(&at[start[p]], &row_group[start[p]], start[p + 1] - start[p],
+                               pair)
+            for t in range(k):
+                if t == 0 or pair[t].vertex != pair[t - 1].vertex:
+                    rank = 0                               # a vertex's first group
+                elif pair[t].group != pair[t - 1].group:
+                    rank += 1                              # its next group
+                else:
+                    if fill:
+                        corners[at[start[p] + pair[t].member].corner] = row
+                    continue
+                if not fill:
+                    row_start[pair[t].vertex + 1] += 1
+                    continue
+                row = row_start[pair[t].vertex] + rank
+                for j in range(3):
+                    normals[row, j] = group_n[pair[t].group, j]
+                vertex[row] = pair[t].vertex
+                corners[at[start[p] + pair[t].member].corner] = row
+        if not fill:
+            for i in range(n_vertices):
+                row_start[i + 1] += row_start[i]
+    return row_start[n_vertices]
