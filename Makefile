@@ -16,7 +16,7 @@ help:
 	@sed -n 's/^## \([a-z-]*\): /\1\t/p' $(MAKEFILE_LIST) | expand -t 14
 
 # setup.py compiles cg4render/kernels/*.pyx at install: a changed kernel reinstalls
-$(STAMP): pyproject.toml constraints.txt setup.py $(wildcard cg4render/kernels/*.pyx)
+$(STAMP): pyproject.toml constraints.txt setup.py $(wildcard cg4render/kernels/*.pyx cg4render/kernels/*.pxi)
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) --upgrade pip
 	$(PIP) -e '.[test]'

@@ -15,24 +15,7 @@ vector.dot_rows3), reading the corners through the face indices instead of gathe
 from libc.math cimport isnan
 from libc.stdint cimport int64_t
 
-ctypedef fused real:
-    float
-    double
-
-
-cdef inline real dot3(const real *a, const real *b) noexcept nogil:
-    """a . b in np.einsum's order for rows of 3: (x0 y0 + x2 y2) + x1 y1 in float64,
-    left to right in float32 (geometry.vector.dot_rows3)."""
-    if real is double:
-        return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
-    return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
-
-
-cdef inline void cross3(const real *u, const real *v, real *out) noexcept nogil:
-    """out = u x v, component by component (vector.cross_rows)."""
-    out[0] = u[1] * v[2] - u[2] * v[1]
-    out[1] = u[2] * v[0] - u[0] * v[2]
-    out[2] = u[0] * v[1] - u[1] * v[0]
+include "vector.pxi"
 
 
 def bounding_box(const real[:, ::1] points, real[:, ::1] box):
@@ -129,9 +112,8 @@ def front_faces(const real[:, ::1] positions, const int64_t[:, ::1] faces,
     with nogil:
         for f in range(n_faces):
             ia, ib, ic = faces[f, 0], faces[f, 1], faces[f, 2]
+            face_edges(&positions[0, 0], ia, ib, ic, e1, e2)
             for k in range(3):
-                e1[k] = positions[ib, k] - positions[ia, k]
-                e2[k] = positions[ic, k] - positions[ia, k]
                 view[k] = positions[ia, k] - eye[k]
             cross3(e1, e2, n)
             front[f] = dot3(view, n) < 0

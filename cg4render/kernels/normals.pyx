@@ -7,14 +7,12 @@ float64 in float64), so the results are the numpy stage's, bit for bit.
 
 # cython: language_level=3
 
-from libc.math cimport frexp, frexpf, isnan, ldexp, ldexpf, sqrt, sqrtf
+from libc.math cimport frexp, frexpf, isnan, ldexp, ldexpf
 from libc.stdint cimport int32_t, int64_t, uint32_t, uint64_t
-from libc.string cimport memcpy
 from libc.stdlib cimport qsort
+from libc.string cimport memcpy
 
-ctypedef fused real:
-    float
-    double
+include "vector.pxi"
 
 
 cdef inline real largest_magnitude(real x, real y, real z) noexcept nogil:
@@ -76,20 +74,6 @@ cdef inline void binade_scale(real *v) noexcept nogil:
             v[k] = ldexp(v[k], -exponent)
 
 
-cdef inline real dot3(const real *a, const real *b) noexcept nogil:
-    """a . b in np.einsum's order for rows of 3: (x0 y0 + x2 y2) + x1 y1 in float64,
-    left to right in float32 (geometry.vector.dot_rows3)."""
-    if real is double:
-        return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
-    return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
-
-
-cdef inline real root(real x) noexcept nogil:
-    if real is float:
-        return sqrtf(x)
-    return sqrt(x)
-
-
 def face_normals(const real[:, ::1] positions, const int64_t[:, ::1] faces, real tol,
                  real[:, ::1] out):
     """Unit face normals N = (b - a) x (c - a) / |...| of the faces (a, b, c), into out.
@@ -109,15 +93,10 @@ def face_normals(const real[:, ::1] positions, const int64_t[:, ::1] faces, real
     with nogil:
         for f in range(n_faces):
             ia, ib, ic = faces[f, 0], faces[f, 1], faces[f, 2]
-            for k in range(3):
-                e1[k] = positions[ib, k] - positions[ia, k]
-                e2[k] = positions[ic, k] - positions[ia, k]
+            face_edges(&positions[0, 0], ia, ib, ic, e1, e2)
             binade_scale(e1)
             binade_scale(e2)
-            # the cross product e1 x e2, component by component (vector.cross_rows)
-            n[0] = e1[1] * e2[2] - e1[2] * e2[1]
-            n[1] = e1[2] * e2[0] - e1[0] * e2[2]
-            n[2] = e1[0] * e2[1] - e1[1] * e2[0]
+            cross3(e1, e2, n)
             length = root(dot3(n, n))
             size = root(dot3(e1, e1)) * root(dot3(e2, e2))
             if length > tol * size:           # mesh.nondegenerate: sin of the angle > tol
@@ -138,10 +117,13 @@ cdef inline int64_t previous_corner(int64_t c) noexcept nogil:
     return c + 2 if c % 3 == 0 else c - 1
 
 
-cdef struct EdgeEnd:
-    int64_t other       # the welded position at the edge's far end
-    int64_t slot        # the edge slot: it runs from corner `slot` to next_corner(slot)
-    int64_t member      # the slot's corner here, as an index among this position's corners
+cdef struct Entry:
+    # an entry of a list sorted at one position, by (major, minor, member): an edge end
+    # (major: the welded position at the edge's far end, minor: the edge slot, which runs
+    # from corner `slot` to next_corner(slot)), or a corner's (vertex, group) pair
+    int64_t major
+    int64_t minor
+    int64_t member      # the corner's index among the corners at this position
 
 
 cdef struct CornerAt:
@@ -153,32 +135,33 @@ cdef struct CornerAt:
     double normal[3]    # the face's normal
 
 
-cdef inline bint edge_before(EdgeEnd a, EdgeEnd b) noexcept nogil:
-    """Order of the ends at one position: by far end, then by slot."""
-    return a.other < b.other or (a.other == b.other and a.slot < b.slot)
+cdef inline bint entry_before(Entry a, Entry b) noexcept nogil:
+    """Lexicographic order of (major, minor, member)."""
+    return a.major < b.major or (a.major == b.major and (
+        a.minor < b.minor or (a.minor == b.minor and a.member < b.member)))
 
 
-cdef int compare_ends(const void *a, const void *b) noexcept nogil:
-    """qsort's comparison for edge_before."""
-    cdef EdgeEnd x = (<EdgeEnd *> a)[0], y = (<EdgeEnd *> b)[0]
-    return -1 if edge_before(x, y) else (1 if edge_before(y, x) else 0)
+cdef int compare_entries(const void *a, const void *b) noexcept nogil:
+    """qsort's comparison for entry_before."""
+    cdef Entry x = (<Entry *> a)[0], y = (<Entry *> b)[0]
+    return -1 if entry_before(x, y) else (1 if entry_before(y, x) else 0)
 
 
-cdef void sort_ends(EdgeEnd *ends, Py_ssize_t k) noexcept nogil:
-    """Sort k edge ends by (far end, slot): insertion sort for the few ends of an ordinary
-    vertex, qsort for a large fan."""
+cdef void sort_entries(Entry *entries, Py_ssize_t k) noexcept nogil:
+    """Sort k entries: insertion sort for the dozen of an ordinary vertex, qsort for a
+    large fan."""
     cdef Py_ssize_t i, j
-    cdef EdgeEnd e
+    cdef Entry e
     if k > 32:
-        qsort(ends, k, sizeof(EdgeEnd), compare_ends)
+        qsort(entries, k, sizeof(Entry), compare_entries)
         return
     for i in range(1, k):
-        e = ends[i]
+        e = entries[i]
         j = i
-        while j > 0 and edge_before(e, ends[j - 1]):
-            ends[j] = ends[j - 1]
+        while j > 0 and entry_before(e, entries[j - 1]):
+            entries[j] = entries[j - 1]
             j -= 1
-        ends[j] = e
+        entries[j] = e
 
 
 cdef inline int64_t find_root(int64_t *parent, int64_t i) noexcept nogil:
@@ -238,7 +221,7 @@ def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, doub
     start, table : the corners at each position (position_corners); cos_min : the cosine
     of the crease angle (less the tolerance); ends, parent, total, unit_n : scratch of
     6, 1, (1, 3) and (1, 3) times the most corners at one position (ends holds an
-    EdgeEnd, three int64, for each of two slots per corner); row_group : (3f,) int32,
+    Entry, three int64, for each of two slots per corner); row_group : (3f,) int32,
     out: the group of each row of the table; group_n : (capacity, 3), out: the groups'
     unit normals, those that fit; vertex_group : (v,) int64, -1 on entry, out: the group
     of each vertex's first corner; vertex_n : (v, 3), zero on entry, out: that group's
@@ -260,7 +243,7 @@ def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, doub
     cdef int64_t a, b, v, g, first, n_groups = 0
     cdef const CornerAt *at = <const CornerAt *> &table[0]
     cdef const CornerAt *here
-    cdef EdgeEnd *end = <EdgeEnd *> &ends[0]
+    cdef Entry *end = <Entry *> &ends[0]
     cdef int64_t *up = &parent[0]
     cdef double cos
     cdef const double *n1
@@ -279,15 +262,15 @@ def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, doub
             for i in range(k):
                 up[i] = i
                 if here[i].next != p:
-                    end[m].other, end[m].slot, end[m].member = here[i].next, here[i].corner, i
+                    end[m].major, end[m].minor, end[m].member = here[i].next, here[i].corner, i
                     m += 1
                 if here[i].previous != p:
-                    end[m].other, end[m].member = here[i].previous, i
-                    end[m].slot = previous_corner(here[i].corner)
+                    end[m].major, end[m].member = here[i].previous, i
+                    end[m].minor = previous_corner(here[i].corner)
                     m += 1
-            sort_ends(end, m)
+            sort_entries(end, m)        # by far end, then slot
             for j in range(m - 1):
-                if end[j].other != end[j + 1].other:
+                if end[j].major != end[j + 1].major:
                     continue
                 n1 = here[end[j].member].normal
                 n2 = here[end[j + 1].member].normal
@@ -339,47 +322,13 @@ def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, doub
     return n_groups, split
 
 
-cdef struct VertexGroup:
-    int64_t vertex      # a corner's mesh vertex,
-    int64_t group       # its smoothing group,
-    int64_t member      # and its index among the corners at its position
-
-
-cdef inline bint pair_before(VertexGroup a, VertexGroup b) noexcept nogil:
-    """Order of the corners at one position: by vertex, then group, then corner."""
-    return a.vertex < b.vertex or (a.vertex == b.vertex and (
-        a.group < b.group or (a.group == b.group and a.member < b.member)))
-
-
-cdef int compare_pairs(const void *a, const void *b) noexcept nogil:
-    """qsort's comparison for pair_before."""
-    cdef VertexGroup x = (<VertexGroup *> a)[0], y = (<VertexGroup *> b)[0]
-    return -1 if pair_before(x, y) else (1 if pair_before(y, x) else 0)
-
-
-cdef void sort_pairs(VertexGroup *pairs, Py_ssize_t k) noexcept nogil:
-    """Sort k (vertex, group, corner) entries: insertion sort for a few, qsort beyond."""
-    cdef Py_ssize_t i, j
-    cdef VertexGroup e
-    if k > 32:
-        qsort(pairs, k, sizeof(VertexGroup), compare_pairs)
-        return
-    for i in range(1, k):
-        e = pairs[i]
-        j = i
-        while j > 0 and pair_before(e, pairs[j - 1]):
-            pairs[j] = pairs[j - 1]
-            j -= 1
-        pairs[j] = e
-
-
 cdef Py_ssize_t position_pairs(const CornerAt *here, const int32_t *groups, Py_ssize_t k,
-                               VertexGroup *pairs) noexcept nogil:
+                               Entry *pairs) noexcept nogil:
     """The (vertex, group, corner) entries of the k corners at one position, sorted."""
     cdef Py_ssize_t i
     for i in range(k):
-        pairs[i].vertex, pairs[i].group, pairs[i].member = here[i].vertex, groups[i], i
-    sort_pairs(pairs, k)
+        pairs[i].major, pairs[i].minor, pairs[i].member = here[i].vertex, groups[i], i
+    sort_entries(pairs, k)
     return k
 
 
@@ -403,7 +352,7 @@ def split_vertices(const int64_t[::1] start, const unsigned char[::1] table,
     cdef Py_ssize_t p, t, k, i
     cdef int64_t row = -1, rank = 0
     cdef const CornerAt *at = <const CornerAt *> &table[0]
-    cdef VertexGroup *pair = <VertexGroup *> &pairs[0]
+    cdef Entry *pair = <Entry *> &pairs[0]
     cdef bint fill = normals.shape[0] > 0
     cdef int j
     with nogil:
@@ -411,21 +360,21 @@ def split_vertices(const int64_t[::1] start, const unsigned char[::1] table,
             k = position_pairs(&at[start[p]], &row_group[start[p]], start[p + 1] - start[p],
                                pair)
             for t in range(k):
-                if t == 0 or pair[t].vertex != pair[t - 1].vertex:
+                if t == 0 or pair[t].major != pair[t - 1].major:
                     rank = 0                               # a vertex's first group
-                elif pair[t].group != pair[t - 1].group:
+                elif pair[t].minor != pair[t - 1].minor:
                     rank += 1                              # its next group
                 else:
                     if fill:
                         corners[at[start[p] + pair[t].member].corner] = row
                     continue
                 if not fill:
-                    row_start[pair[t].vertex + 1] += 1
+                    row_start[pair[t].major + 1] += 1
                     continue
-                row = row_start[pair[t].vertex] + rank
+                row = row_start[pair[t].major] + rank
                 for j in range(3):
-                    normals[row, j] = group_n[pair[t].group, j]
-                vertex[row] = pair[t].vertex
+                    normals[row, j] = group_n[pair[t].minor, j]
+                vertex[row] = pair[t].major
                 corners[at[start[p] + pair[t].member].corner] = row
         if not fill:
             for i in range(n_vertices):
