@@ -89,9 +89,11 @@ def check_faces(monkeypatch, vertices, faces, dtype=np.float64):
 
 
 def repository_meshes():
-    """(name, Mesh) of every mesh file under scenes/ and every primitive."""
-    paths = sorted(glob.glob(os.path.join(SCENES, "**", "*.obj"), recursive=True)
-                   + glob.glob(os.path.join(SCENES, "**", "*.ply"), recursive=True))
+    """(name, path) of every mesh file kept under scenes/ (not the stress scenes'
+    generated ones, which their render covers), and (name, None) of every primitive."""
+    paths = sorted(p for p in glob.glob(os.path.join(SCENES, "**", "*.obj"), recursive=True)
+                   + glob.glob(os.path.join(SCENES, "**", "*.ply"), recursive=True)
+                   if os.sep + "generated" + os.sep not in p)
     found = [(os.path.relpath(p, SCENES), p) for p in paths]
     return found + [(name, None) for name in PRIMITIVES]
 

@@ -1,8 +1,10 @@
-"""Face normals, crease-angle smoothing groups and their normal sums, as plain loops.
+"""Face normals, crease-angle smoothing groups, their normals and the split vertices, as
+plain loops.
 
-The twin of cg4render.geometry.mesh.face_normals and geometry.normals.corner_groups and
-its per-group sums: the same formulas in the same operation order (float32 in float32,
-float64 in float64), so the results are the numpy stage's, bit for bit.
+The twin of cg4render.geometry.mesh.face_normals and geometry.normals.crease_normals
+(corner_groups, the per-group sums, vector.unit, split_vertices): the same formulas in
+the same operation order (float32 in float32, float64 in float64), the same groups, so
+the results are the numpy stage's, bit for bit.
 """
 
 # cython: language_level=3
@@ -119,8 +121,8 @@ cdef inline int64_t previous_corner(int64_t c) noexcept nogil:
 
 cdef struct Entry:
     # an entry of a list sorted at one position, by (major, minor, member): an edge end
-    # (major: the welded position at the edge's far end, minor: the edge slot, which runs
-    # from corner `slot` to next_corner(slot)), or a corner's (vertex, group) pair
+    # (major: the welded position at the edge's far end; minor: the edge slot s, which
+    # runs from corner s to next_corner(s)), or a corner's (major: vertex, minor: group)
     int64_t major
     int64_t minor
     int64_t member      # the corner's index among the corners at this position
