@@ -387,7 +387,7 @@ def joined_shading_normals(positions: np.ndarray, faces: np.ndarray, face_n: np.
     parts = []
     for k, normals in enumerate(given):
         v0, v1, f0, f1 = vertex_start[k], vertex_start[k + 1], face_start[k], face_start[k + 1]
-        local = faces[f0:f1] - v0
+        local = faces[f0:f1] - v0 if v0 else faces[f0:f1]    # the first object: a view
         if normals is None:
             parts.append(crease_normals(positions[v0:v1], local, face_n[f0:f1],
                                         crease_angles[k]))
