@@ -20,6 +20,7 @@ import numpy as np
 
 from cg4render.geometry.mesh import coincident_groups
 from cg4render.geometry.vector import unit
+from cg4render.kernels import kernel
 from cg4render.scene.model import DEFAULT_CREASE_ANGLE
 
 
@@ -51,11 +52,15 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     `vertex` is arange(v).
     """
     faces = np.asarray(faces, np.int64)
-    n_faces = len(faces)
     position = coincident_groups(vertices)                            # (v,)
     corner_position = position[faces]                                 # (f, 3)
+    compiled = kernel("normals")
+    if compiled is not None and face_n.dtype in (np.float32, np.float64) and \
+            0 < 3 * len(faces) < 2 ** 31 and len(vertices) < 2 ** 31:
+        return compiled_crease_normals(compiled, len(vertices), faces, corner_position,
+                                       face_n, crease_angle)
     group = corner_groups(corner_position, face_n, crease_angle)      # (3f,) ids
-    n_groups = int(group.max()) + 1 if n_faces else 0
+    n_groups = int(group.max()) + 1 if len(group) else 0
     summed = np.zeros((n_groups, 3), dtype=face_n.dtype)
     for axis in range(3):  # sum N_i per group, in corner order (the plain average's order)
         summed[:, axis] = np.bincount(group, weights=np.repeat(face_n[:, axis], 3),
@@ -70,11 +75,71 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
         used[corner_vertex] = True
         normals[~used] = 0.0
         return ShadingNormals(normals, faces, np.arange(len(vertices), dtype=np.int64))
-    # one new vertex per (mesh vertex, group) pair, in vertex order
+    return split_vertices(corner_vertex, group, group_n)
+
+
+def split_vertices(corner_vertex: np.ndarray, group: np.ndarray,
+                   group_n: np.ndarray) -> ShadingNormals:
+    """One new vertex per (mesh vertex, group) pair, in vertex order, then group order.
+
+    corner_vertex, group : (3f,) int64 mesh vertex and smoothing group of each corner;
+    group_n : (g, 3) the groups' unit normals.
+    """
+    n_groups = len(group_n)
     key = corner_vertex * n_groups + group
     unique_key, row = unique_inverse(key)
     return ShadingNormals(group_n[unique_key % n_groups], row.reshape(-1, 3).astype(np.int64),
                           (unique_key // n_groups).astype(np.int64))
+
+
+def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
+                            corner_position: np.ndarray, face_n: np.ndarray,
+                            crease_angle: float) -> ShadingNormals:
+    """crease_normals by the compiled kernel `normals`, the same bytes: the corners are
+    listed by welded position and grouped position by position.
+
+    Its groups are numbered by position, then by lowest corner (corner_groups numbers
+    them by lowest corner): the two orders agree on the groups of any one vertex, the
+    only order the result keeps.
+    """
+    position = corner_position.reshape(-1)                             # (3f,)
+    corner_vertex = faces.reshape(-1)
+    n = len(position)
+    face_n = np.ascontiguousarray(face_n)
+    start = np.empty(int(position.max()) + 2, np.int64)
+    table = np.empty(n * compiled.CORNER_AT_BYTES, np.uint8)          # CornerAt rows
+    most = compiled.position_corners(position, corner_vertex, face_n, start, table)
+    row_group = np.empty(n, np.int32)
+    # room for two groups per position (more only where many vertices split)
+    group_n = np.empty((2 * len(start) + 64, 3), face_n.dtype)
+    while True:
+        vertex_group = np.full(n_vertices, -1, np.int64)
+        normals = np.zeros((n_vertices, 3), face_n.dtype)
+        n_groups, split = compiled.corner_groups(
+            start, table, smooth_cosine(crease_angle), np.empty(6 * most + 1, np.int64),
+            np.empty(most + 1, np.int64), np.empty((most + 1, 3)),
+            np.empty((most + 1, 3), face_n.dtype), row_group, group_n, vertex_group,
+            normals)
+        if not split:
+            return ShadingNormals(normals, faces, np.arange(n_vertices, dtype=np.int64))
+        if n_groups <= len(group_n):
+            break
+        group_n = np.empty((n_groups, 3), face_n.dtype)         # once more, with room
+    pairs, row_start = np.empty(3 * most + 3, np.int64), np.zeros(n_vertices + 1, np.int64)
+    none = np.empty(0, np.int64)
+    n_rows = compiled.split_vertices(start, table, row_group, group_n, pairs, row_start,
+                                     np.empty((0, 3), face_n.dtype), none, none)  # counts
+    normals = np.empty((n_rows, 3), face_n.dtype)
+    corners, vertex = np.empty(n, np.int64), np.empty(n_rows, np.int64)
+    compiled.split_vertices(start, table, row_group, group_n, pairs, row_start, normals,
+                            corners, vertex)
+    return ShadingNormals(normals, corners.reshape(-1, 3), vertex)
+
+
+def smooth_cosine(crease_angle: float) -> float:
+    """The least N_1 . N_2 of two faces smooth across their edge: cos(angle), less a
+    rounding margin."""
+    return float(np.cos(np.radians(crease_angle)) - 1e-12)
 
 
 def unique_inverse(key: np.ndarray):
@@ -215,7 +280,7 @@ def smooth_edges(e1: np.ndarray, e2: np.ndarray, face_n: np.ndarray, crease_angl
     n1 = np.take(face_n, f1, axis=0).astype(np.float64, copy=False)
     n2 = np.take(face_n, f2, axis=0).astype(np.float64, copy=False)
     cos = np.einsum("si,si->s", n1, n2)
-    smooth = cos >= np.cos(np.radians(crease_angle)) - 1e-12
+    smooth = cos >= smooth_cosine(crease_angle)
     if smooth.all():
         return e1, e2
     degenerate = (face_n[:, 0] == 0) & (face_n[:, 1] == 0) & (face_n[:, 2] == 0)  # (f,)
@@ -322,7 +387,7 @@ def joined_shading_normals(positions: np.ndarray, faces: np.ndarray, face_n: np.
     parts = []
     for k, normals in enumerate(given):
         v0, v1, f0, f1 = vertex_start[k], vertex_start[k + 1], face_start[k], face_start[k + 1]
-        local = faces[f0:f1] - v0
+        local = faces[f0:f1] - v0 if v0 else faces[f0:f1]    # the first object: a view
         if normals is None:
             parts.append(crease_normals(positions[v0:v1], local, face_n[f0:f1],
                                         crease_angles[k]))
