@@ -292,21 +292,31 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
                 state = algorithm.prepare(screen, hsr_bands, context)
             else:
                 state = algorithm.prepare_layers(screen, hsr_bands, context, order_kt)
-        with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
-            (face_n, shading), seconds = \
-                normals_done[0].result() if normals_done else timed(seen.normals)
-            g.set_normals(face_n, shading)
-        stats.note("normals", f"{seconds:.4f} s" + (" on a second thread" if normals_done
-                                                    else ""))
-        with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
-            shader = Shader(model, g, lights, eye, stats, ideal=ideal_surfaces(scene, options),
-                            lit_behind=seen.lit_behind)
+        def lit_shader() -> Shader:
+            """The Shader, once the normals are in the geometry."""
+            with stats.stage(stages.NORMALS_WAIT if normals_done else stages.NORMALS):
+                (face_n, shading), seconds = \
+                    normals_done[0].result() if normals_done else timed(seen.normals)
+                g.set_normals(face_n, shading)
+            stats.note("normals", f"{seconds:.4f} s" + (" on a second thread"
+                                                        if normals_done else ""))
+            with stats.stage(stages.detailed(stages.SHADE_SETUP, model)):
+                return Shader(model, g, lights, eye, stats,
+                              ideal=ideal_surfaces(scene, options), lit_behind=seen.lit_behind)
+
+        # with the normals on a second thread, opaque bands resolve their visibility
+        # (which needs no normal) on this one while they are computed
+        if normals_done and seen.kt is None:
+            shader = Deferred(lit_shader, normals_done[0].done)
+        else:
+            shader = Deferred.ready(lit_shader())
         if sink is None:
             sink = ImageAssembler(width, height, scene.image.background,
                                   options.keep_buffers, dtype, g.object_face_start,
                                   *glass_channels(scene))
         layered = None if seen.kt is None else layered_band(
-            algorithm, state, context, shader, seen.kt, scene.image.background, options.aa)
+            algorithm, state, context, shader.value(), seen.kt, scene.image.background,
+            options.aa)
         _render_bands(algorithm, state, context, shader, bands, options, sink, screen, layered)
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
@@ -467,6 +477,32 @@ def resolved_band(vb, band, hsr_band, k, shader, screen, aa, perspective, depth,
     return BandPixels(band, r.pixels, r.rgb, r.face, r.depth, r.coverage, r.mixed), t2
 
 
+class Deferred:
+    """A value made once, by make(), when first asked for (from any thread; the others
+    wait); `can_make()` says whether making it now would not wait."""
+
+    def __init__(self, make, can_make):
+        self._make, self.can_make = make, can_make
+        self._lock, self._made = threading.Lock(), []
+
+    @classmethod
+    def ready(cls, value):
+        made = cls(None, lambda: True)
+        made._made.append(value)
+        return made
+
+    def value(self):
+        with self._lock:
+            if not self._made:
+                self._made.append(self._make())
+            return self._made[0]
+
+
+# bands resolved ahead on the render thread while the normals are computed (each holds
+# its VisibilityBuffer, at most a band's pixels)
+RESOLVED_AHEAD = 16
+
+
 def _render_bands(algorithm, state, context, shader, bands, options, sink, screen,
                   layered=None) -> None:
     """Visibility and shading band by band, on up to `options.threads` threads.
@@ -478,6 +514,10 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
     this thread. At most 2 bands per worker are in flight, so memory stays bounded by
     the band size whatever the image size. layered : see `layered_band` (scenes with
     transmitting surfaces), None for the opaque path.
+
+    shader : a Deferred Shader. While it cannot be made yet (the normals are still being
+    computed on a worker), this thread resolves the visibility of up to RESOLVED_AHEAD
+    bands, which the workers then shade.
     """
     stats, pool = context.stats, context.pool
     repaired = []
@@ -486,9 +526,16 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
     depth = getattr(sink, "wants_depth", True)
     edges = getattr(sink, "wants_edges", False)
 
-    def one_band(band):
+    def visible(band):
+        """(band's VisibilityBuffer, seconds): the opaque path's first step."""
         t0 = time.perf_counter()
+        vb = algorithm.resolve_band(state, sample_band(band, context.samples), context)
+        return vb, time.perf_counter() - t0
+
+    def one_band(band, resolved=None):
         k = context.samples
+        model = shader.value().model if layered is not None else None
+        t0 = time.perf_counter()
         if layered is not None:   # transmitting surfaces: lists, shaded, composited
             finished, seconds_vis, seconds_shade = layered(band)
             t1 = t0 + seconds_vis
@@ -496,15 +543,18 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
             finished.rgb = finite_rgb(finished.rgb, repaired)
         else:
             hsr_band = sample_band(band, k)
-            vb = algorithm.resolve_band(state, hsr_band, context)
+            vb, seconds_vis = visible(band) if resolved is None else resolved
+            lit = shader.value()
+            model = lit.model
             t1 = time.perf_counter()
+            t0 = t1 - seconds_vis
             if k == 1:
-                rgb = shader.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
+                rgb = lit.shade_points(vb.pixel_face, vb.pixel_bary).astype(np.float32)
                 t2 = time.perf_counter()
                 finished = BandPixels(band, vb.pixels, finite_rgb(rgb, repaired),
                                       vb.pixel_face, vb.pixel_depth)
             else:
-                finished, t2 = resolved_band(vb, band, hsr_band, k, shader, screen,
+                finished, t2 = resolved_band(vb, band, hsr_band, k, lit, screen,
                                              options.aa, context.perspective, depth,
                                              edges, repaired)
             t3 = time.perf_counter()
@@ -512,7 +562,7 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
         if k > 1:
             stats.add_time(stages.detailed(stages.RESOLVE, "box"), t3 - t2)
         stats.add_time(stages.detailed(stages.VISIBILITY, options.hsr), t1 - t0)
-        stats.add_time(stages.detailed(stages.SHADING, shader.model), t2 - t1)
+        stats.add_time(stages.detailed(stages.SHADING, model), t2 - t1)
         stats.add_time(stages.BAND_OUTPUT, time.perf_counter() - t3)
         stats.add("visible pixels", len(finished.pixels))
         return payload
@@ -533,8 +583,17 @@ def _render_bands(algorithm, state, context, shader, bands, options, sink, scree
         for band in bands:
             commit(band, one_band(band))
     else:
-        pending = deque()
         upcoming = iter(bands)
+        ahead = []                                  # (band, (VisibilityBuffer, seconds))
+        while layered is None and len(ahead) < RESOLVED_AHEAD and not shader.can_make():
+            band = next(upcoming, None)
+            if band is None:
+                break
+            ahead.append((band, visible(band)))
+        if ahead:
+            stats.add("bands resolved ahead", len(ahead))
+        pending = deque((band, pool.submit(one_band, band, resolved))
+                        for band, resolved in ahead)
         for band in itertools.islice(upcoming, 2 * workers):
             pending.append((band, pool.submit(one_band, band)))
         while pending:
