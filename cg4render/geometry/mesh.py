@@ -297,8 +297,8 @@ def apply_affine(m: np.ndarray, points: np.ndarray) -> np.ndarray:
     Written out column by column (not a BLAS matmul) so the same vertex always maps to
     the same bits, whatever the array's length or alignment: shared edges stay shared.
     """
-    compiled = kernel("mesh")
-    if compiled is not None and points.dtype in (np.float32, np.float64):
+    compiled = kernel("mesh", points)
+    if compiled is not None:
         out = np.empty((len(points), 4), points.dtype)
         compiled.apply_affine(np.ascontiguousarray(m, points.dtype),
                               np.ascontiguousarray(points), out)
@@ -321,8 +321,8 @@ MIN_EXTENT = {"float32": 1e-12, "float64": 1e-75}
 def points_box(points: np.ndarray) -> np.ndarray:
     """(2, 3) rows (min, max) of points (n >= 1, 3): np.min and np.max over the rows, by
     the compiled kernel `mesh` wherever its answer is theirs (no NaN, no zero bound)."""
-    compiled = kernel("mesh")
-    if compiled is not None and points.dtype in (np.float32, np.float64):
+    compiled = kernel("mesh", points)
+    if compiled is not None:
         box = np.empty((2, 3), points.dtype)
         if compiled.bounding_box(np.ascontiguousarray(points), box):
             return box
@@ -496,8 +496,8 @@ def mesh_face_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     The compiled kernel `normals` when built (no (f, 3, 3) gather), else numpy; both give
     the same bytes.
     """
-    compiled = kernel("normals")
-    if compiled is None or positions.dtype not in (np.float32, np.float64):
+    compiled = kernel("normals", positions)
+    if compiled is None:
         return face_normals(np.take(positions, faces, axis=0))
     out = np.empty((len(faces), 3), positions.dtype)
     tol = DEGENERATE_SIN_ULPS * np.finfo(positions.dtype).eps

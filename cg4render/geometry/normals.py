@@ -54,9 +54,8 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     faces = np.asarray(faces, np.int64)
     position = coincident_groups(vertices)                            # (v,)
     corner_position = position[faces]                                 # (f, 3)
-    compiled = kernel("normals")
-    if compiled is not None and face_n.dtype in (np.float32, np.float64) and \
-            0 < 3 * len(faces) < 2 ** 31 and len(vertices) < 2 ** 31:
+    compiled = kernel("normals", face_n)
+    if compiled is not None and 0 < 3 * len(faces) < 2 ** 31 and len(vertices) < 2 ** 31:
         return compiled_crease_normals(compiled, len(vertices), faces, corner_position,
                                        face_n, crease_angle)
     group = corner_groups(corner_position, face_n, crease_angle)      # (3f,) ids

@@ -137,15 +137,9 @@ def face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, x: np.ndarray,
 def compiled_barycentrics(screen: ScreenTriangles):
     """The compiled kernel of face_barycentrics (kernels/shade.pyx), or None: the numpy
     path (not built, CG4RENDER_KERNELS=numpy, or a setup not all in the screen's dtype)."""
-    shade = kernel("shade")
-    if shade is None:
-        return None
     s = screen.setup()
-    dtype = screen.xy.dtype
-    if dtype not in (np.float32, np.float64) or s.bary_kind.dtype != np.int8 or not all(
-            a.dtype == dtype for a in (s.grad, s.x0, s.y0, screen.q)):
-        return None
-    return shade
+    shade = kernel("shade", screen.xy, s.grad, s.x0, s.y0, screen.q)
+    return shade if shade is not None and s.bary_kind.dtype == np.int8 else None
 
 
 def compiled_face_barycentrics(screen: ScreenTriangles, tri: np.ndarray, perspective: bool,

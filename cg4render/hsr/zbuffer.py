@@ -15,7 +15,7 @@ from cg4render.hsr.contract import HsrContext
 from cg4render.hsr.layers import Layers, layers_of, order_by_depth, tri_kt
 from cg4render.hsr.layers import layer_rows as layer_rows  # the layered contract
 from cg4render.hsr.visibility import VisibilityBuffer, visibility_at_pixels
-from cg4render.kernels import kernel
+from cg4render.kernels import kernel, same_float_dtype
 from cg4render.pipeline.raster import (
     FRAGMENTS_PER_SAMPLE,
     Band,
@@ -23,7 +23,6 @@ from cg4render.pipeline.raster import (
     bands_of_rows,
     edge_table,
     fragment_chunks,
-    kernel_dtype,
     rasterize_band,
 )
 
@@ -168,7 +167,7 @@ def kernel_arguments(prepared: Prepared):
     """The per-triangle arrays the kernel reads, contiguous, in one float dtype (float32
     or float64); None when the triangles mix dtypes (the numpy path then resolves)."""
     edges, s, screen = prepared.edges, prepared.screen.setup(), prepared.screen
-    if not kernel_dtype(edges.edge, screen.q, s.qa, s.qb, s.x0, s.y0):
+    if not same_float_dtype(edges.edge, screen.q, s.qa, s.qb, s.x0, s.y0):
         return None
     return tuple(np.ascontiguousarray(a) for a in (
         edges.edge, edges.long_left.view(np.uint8), edges.row_top, edges.row_mid,

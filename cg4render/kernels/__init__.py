@@ -16,6 +16,8 @@ from __future__ import annotations
 import importlib
 import os
 
+import numpy as np
+
 # CG4RENDER_KERNELS: "compiled" (the default: a built kernel where there is one) or "numpy"
 KERNELS_ENV = "CG4RENDER_KERNELS"
 MODES = ("compiled", "numpy")
@@ -27,9 +29,21 @@ def kernels_mode() -> str:
     return mode if mode in MODES else "compiled"
 
 
-def kernel(name: str):
-    """The compiled module cg4render.kernels.<name>, or None for the numpy path."""
-    if kernels_mode() == "numpy":
+# the float dtypes a kernel is compiled for (Cython's `floating`)
+KERNEL_FLOATS = (np.float32, np.float64)
+
+
+def same_float_dtype(*arrays) -> bool:
+    """Whether the arrays share one dtype, float32 or float64: what a kernel takes (the
+    numpy path takes any mix, with numpy's promotions)."""
+    return len({a.dtype for a in arrays}) == 1 and arrays[0].dtype in KERNEL_FLOATS
+
+
+def kernel(name: str, *arrays):
+    """The compiled module cg4render.kernels.<name>, or None for the numpy path: not
+    built, CG4RENDER_KERNELS=numpy, or `arrays` (the float inputs, if given) not all of
+    one kernel dtype."""
+    if kernels_mode() == "numpy" or (arrays and not same_float_dtype(*arrays)):
         return None
     try:
         return importlib.import_module(f"cg4render.kernels.{name}")

@@ -70,8 +70,8 @@ def frame_bounding_sphere(points: np.ndarray, width: int, height: int) -> Camera
     """
     lo, hi = points_box(points)
     centre = (lo + hi) / 2.0
-    compiled = kernel("mesh")
-    if compiled is None or points.dtype != np.float64:
+    compiled = kernel("mesh") if points.dtype == np.float64 else None
+    if compiled is None:
         radius = float(np.sqrt(((points - centre) ** 2).sum(axis=1).max()))
     else:                                       # the same, without (n, 3) temporaries
         radius = math.sqrt(compiled.largest_squared_distance(np.ascontiguousarray(points),

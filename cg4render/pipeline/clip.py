@@ -97,8 +97,8 @@ def plane_distance(clip: np.ndarray, plane: np.ndarray, offset: float) -> np.nda
 def inside_planes(clip: np.ndarray, planes) -> np.ndarray:
     """(n,) bool: the clip-space points (n, 4) with plane_distance >= 0 for every plane
     of `planes` (clip_planes' list); by the compiled kernel `mesh` when built."""
-    compiled = kernel("mesh")
-    if compiled is None or clip.dtype not in (np.float32, np.float64):
+    compiled = kernel("mesh", clip)
+    if compiled is None:
         inside = np.ones(len(clip), dtype=bool)
         for _, plane, offset in planes:
             inside &= plane_distance(clip, plane, offset) >= 0

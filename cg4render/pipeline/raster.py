@@ -129,20 +129,13 @@ def concat_fields(parts):
                  for f in fields(cls) if f.init))
 
 
-def kernel_dtype(*arrays) -> bool:
-    """Whether a compiled kernel takes these arrays: one float dtype, float32 or float64
-    (the numpy path takes any mix, with numpy's promotions)."""
-    return len({a.dtype for a in arrays}) == 1 and arrays[0].dtype in (np.float32,
-                                                                        np.float64)
-
-
 def triangle_setup(screen: ScreenTriangles, pool=None, workers: int = 1) -> TriangleSetup:
     """Gradients and corner-0 values of every triangle, in row chunks over `pool`."""
     from cg4render.pipeline.chunks import map_chunks
 
     kind = screen.bary_kind if screen.bary_kind is not None else bary_kinds(screen.bary)
-    compiled = kernel("raster")
-    if compiled is not None and kernel_dtype(screen.xy, screen.q):
+    compiled = kernel("raster", screen.xy, screen.q)
+    if compiled is not None:
         n, dtype = len(screen), screen.xy.dtype
         s = TriangleSetup(np.empty((n, 4), dtype), *(np.empty(n, dtype) for _ in range(4)),
                           kind)
@@ -306,8 +299,8 @@ def edge_table(screen: ScreenTriangles, pool=None, workers: int = 1) -> EdgeTabl
     """
     from cg4render.pipeline.chunks import map_chunks
 
-    compiled = kernel("raster")
-    if compiled is not None and kernel_dtype(screen.xy):
+    compiled = kernel("raster", screen.xy)
+    if compiled is not None:
         n, dtype = len(screen), screen.xy.dtype
         edges = EdgeTable(np.empty((n, 3, 5), dtype), np.empty(n, bool),
                           *(np.empty(n, dtype) for _ in range(3)),

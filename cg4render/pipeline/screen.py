@@ -114,8 +114,8 @@ def front_faces(g: Geometry, eye, pool=None, workers: int = 1) -> np.ndarray:
     chunk and never stored (the face normals are computed apart, by mesh.face_normals).
     The compiled kernel `mesh` reads them through the face indices (the same bytes)."""
     front = np.empty(len(g.faces), bool)
-    compiled = kernel("mesh")
-    if compiled is not None and g.positions.dtype in (np.float32, np.float64):
+    compiled = kernel("mesh", g.positions)
+    if compiled is not None:
         positions = np.ascontiguousarray(g.positions)
         faces = np.ascontiguousarray(g.faces, np.int64)
         view = np.ascontiguousarray(eye, positions.dtype)

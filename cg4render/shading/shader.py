@@ -14,7 +14,7 @@ from cg4render.geometry.mesh import ideal_surface
 from cg4render.geometry.vector import unit
 from cg4render.geometry.world import Geometry
 from cg4render.hsr.visibility import VisibilityBuffer, face_barycentrics
-from cg4render.kernels import kernel
+from cg4render.kernels import kernel, same_float_dtype
 from cg4render.pipeline.samples import PixelSamples, face_groups, sample_positions
 from cg4render.shading.light import (
     SPOT_KIND,
@@ -219,11 +219,10 @@ class Shader:
         the analytic reference (ideal surfaces), a light position the dtype cannot hold,
         a geometry not all in one float dtype."""
         g = self.g
-        dtype = g.positions.dtype
         tables = (g.positions, g.vertex_normals, g.material_color, g.material_ka, g.material_kd,
                   g.material_ks, g.material_shininess)
-        if self.ideal is not None or dtype not in (np.float32, np.float64) or \
-                any(t.dtype != dtype or not t.flags.c_contiguous for t in tables):
+        if self.ideal is not None or not same_float_dtype(*tables) or \
+                not all(t.flags.c_contiguous for t in tables):
             return None
         # (f, 3) and (v, 3) rows: a face's corners, a vertex's coordinates in one cache line
         self.corners64 = np.ascontiguousarray(g.faces, np.int64)
@@ -234,7 +233,7 @@ class Shader:
             if len(g.material_ka) > 1 else np.zeros(0, np.int64)
         self.lit_behind8 = np.zeros(0, np.uint8) if self.lit_behind is None else \
             np.ascontiguousarray(self.lit_behind).view(np.uint8)
-        return light_table(self.lights, dtype)
+        return light_table(self.lights, g.positions.dtype)
 
     def _phong_block_compiled(self, shade, face, bary, out):
         """_phong_block by the compiled kernel: its first pass, numpy's pow (the bits
