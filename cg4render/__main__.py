@@ -1,3 +1,3 @@
-from cg4render.cli import main
+from cg4render.cli import run
 
-main()
+run()

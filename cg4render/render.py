@@ -10,7 +10,6 @@ on two cores), and `Stats` records what each stage cost and what it did. `render
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import itertools
 import os
 import sys
@@ -238,7 +237,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     stats = stats or Stats()
     dtype = np.dtype(options.precision)
     width, height = image_size(scene, options)
-    if options.hsr not in hsr_registry.available():
+    if not hsr_registry.is_available(options.hsr):
         raise UserError(f"HSR algorithm '{options.hsr}' is not available "
                         f"(available: {', '.join(hsr_registry.available())})")
     if meshes is None:
@@ -804,6 +803,8 @@ def render_options(**options):
     known = [f.name for f in dataclasses.fields(RenderOptions) if f.name != "keep_buffers"]
     for name, value in options.items():
         if name not in known:
+            import difflib
+
             hint = difflib.get_close_matches(name, known, n=1)
             extra = f" (did you mean '{hint[0]}'?)" if hint else f" (options: {', '.join(known)})"
             raise UserError(f"unknown render option '{name}'{extra}")

@@ -127,7 +127,7 @@ def test_the_checks_see_a_violation(tmp_path, monkeypatch):
 
 def test_a_png_render_imports_only_what_it_runs(tmp_path):
     """`cg4render scene.yaml -o out.png` loads no halftone, compare, colour science or
-    trimesh code (a plain OBJ), though the render options name the halftone methods,
+    trimesh code (a plain OBJ) and no HSR algorithm but its own, though the render options name the halftone methods,
     and asks numpy's BLAS for one thread (cli.one_blas_thread) unless told otherwise."""
     import subprocess
     import sys
@@ -139,7 +139,8 @@ def test_a_png_render_imports_only_what_it_runs(tmp_path):
         f"sys.argv = ['cg4render', {str(scene)!r}, '-o', {str(tmp_path / 'out.png')!r}, '-q']\n"
         "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
         "heavy = [m for m in ('cg4render.post.halftone', 'cg4render.tools.compare', "
-        "'cg4render.color.cie', 'trimesh', 'scipy') if m in sys.modules]\n"
+        "'cg4render.color.cie', 'trimesh', 'scipy', 'cg4render.hsr.painter', "
+        "'cg4render.hsr.warnock', 'cg4render.hsr.abuffer') if m in sys.modules]\n"
         "assert not heavy, heavy\n"
         "import os\n"
         "print(os.environ.get('OPENBLAS_NUM_THREADS'))\n"

@@ -6,9 +6,11 @@ comparison, colour-science or EXR machinery.
 
 from __future__ import annotations
 
+import atexit
 import importlib
 import os
 import sys
+import threading
 
 import click
 
@@ -111,3 +113,44 @@ def main():
     from cg4render.io.signals import end_cleanly_on_signals
 
     end_cleanly_on_signals()
+
+
+def run() -> None:
+    """The `cg4render` process (the console script, `python -m cg4render`): `main`, then
+    `end_process` with its exit code. Python callers of `main` get its SystemExit."""
+    try:
+        main()
+    except SystemExit as exc:
+        end_process(exc.code)
+    end_process(0)
+
+
+def end_process(code) -> None:
+    """Exit with `code` (as sys.exit takes it) once stdout and stderr are flushed and the
+    atexit handlers have run, without the interpreter's teardown.
+
+    The teardown frees every module and object one by one: 40-90 ms after a 1080p render
+    on the 2-core machine (numpy's and OpenImageIO's modules, the arrays still referenced),
+    a fifth of the whole command, and it has nothing left to do for us: every output file
+    is closed and renamed, every pool joined. So the process ends with os._exit, after
+    what a normal exit would still run that matters (the atexit handlers: coverage's,
+    multiprocessing's, a Dask client's). Where another Python thread is still alive, or a
+    flush fails, the normal exit (sys.exit) waits and reports as usual.
+    """
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):     # sys.exit("text"): the text on stderr, status 1
+        print(code, file=sys.stderr)
+        code = 1
+    run_handlers = getattr(atexit, "_run_exitfuncs", None)
+    if threading.active_count() > 1 or run_handlers is None:
+        sys.exit(code)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        run_handlers()
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        sys.exit(code)
+    os._exit(code)

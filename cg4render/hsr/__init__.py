@@ -19,8 +19,8 @@ REGISTRY: dict = {
     "abuffer": "cg4render.hsr.abuffer",
 }
 
-__all__ = ["REGISTRY", "HsrAlgorithm", "HsrContext", "algorithm", "available", "names",
-           "register"]
+__all__ = ["REGISTRY", "HsrAlgorithm", "HsrContext", "algorithm", "available", "is_available",
+           "names", "register"]
 
 
 def register(name: str, implementation) -> None:
@@ -34,15 +34,20 @@ def names() -> list:
 
 
 def available() -> list:
-    """Names of the registered algorithms whose implementation can be loaded."""
-    found = []
-    for name in REGISTRY:
-        try:
-            algorithm(name)
-        except ModuleNotFoundError:
-            continue
-        found.append(name)
-    return found
+    """Names of the registered algorithms whose implementation can be loaded (each is
+    imported: a render asks `is_available` of its one algorithm instead)."""
+    return [name for name in REGISTRY if is_available(name)]
+
+
+def is_available(name: str) -> bool:
+    """Whether `name` is registered and its implementation can be loaded."""
+    if name not in REGISTRY:
+        return False
+    try:
+        algorithm(name)
+    except ModuleNotFoundError:
+        return False
+    return True
 
 
 def algorithm(name: str) -> HsrAlgorithm:
