@@ -124,17 +124,9 @@ def run_child(case, width, height, n_triangles=0) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def parallel_probe() -> float:
-    """Speed-up of two threads of np.sin over one: how much of a second core is free."""
+def two_thread_speedup(work) -> float:
+    """Wall time of work() twice on one thread over work() once on each of two threads."""
     import threading
-
-    import numpy as np
-
-    a = np.random.default_rng(0).random(2_000_000)
-
-    def work():
-        for _ in range(10):
-            np.sin(a)
 
     t0 = time.perf_counter()
     work()
@@ -147,6 +139,33 @@ def parallel_probe() -> float:
     for t in threads:
         t.join()
     return serial / (time.perf_counter() - t0)
+
+
+def parallel_probe() -> float:
+    """Speed-up of two threads of np.sin over one: how much of a second core is free."""
+    import numpy as np
+
+    a = np.random.default_rng(0).random(2_000_000)
+    return two_thread_speedup(lambda: [np.sin(a) for _ in range(10)])
+
+
+def streaming_probe() -> float:
+    """Speed-up of two threads of np.add over one on arrays of 64 MB, every add streaming
+    from memory: bound by what the two cores share (the memory bus, the last-level
+    cache), not by the cores. Where it reads well below parallel_probe, a render's
+    large arrays cannot run twice as fast on two threads either."""
+    import numpy as np
+
+    a, b = np.ones(8_388_608), np.ones(8_388_608)
+    out = np.empty_like(a)
+    return two_thread_speedup(lambda: [np.add(a, b, out=out) for _ in range(24)])
+
+
+def probe_text() -> str:
+    """The probes, as the tables' headers print them."""
+    return (f"two threads against one right now: np.sin {parallel_probe():.2f}x, np.add "
+            f"streaming 64 MB arrays {streaming_probe():.2f}x (2.0 = a free second core, "
+            f"and memory that keeps up with both)")
 
 
 def main(argv=None):
@@ -169,8 +188,7 @@ def main(argv=None):
             rows.append([label, "1920x1080", threads, f"{seconds:.3f}", f"{target:.2f}",
                          stats.counts.get("fragments", 0),
                          stats.counts.get("visible pixels", 0)])
-    print(f"render after load (z-buffer, Phong), median seconds; two threads of np.sin "
-          f"run {parallel_probe():.2f}x faster than one right now (2.0 = a free second core)")
+    print(f"render after load (z-buffer, Phong), median seconds; {probe_text()}")
     print(format_table(["case", "size", "threads", "seconds", "target", "fragments",
                         "visible px"], rows))
     print()

@@ -97,11 +97,14 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
     scene = lit_scene(mesh_path, mesh)
     meshes = [mesh]
     times = {}
-    for threads, clock in ((1, time.process_time), (1, time.perf_counter),
-                           (2, time.perf_counter)):
-        options = RenderOptions(threads=threads, keep_buffers=False)
-        times[threads, clock], result = median_time(
-            lambda o=options: render_scene(scene, o, meshes=meshes), repeat, clock=clock)
+    options = {n: RenderOptions(threads=n, keep_buffers=False) for n in (1, 2)}
+    times[1, time.process_time], result = median_time(
+        lambda: render_scene(scene, options[1], meshes=meshes), repeat, clock=time.process_time)
+    # one and two threads in turn, so both see the same moments of a machine whose speed
+    # drifts (other virtual machines on the host): their ratio is what the column shows
+    walls = interleaved_walls([lambda n=n: render_scene(scene, options[n], meshes=meshes)
+                               for n in (1, 2)], 2 * repeat + 1)
+    times[1, time.perf_counter], times[2, time.perf_counter] = walls
     ours_cpu, ours_wall = times[1, time.process_time], times[1, time.perf_counter]
     row = [label, len(mesh.faces), result.stats.counts.get("visible pixels", 0),
            f"{ours_cpu * 1e3:.0f}"]
@@ -123,20 +126,37 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
                   f"{d['one side']} of {d['both']}"]
 
 
-def child_seconds(argv, repeat):
-    """(median wall s, median CPU s) of a child process `argv` (its user + system time)."""
+def interleaved_walls(calls, repeat: int) -> list:
+    """Median wall seconds of each of `calls`, run in turn `repeat` times after one warm-up
+    round (round by round: a, b, a, b, ...)."""
+    for call in calls:
+        call()
+    walls = [[] for _ in calls]
+    for _ in range(repeat):
+        for call, seen in zip(calls, walls):
+            t0 = time.perf_counter()
+            call()
+            seen.append(time.perf_counter() - t0)
+    return [float(np.median(w)) for w in walls]
+
+
+def child_seconds(argvs, repeat):
+    """[(median wall s, median CPU s)] of each child process in `argvs` (its user + system
+    time), the commands run in turn, round by round, after one round that warms the file
+    cache."""
     import resource
     import subprocess
 
-    walls, cpus = [], []
-    for _ in range(repeat + 1):              # the first run warms the file cache
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        t0 = time.perf_counter()
-        subprocess.run(argv, check=True, capture_output=True)
-        walls.append(time.perf_counter() - t0)
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
-    return float(np.median(walls[1:])), float(np.median(cpus[1:]))
+    walls, cpus = [[] for _ in argvs], [[] for _ in argvs]
+    for _ in range(repeat + 1):
+        for argv, wall, cpu in zip(argvs, walls, cpus):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            subprocess.run(argv, check=True, capture_output=True)
+            wall.append(time.perf_counter() - t0)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return [(float(np.median(w[1:])), float(np.median(c[1:]))) for w, c in zip(walls, cpus)]
 
 
 def whole_process_rows(mesh_path, mesh, repeat):
@@ -156,12 +176,11 @@ def whole_process_rows(mesh_path, mesh, repeat):
         scene_path = os.path.join(tmp, "scene.yaml")
         with open(scene_path, "w") as fh:
             yaml.safe_dump(lit_document(mesh_path, mesh), fh)
-        ours = child_seconds([command, scene_path, "-o",
-                              os.path.join(tmp, "ours.png"), "--threads", "1"], repeat)
-        ours2 = child_seconds([command, scene_path, "-o",
-                               os.path.join(tmp, "ours.png"), "--threads", "2"], repeat)
-        gl = child_seconds([sys.executable, os.path.join(here, "gl_reference.py"),
-                            scene_path, os.path.join(tmp, "gl.png")], repeat)
+        ours, ours2, gl = child_seconds(
+            [[command, scene_path, "-o", os.path.join(tmp, "ours.png"), "--threads", "1"],
+             [command, scene_path, "-o", os.path.join(tmp, "ours.png"), "--threads", "2"],
+             [sys.executable, os.path.join(here, "gl_reference.py"), scene_path,
+              os.path.join(tmp, "gl.png")]], repeat)
     return [["cg4render, 1 thread", f"{ours[0] * 1e3:.0f}", f"{ours[1] * 1e3:.0f}",
              f"{ours[0] / gl[0]:.2f}", f"{ours[1] / gl[1]:.2f}"],
             ["cg4render, 2 threads", f"{ours2[0] * 1e3:.0f}", f"{ours2[1] * 1e3:.0f}",
@@ -192,13 +211,13 @@ def main(argv=None):
         mesh = load_mesh_file(path, path, None) if path else icosphere_mesh(8)
         rows.append(compare_case(label, path, mesh, ctx, repeat if path else 3))
     renderer = ctx.info["GL_RENDERER"] if ctx is not None else "skipped: " + why
-    from bench_core import parallel_probe
+    from bench_core import probe_text
 
     print(f"render after load, 1920x1080, Phong, ambient + directional + point light, back "
-          f"faces culled; median ms (CPU of the process, and wall); GL: {renderer}, "
-          f"LP_NUM_THREADS={os.environ['LP_NUM_THREADS']} (clear + draw + finish + readback "
-          f"of RGBA32F); RGB difference on the pixels both cover; two threads of np.sin run "
-          f"{parallel_probe():.2f}x faster than one right now (2.0 = a free second core)")
+          f"faces culled; median ms (CPU of the process, and wall; the walls of one and two "
+          f"threads taken in turn); GL: {renderer}, LP_NUM_THREADS="
+          f"{os.environ['LP_NUM_THREADS']} (clear + draw + finish + readback of RGBA32F); RGB "
+          f"difference on the pixels both cover; {probe_text()}")
     print(format_table(["mesh", "triangles", "visible px", "cg4render CPU", "llvmpipe CPU",
                         "ratio", "cg4render wall", "llvmpipe wall", "cg4render 2 threads wall",
                         "1 / 2 threads", "|RGB diff| max / 99.9% / mean", "px covered by one only"], rows))
@@ -209,8 +228,7 @@ def main(argv=None):
     if args.no_whole:
         return
     print(f"whole process, bunny 1920x1080 to PNG (start-up, scene and OBJ read, normals, "
-          f"render, PNG write); median of {repeat} child processes, ms; two threads of "
-          f"np.sin run {parallel_probe():.2f}x faster than one right now")
+          f"render, PNG write); median of {repeat} child processes, ms; {probe_text()}")
     print(format_table(["process", "wall", "CPU", "wall ratio", "CPU ratio"],
                        whole_process_rows(BUNNY, load_mesh_file(BUNNY, BUNNY, None), repeat)))
 

@@ -88,12 +88,12 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
     offset = 0
     for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
         m = world_from_object(obj.transform)
-        world = apply_affine(m, mesh.vertices.astype(dtype))[:, :3]
+        world = apply_affine(m, np.asarray(mesh.vertices, dtype))[:, :3]
         f = mesh.faces
         if np.linalg.det(m[:3, :3]) < 0:     # a mirror flips the winding: restore it
             f = f[:, ::-1]
         positions.append(world)
-        faces.append(f + offset)
+        faces.append(f + offset if offset else f)   # concatenate copies it
         face_object.append(np.full(len(f), k, np.int64))
         vertex_object.append(np.full(len(world), k, np.int64))
         if mesh.vertex_normals is not None:  # normals transform by the inverse transpose

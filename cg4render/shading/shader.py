@@ -8,6 +8,8 @@ VisibilityBuffer, so any HSR algorithm combines with any shading.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from cg4render.geometry.mesh import ideal_surface
@@ -72,14 +74,7 @@ class Shader:
         self.ideal = ideal if ideal and any(i is not None for i in ideal) else None
         self.lit_behind = lit_behind if lit_behind is not None and lit_behind.any() else None
         self.vertex_colors = self.vertex_colors_behind = None
-        if model == "phong":   # coordinate rows (3, n): each gather is one contiguous take
-            self.corner_rows = np.ascontiguousarray(geometry.faces.T)
-            # a vertex split along a crease has one normal per side: its own corner rows
-            self.normal_corner_rows = self.corner_rows if geometry.normal_corners is None \
-                else np.ascontiguousarray(geometry.normal_corners.T)
-            self.position_rows = np.ascontiguousarray(geometry.positions.T)
-            self.normal_rows = np.ascontiguousarray(geometry.vertex_normals.T)
-            # the compiled kernel's inputs (kernels/shade.pyx), or None: numpy only
+        if model == "phong":   # the compiled kernel's inputs (kernels/shade.pyx), or None
             self.light_table = self._compiled_phong_inputs()
         if model == "gouraud":
             g = geometry
@@ -185,6 +180,33 @@ class Shader:
                       np.zeros(0, np.uint8) if behind is None else
                       np.ascontiguousarray(self.lit_behind).view(np.uint8), out)
         return out
+
+    # The numpy Phong path's coordinate rows (3, n), each gather one contiguous take:
+    # made on first use, since the compiled kernel reads the (n, 3) arrays themselves
+    # (their copies cost 25 ms for a 1.3M-triangle mesh, one thread's, before any band
+    # could be shaded). Two threads may both make one; they make the same array.
+
+    @cached_property
+    def corner_rows(self) -> np.ndarray:
+        """(3, f) int: the vertex of each face corner."""
+        return np.ascontiguousarray(self.g.faces.T)
+
+    @cached_property
+    def normal_corner_rows(self) -> np.ndarray:
+        """(3, f) int: the row of vertex_normals of each face corner (a vertex split along
+        a crease has one normal per side); corner_rows itself where none is split."""
+        corners = self.g.normal_corners
+        return self.corner_rows if corners is None else np.ascontiguousarray(corners.T)
+
+    @cached_property
+    def position_rows(self) -> np.ndarray:
+        """(3, v) float: the vertex positions by coordinate."""
+        return np.ascontiguousarray(self.g.positions.T)
+
+    @cached_property
+    def normal_rows(self) -> np.ndarray:
+        """(3, n) float: the vertex normals by coordinate."""
+        return np.ascontiguousarray(self.g.vertex_normals.T)
 
     def _phong(self, face, bary):
         out = np.empty((len(face), 3), dtype=bary.dtype)
