@@ -181,6 +181,61 @@ def test_subnormal_and_non_finite_edges_agree(monkeypatch):
             assert_same(ref, got)
 
 
+def edges_of_every_binade(dtype, n=4000, seed=3):
+    """(2n + 1, 3) vertices and (n, 3) faces (0, b, c) whose edges b, c have components
+    of random sign and mantissa in every binade of the dtype: zeros of either sign,
+    subnormals, the least and the largest normals, inf and NaN; per edge, the largest
+    component's exponent anywhere (binade_factor's power of two, or frexp's rows)."""
+    info = np.finfo(dtype)
+    rng = np.random.default_rng(seed)
+    low, high = info.minexp - info.nmant - 1, info.maxexp
+    exponent = rng.integers(low, high + 1, size=(2 * n, 3))
+    # one edge in four has all three components within a few binades of each other
+    near = rng.random(2 * n) < 0.25
+    exponent[near] = exponent[near, :1] - rng.integers(0, 4, size=(near.sum(), 3))
+    with np.errstate(all="ignore"):
+        values = (rng.random((2 * n, 3)) + 0.5) * np.ldexp(1.0, np.maximum(exponent, -1074))
+        values *= rng.choice([-1.0, 1.0], size=(2 * n, 3))
+        values = values.astype(dtype)
+    special = rng.random((2 * n, 3))
+    values[special < 0.04] = 0.0
+    values[(special >= 0.04) & (special < 0.06)] = -0.0
+    values[(special >= 0.06) & (special < 0.07)] = np.inf
+    values[(special >= 0.07) & (special < 0.08)] = np.nan
+    values[(special >= 0.08) & (special < 0.1)] = info.max
+    values[(special >= 0.1) & (special < 0.12)] = info.tiny
+    vertices = np.vstack([np.zeros((1, 3), dtype), values])
+    faces = np.stack([np.zeros(n, np.int64), 1 + np.arange(n), 1 + n + np.arange(n)], 1)
+    return vertices, faces
+
+
+def nearly_collinear_faces(dtype, n=2000, seed=4):
+    """Faces (a, a + e, a + t e + d) with d a tiny offset across the edge, so that
+    |e1 x e2| falls on either side of DEGENERATE_SIN_ULPS eps |e1| |e2|."""
+    rng = np.random.default_rng(seed)
+    eps = np.finfo(dtype).eps
+    a = rng.normal(size=(n, 3)) * 10.0 ** rng.integers(-3, 4, size=(n, 1))
+    e = rng.normal(size=(n, 3)) * 10.0 ** rng.integers(-3, 4, size=(n, 1))
+    t = rng.random((n, 1)) * 2.0
+    d = rng.normal(size=(n, 3)) * np.linalg.norm(e, axis=1, keepdims=True)
+    d *= eps * rng.choice([0.0, 1.0, 2.0, 4.0, 6.0, 16.0, 1e3], size=(n, 1))
+    vertices = np.concatenate([a, a + e, a + t * e + d], axis=1).reshape(-1, 3)
+    return vertices.astype(dtype), np.arange(3 * n, dtype=np.int64).reshape(-1, 3)
+
+
+@pytest.mark.parametrize("dtype", DTYPES, ids=lambda d: d.__name__)
+def test_face_normals_of_edges_in_every_binade_agree(monkeypatch, dtype):
+    """The binade scaling from the exponent bits, frexp's rows (zero, subnormal, inf,
+    NaN, the top binades), and the test against collinearity without the two roots,
+    against numpy's face_normals, bit for bit."""
+    with np.errstate(all="ignore"):
+        for vertices, faces in (edges_of_every_binade(dtype), nearly_collinear_faces(dtype)):
+            ref, got = both_ways(monkeypatch, lambda: mesh_face_normals(vertices, faces))
+            assert_same(ref, got)
+            kept = np.any(ref != 0, axis=1)
+            assert 0.05 < kept.mean() < 0.95        # both outcomes of the test occur
+
+
 @st.composite
 def random_meshes(draw):
     """Small meshes on a coarse grid: coincident vertices, shared and non-manifold edges,

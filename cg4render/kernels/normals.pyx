@@ -16,6 +16,10 @@ from libc.string cimport memcpy
 
 include "vector.pxi"
 
+cdef extern from *:
+    # a hint that the line at addr is read soon (GCC, Clang); no effect on any result
+    void prefetch "__builtin_prefetch" (const void *addr) noexcept nogil
+
 
 cdef inline real largest_magnitude(real x, real y, real z) noexcept nogil:
     """max(max(|x|, |y|), |z|) with np.maximum's rule: a NaN wins."""
@@ -29,42 +33,53 @@ cdef inline real largest_magnitude(real x, real y, real z) noexcept nogil:
     return a
 
 
-cdef inline void binade_scale(real *v) noexcept nogil:
-    """v (3,) times 2^-k, k the binary exponent of its largest |component| (frexp, ldexp:
-    exact; zero, inf and NaN rows unchanged, as frexp gives them the exponent 0).
+cdef inline uint32_t exponent_field(real x) noexcept nogil:
+    """The biased exponent bits of x: 0 for zero and subnormals, all ones for inf, NaN."""
+    cdef uint64_t bits
+    cdef uint32_t bits32
+    if real is double:
+        memcpy(&bits, &x, 8)
+        return <uint32_t> ((bits >> 52) & 0x7FF)
+    memcpy(&bits32, &x, 4)
+    return (bits32 >> 23) & 0xFF
 
-    Where that component is normal and 2^-k is too, k comes from the exponent bits and
-    the product by 2^-k is ldexp's result (both are exact, or rounded alike where a
-    small component turns subnormal); other rows take frexp and ldexp themselves.
+
+cdef inline real binade_factor(real x, real y, real z) noexcept nogil:
+    """2^-k, k the frexp exponent of the largest of |x|, |y|, |z|, read from the exponent
+    bits; 0 where that component is not normal or 2^-k would not be (frexp then).
+
+    The largest magnitude has the largest exponent field: m 2^(e - bias) with m in [1, 2)
+    is (m / 2) 2^k for k = e - bias + 1, so 2^-k has the field 2 bias - e - 1 + bias.
     """
-    cdef int exponent = 0
-    cdef int k
-    cdef uint64_t bits, biased = 0
-    cdef uint32_t bits32, biased32 = 0
+    cdef uint32_t e = exponent_field(x)
+    cdef uint32_t ey = exponent_field(y), ez = exponent_field(z)
+    cdef uint64_t bits
+    cdef uint32_t bits32
     cdef double scale
     cdef float scale32
+    if ey > e:
+        e = ey
+    if ez > e:
+        e = ez
     if real is double:
-        for k in range(3):
-            memcpy(&bits, &v[k], 8)
-            if (bits >> 52) & 0x7FF > biased:
-                biased = (bits >> 52) & 0x7FF
-        if 1 <= biased <= 2044:          # largest = m 2^(biased - 1022), m in [0.5, 1)
-            bits = (2045 - biased) << 52
+        if 1 <= e <= 2044:
+            bits = (<uint64_t> (2045 - e)) << 52
             memcpy(&scale, &bits, 8)
-            for k in range(3):
-                v[k] = v[k] * scale
-            return
-    else:
-        for k in range(3):
-            memcpy(&bits32, &v[k], 4)
-            if (bits32 >> 23) & 0xFF > biased32:
-                biased32 = (bits32 >> 23) & 0xFF
-        if 1 <= biased32 <= 252:         # largest = m 2^(biased - 126)
-            bits32 = (253 - biased32) << 23
-            memcpy(&scale32, &bits32, 4)
-            for k in range(3):
-                v[k] = v[k] * scale32
-            return
+            return scale
+        return 0
+    if 1 <= e <= 252:
+        bits32 = (253 - e) << 23
+        memcpy(&scale32, &bits32, 4)
+        return scale32
+    return 0
+
+
+cdef void binade_scale_by_frexp(real *v) noexcept nogil:
+    """v (3,) times 2^-k by frexp and ldexp, k the exponent of its largest |component|:
+    the rows binade_factor leaves (zero, subnormal, inf and NaN rows, as frexp gives
+    those the exponent 0, stay unchanged)."""
+    cdef int exponent = 0
+    cdef int k
     cdef real largest = largest_magnitude(v[0], v[1], v[2])
     if real is float:
         frexpf(largest, &exponent)
@@ -74,6 +89,35 @@ cdef inline void binade_scale(real *v) noexcept nogil:
         frexp(largest, &exponent)
         for k in range(3):
             v[k] = ldexp(v[k], -exponent)
+
+
+cdef inline bint binade_scale(real *x, real *y, real *z) noexcept nogil:
+    """(x, y, z) times 2^-k, k the binary exponent of the largest |component| (exact:
+    the product by a power of two is ldexp's result, rounded alike where a small
+    component turns subnormal). True where binade_factor gave the power of two (every
+    component then below 1), False for the rows left to frexp."""
+    cdef real scale = binade_factor(x[0], y[0], z[0])
+    cdef real v[3]
+    if scale != 0:
+        x[0], y[0], z[0] = x[0] * scale, y[0] * scale, z[0] * scale
+        return True
+    v[0], v[1], v[2] = x[0], y[0], z[0]
+    binade_scale_by_frexp(v)
+    x[0], y[0], z[0] = v[0], v[1], v[2]
+    return False
+
+
+cdef inline real squared_length(real x, real y, real z) noexcept nogil:
+    """x^2 + y^2 + z^2 in dot3's order (np.einsum's for rows of 3)."""
+    if real is double:
+        return (x * x + z * z) + y * y
+    return (x * x + y * y) + z * z
+
+
+# how many faces ahead face_normals asks for the corners it will read (random rows of
+# positions: the loop is bound by their latency)
+cdef enum:
+    PREFETCH_FACES = 16
 
 
 def face_normals(const real[:, ::1] positions, const int64_t[:, ::1] faces, real tol,
@@ -86,27 +130,36 @@ def face_normals(const real[:, ::1] positions, const int64_t[:, ::1] faces, real
     Each edge is binade-scaled first (mesh.binade_scaled), so nothing under- or overflows.
     """
     cdef Py_ssize_t n_faces = faces.shape[0], f
-    cdef int64_t ia, ib, ic
-    cdef real e1[3]
-    cdef real e2[3]
-    cdef real n[3]
-    cdef real length, size
-    cdef int k
+    cdef const real *p = &positions[0, 0]
+    cdef const int64_t *a
+    cdef real ux, uy, uz, vx, vy, vz, nx, ny, nz, length, size
+    # an edge scaled by binade_factor has components below 1, |e| below sqrt(3), so
+    # |e1| |e2| rounds below 4: above 4 tol a face is kept without the two roots
+    cdef real keep_above = 4 * tol
+    cdef bint scaled
     with nogil:
         for f in range(n_faces):
-            ia, ib, ic = faces[f, 0], faces[f, 1], faces[f, 2]
-            face_edges(&positions[0, 0], ia, ib, ic, e1, e2)
-            binade_scale(e1)
-            binade_scale(e2)
-            cross3(e1, e2, n)
-            length = root(dot3(n, n))
-            size = root(dot3(e1, e1)) * root(dot3(e2, e2))
-            if length > tol * size:           # mesh.nondegenerate: sin of the angle > tol
-                for k in range(3):
-                    out[f, k] = n[k] / length
-            else:
-                for k in range(3):
-                    out[f, k] = 0.0
+            a = &faces[f, 0]
+            if f + PREFETCH_FACES < n_faces:     # the corners of a face some way ahead
+                prefetch(&p[3 * a[3 * PREFETCH_FACES]])
+                prefetch(&p[3 * a[3 * PREFETCH_FACES + 1]])
+                prefetch(&p[3 * a[3 * PREFETCH_FACES + 2]])
+            # the edges e1 = b - a and e2 = c - a (face_edges), binade-scaled
+            ux, uy, uz = p[3 * a[1]] - p[3 * a[0]], p[3 * a[1] + 1] - p[3 * a[0] + 1], \
+                p[3 * a[1] + 2] - p[3 * a[0] + 2]
+            vx, vy, vz = p[3 * a[2]] - p[3 * a[0]], p[3 * a[2] + 1] - p[3 * a[0] + 1], \
+                p[3 * a[2] + 2] - p[3 * a[0] + 2]
+            scaled = binade_scale(&ux, &uy, &uz)
+            scaled = binade_scale(&vx, &vy, &vz) and scaled
+            # N = e1 x e2 (cross3)
+            nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            length = root(squared_length(nx, ny, nz))
+            if not (scaled and length > keep_above):
+                size = root(squared_length(ux, uy, uz)) * root(squared_length(vx, vy, vz))
+                if not length > tol * size:   # mesh.nondegenerate: sin of the angle <= tol
+                    out[f, 0], out[f, 1], out[f, 2] = 0.0, 0.0, 0.0
+                    continue
+            out[f, 0], out[f, 1], out[f, 2] = nx / length, ny / length, nz / length
 
 
 cdef inline int64_t next_corner(int64_t c) noexcept nogil:
