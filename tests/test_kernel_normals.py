@@ -230,7 +230,8 @@ def test_face_normals_of_edges_in_every_binade_agree(monkeypatch, dtype):
     against numpy's face_normals, bit for bit."""
     with np.errstate(all="ignore"):
         for vertices, faces in (edges_of_every_binade(dtype), nearly_collinear_faces(dtype)):
-            ref, got = both_ways(monkeypatch, lambda: mesh_face_normals(vertices, faces))
+            ref, got = both_ways(monkeypatch,
+                                 lambda v=vertices, f=faces: mesh_face_normals(v, f))
             assert_same(ref, got)
             kept = np.any(ref != 0, axis=1)
             assert 0.05 < kept.mean() < 0.95        # both outcomes of the test occur
