@@ -22,10 +22,13 @@ from hypothesis import strategies as st
 
 from cg4render.geometry.mesh import (
     apply_affine,
+    coincident_groups,
+    coordinate_bits,
     inside_out,
     load_mesh_file,
     mesh_face_normals,
     points_box,
+    position_hash,
     signed_volume,
 )
 from cg4render.geometry.normals import crease_normals
@@ -235,6 +238,38 @@ def test_face_normals_of_edges_in_every_binade_agree(monkeypatch, dtype):
             assert_same(ref, got)
             kept = np.any(ref != 0, axis=1)
             assert 0.05 < kept.mean() < 0.95        # both outcomes of the test occur
+
+
+@pytest.mark.parametrize("dtype", DTYPES, ids=lambda d: d.__name__)
+def test_position_hashes_and_coincident_groups_agree(monkeypatch, dtype):
+    """The compiled hash of the coordinate bits is position_hash's (negative float32
+    coordinates sign-extended, -0.0 as +0.0, NaN and inf), and the groups of positions
+    with repeats (zeros of either sign, NaN rows, which equal nothing) and without are
+    the same arrays both ways."""
+    rng = np.random.default_rng(5)
+    with np.errstate(all="ignore"):
+        v = (rng.normal(size=(3000, 3)) * 10.0 ** rng.integers(-40, 40, size=(3000, 1)))
+        v = v.astype(dtype)
+    v[::17] = -v[::17]
+    v[5::23, 1] = -0.0
+    v[7::31, 2] = 0.0
+    v[11::97] = [np.nan, 1.0, 2.0]            # NaN rows of one bit pattern: one group
+    v[13::89, 0] = np.inf
+    hashes = np.empty(len(v), np.uint64)
+    kernel("normals").position_hashes(v, hashes)
+    assert np.array_equal(hashes, position_hash(coordinate_bits(v).astype(np.uint64)))
+    signed = v.copy()
+    signed[::2] *= -1.0                       # the same positions, zeros' signs flipped
+    signed[::2][signed[::2] != 0] *= -1.0
+    repeated = np.vstack([v, v[::-3], signed])
+    groups = {}
+    distinct = rng.normal(size=(2000, 3)).astype(dtype)
+    for name, points in (("distinct", distinct), ("special", v), ("repeated", repeated),
+                         ("one", v[:1]), ("none", v[:0])):
+        ref, groups[name] = both_ways(monkeypatch, lambda p=points: coincident_groups(p))
+        assert_same(ref, groups[name])
+    assert np.array_equal(groups["distinct"], np.arange(len(distinct)))
+    assert groups["repeated"].max() + 1 < len(repeated)
 
 
 @st.composite

@@ -553,15 +553,32 @@ def coincident_groups(vertices: np.ndarray) -> np.ndarray:
     so the groups are those of float equality): several times faster than
     np.unique(axis=0), and the same partition.
     """
+    group = shared_position_groups(vertices)
+    return np.arange(len(vertices), dtype=np.int64) if group is None else group
+
+
+def shared_position_groups(vertices: np.ndarray) -> np.ndarray | None:
+    """coincident_groups of (v, 3) vertices, or None where every position is distinct
+    (the groups are then arange(v))."""
     if len(vertices) == 0:
         return np.zeros(0, np.int64)
-    bits = np.ascontiguousarray(vertices + 0.0).view(np.int64 if vertices.itemsize == 8
-                                                     else np.int32).reshape(-1, 3)
+    bits = None
     # equal positions have equal keys, so all-distinct keys mean all-distinct positions
     # (the common case, settled with one sort of one key)
-    key = np.sort(position_hash(bits.astype(np.uint64)))
-    if not (key[1:] == key[:-1]).any():
-        return np.arange(len(vertices), dtype=np.int64)
+    compiled = kernel("normals", vertices)
+    if compiled is None:
+        bits = coordinate_bits(vertices)
+        key = np.sort(position_hash(bits.astype(np.uint64)))
+        if not (key[1:] == key[:-1]).any():
+            return None
+    else:
+        key = np.empty(len(vertices), np.uint64)
+        compiled.position_hashes(np.ascontiguousarray(vertices), key)
+        key.sort()
+        if not compiled.has_repeats(key):
+            return None
+    if bits is None:
+        bits = coordinate_bits(vertices)
     order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0]))
     ranked = bits[order]
     starts = np.empty(len(ranked), dtype=bool)
@@ -570,3 +587,9 @@ def coincident_groups(vertices: np.ndarray) -> np.ndarray:
     group = np.empty(len(ranked), dtype=np.int64)
     group[order] = np.cumsum(starts) - 1
     return group
+
+
+def coordinate_bits(vertices: np.ndarray) -> np.ndarray:
+    """(v, 3) int64 or int32 bit patterns of the coordinates, -0.0 folded into +0.0."""
+    return np.ascontiguousarray(vertices + 0.0).view(
+        np.int64 if vertices.itemsize == 8 else np.int32).reshape(-1, 3)

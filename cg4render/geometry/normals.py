@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cg4render.geometry.mesh import coincident_groups
+from cg4render.geometry.mesh import shared_position_groups
 from cg4render.geometry.vector import unit
 from cg4render.kernels import kernel
 from cg4render.scene.model import DEFAULT_CREASE_ANGLE
@@ -52,12 +52,15 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     `vertex` is arange(v).
     """
     faces = np.asarray(faces, np.int64)
-    position = coincident_groups(vertices)                            # (v,)
-    corner_position = position[faces]                                 # (f, 3)
+    position = shared_position_groups(vertices)            # (v,), None: all distinct
     compiled = kernel("normals", face_n)
     if compiled is not None and 0 < 3 * len(faces) < 2 ** 31 and len(vertices) < 2 ** 31:
-        return compiled_crease_normals(compiled, len(vertices), faces, corner_position,
+        return compiled_crease_normals(compiled, len(vertices), faces,
+                                       faces if position is None else position[faces],
                                        face_n, crease_angle)
+    if position is None:
+        position = np.arange(len(vertices), dtype=np.int64)
+    corner_position = position[faces]                                 # (f, 3)
     group = corner_groups(corner_position, face_n, crease_angle)      # (3f,) ids
     n_groups = int(group.max()) + 1 if len(group) else 0
     summed = np.zeros((n_groups, 3), dtype=face_n.dtype)

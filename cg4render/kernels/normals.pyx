@@ -162,6 +162,54 @@ def face_normals(const real[:, ::1] positions, const int64_t[:, ::1] faces, real
             out[f, 0], out[f, 1], out[f, 2] = nx / length, ny / length, nz / length
 
 
+cdef inline uint64_t coordinate_bits(real x) noexcept nogil:
+    """The bits of x + 0.0 (-0.0 folded into +0.0) as mesh.coincident_groups reads them:
+    float64's as uint64, float32's as int32 taken to uint64 (sign-extended, as numpy's
+    astype does)."""
+    cdef double folded64
+    cdef float folded32
+    cdef uint64_t bits
+    cdef int32_t bits32
+    if real is double:
+        folded64 = x + 0.0
+        memcpy(&bits, &folded64, 8)
+        return bits
+    folded32 = x + <float> 0.0
+    memcpy(&bits32, &folded32, 4)
+    return <uint64_t> <int64_t> bits32
+
+
+def position_hashes(const real[:, ::1] vertices, uint64_t[::1] out):
+    """mesh.position_hash of each vertex's coordinate bits, into out (v,) uint64.
+
+    Multiply-xorshift rounds, coordinate after coordinate: h = (h + u_k) c_k, then
+    h ^= h >> 31 (uint64 arithmetic, modulo 2^64).
+    """
+    cdef Py_ssize_t n = vertices.shape[0], i
+    cdef uint64_t h
+    with nogil:
+        for i in range(n):
+            h = coordinate_bits(vertices[i, 0]) * 0x9E3779B97F4A7C15ULL
+            h ^= h >> 31
+            h = (h + coordinate_bits(vertices[i, 1])) * 0xC2B2AE3D27D4EB4FULL
+            h ^= h >> 31
+            h = (h + coordinate_bits(vertices[i, 2])) * 0x165667B19E3779F9ULL
+            h ^= h >> 31
+            out[i] = h
+
+
+def has_repeats(const uint64_t[::1] ordered):
+    """Whether two neighbours of the sorted keys (n,) are equal."""
+    cdef Py_ssize_t i
+    cdef bint repeated = False
+    with nogil:
+        for i in range(1, ordered.shape[0]):
+            if ordered[i] == ordered[i - 1]:
+                repeated = True
+                break
+    return repeated
+
+
 cdef inline int64_t next_corner(int64_t c) noexcept nogil:
     """Corner k + 1 (mod 3) of the face of corner c = 3 face + k."""
     return c - 2 if c % 3 == 2 else c + 1
