@@ -139,12 +139,24 @@ def special_meshes():
     line_v = np.vstack([v, [[0, 0, 0], [1, 1, 1], [2, 2, 2]]])           # collinear face
     line_f = np.vstack([f, [[len(v), len(v) + 1, len(v) + 2]]])
     unused_v = np.vstack([v, [[5.0, 5.0, 5.0]]])                         # a vertex of no face
+    # fans of 16 and 17 faces (32 and 34 edge ends at the centre, either side of the
+    # kernel's table of ends), with doubled faces (edges of three and four faces),
+    # faces wound against the rest, and sharp folds
+    fans = {}
+    for m in (16, 17):
+        t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+        ring = np.stack([np.cos(t), np.sin(t), 0.8 * (np.arange(m) % 3 == 0)], 1)
+        ring_f = np.stack([np.zeros(m, int), 1 + np.arange(m), 1 + (np.arange(m) + 1) % m], 1)
+        ring_f = np.vstack([ring_f, ring_f[[2, 5]], ring_f[[9]][:, ::-1]])
+        ring_f[7] = ring_f[7, ::-1]
+        fans[f"fan of {m}"] = (np.vstack([[0, 0, 0], ring]), ring_f)
     return {
         "open": (v, f[: len(f) // 2]),
         "non-manifold": fin(),
         "inconsistent winding": (v, flipped),
         "coincident vertices": (unwelded_v, unwelded_f),
         "fan of 4096": (fan_v, fan_f),
+        **fans,
         "degenerate faces": (v, degenerate_f),
         "collinear face": (line_v, line_f),
         "unused vertex": (unused_v, f),

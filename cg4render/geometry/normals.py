@@ -104,13 +104,13 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
     them by lowest corner): the two orders agree on the groups of any one vertex, the
     only order the result keeps.
     """
-    position = corner_position.reshape(-1)                             # (3f,)
-    corner_vertex = faces.reshape(-1)
+    position = np.ascontiguousarray(corner_position).reshape(-1)       # (3f,)
+    corner_vertex = np.ascontiguousarray(faces).reshape(-1)
     n = len(position)
     face_n = np.ascontiguousarray(face_n)
     start = np.empty(int(position.max()) + 2, np.int64)
-    table = np.empty(n * compiled.CORNER_AT_BYTES, np.uint8)          # CornerAt rows
-    most = compiled.position_corners(position, corner_vertex, face_n, start, table)
+    order = np.empty(n, np.int32)                       # the corners by position
+    most = compiled.position_corners(position, start, order)
     row_group = np.empty(n, np.int32)
     # room for two groups per position (more only where many vertices split)
     group_n = np.empty((2 * len(start) + 64, 3), face_n.dtype)
@@ -118,10 +118,11 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
         vertex_group = np.full(n_vertices, -1, np.int64)
         normals = np.zeros((n_vertices, 3), face_n.dtype)
         n_groups, split = compiled.corner_groups(
-            start, table, smooth_cosine(crease_angle), np.empty(6 * most + 1, np.int64),
-            np.empty(most + 1, np.int64), np.empty((most + 1, 3)),
-            np.empty((most + 1, 3), face_n.dtype), row_group, group_n, vertex_group,
-            normals)
+            start, order, position, corner_vertex, face_n, smooth_cosine(crease_angle),
+            np.empty((most + 1) * compiled.CORNER_BYTES, np.uint8),
+            np.empty(6 * most + 1, np.int64), np.empty(most + 1, np.int64),
+            np.empty((most + 1, 3)), np.empty((most + 1, 3), face_n.dtype), row_group,
+            group_n, vertex_group, normals)
         if not split:
             return ShadingNormals(normals, faces, np.arange(n_vertices, dtype=np.int64))
         if n_groups <= len(group_n):
@@ -129,12 +130,13 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
         group_n = np.empty((n_groups, 3), face_n.dtype)         # once more, with room
     pairs, row_start = np.empty(3 * most + 3, np.int64), np.zeros(n_vertices + 1, np.int64)
     none = np.empty(0, np.int64)
-    n_rows = compiled.split_vertices(start, table, row_group, group_n, pairs, row_start,
-                                     np.empty((0, 3), face_n.dtype), none, none)  # counts
+    n_rows = compiled.split_vertices(start, order, corner_vertex, row_group, group_n, pairs,
+                                     row_start, np.empty((0, 3), face_n.dtype), none,
+                                     none)                                    # counts
     normals = np.empty((n_rows, 3), face_n.dtype)
     corners, vertex = np.empty(n, np.int64), np.empty(n_rows, np.int64)
-    compiled.split_vertices(start, table, row_group, group_n, pairs, row_start, normals,
-                            corners, vertex)
+    compiled.split_vertices(start, order, corner_vertex, row_group, group_n, pairs,
+                            row_start, normals, corners, vertex)
     return ShadingNormals(normals, corners.reshape(-1, 3), vertex)
 
 

@@ -229,13 +229,26 @@ cdef struct Entry:
     int64_t member      # the corner's index among the corners at this position
 
 
-cdef struct CornerAt:
-    # one face corner, in the list of the corners at its welded position
-    int32_t corner      # c = 3 face + k
-    int32_t vertex      # the mesh vertex of the corner, faces[face, k]
-    int32_t next        # the welded positions of corners k + 1 and k - 1 of the face:
-    int32_t previous    # the far ends of the edge slots leaving and arriving at c
+cdef struct Corner:
+    # one face corner at the position being grouped, as read from the mesh
+    int64_t corner      # c = 3 face + k
+    int64_t vertex      # the mesh vertex of the corner, faces[face, k]
+    int64_t next        # the welded positions of corners k + 1 and k - 1 of the face:
+    int64_t previous    # the far ends of the edge slots leaving and arriving at c
     double normal[3]    # the face's normal
+
+
+cdef struct LastEnd:
+    # a row of the table of the edge ends met so far at one position, by far end
+    int64_t stamp       # the position it was written at (a row of an earlier one is free)
+    int64_t major       # the far end
+    int64_t end         # the latest end (in slot order) with that far end
+
+
+cdef enum:
+    LAST_ENDS = 64      # rows of that table, a power of two ...
+    HASHED_ENDS = 32    # ... at most half of them used: more ends are sorted instead
+    PREFETCH_CORNERS = 24
 
 
 cdef inline bint entry_before(Entry a, Entry b) noexcept nogil:
@@ -275,23 +288,18 @@ cdef inline int64_t find_root(int64_t *parent, int64_t i) noexcept nogil:
     return i
 
 
-CORNER_AT_BYTES = sizeof(CornerAt)
+CORNER_BYTES = sizeof(Corner)
 
 
-def position_corners(const int64_t[::1] position, const int64_t[::1] vertex,
-                     const real[:, ::1] face_n, int64_t[::1] start, unsigned char[::1] table):
+def position_corners(const int64_t[::1] position, int64_t[::1] start, int32_t[::1] order):
     """The corners at each welded position, in corner order (a counting sort).
 
-    position : (3f,) welded position of each corner, in 0..p-1; vertex : (3f,) its mesh
-    vertex (faces flattened); face_n : (f, 3); start : (p + 1,) int64, out: the corners at
-    position P are the CornerAt rows start[P]:start[P + 1] of table, (3f CORNER_AT_BYTES,)
-    bytes, out. Returns the largest number of corners at one position.
+    position : (3f,) welded position of each corner, in 0..p-1; start : (p + 1,) int64,
+    out: the corners at position P are order[start[P]:start[P + 1]]; order : (3f,) int32,
+    out. Returns the largest number of corners at one position.
     """
     cdef Py_ssize_t n = position.shape[0], n_positions = start.shape[0] - 1, c, i
     cdef int64_t most = 0
-    cdef CornerAt *at = <CornerAt *> &table[0]
-    cdef CornerAt *row
-    cdef int k
     with nogil:
         start[:] = 0
         for c in range(n):
@@ -301,35 +309,133 @@ def position_corners(const int64_t[::1] position, const int64_t[::1] vertex,
                 most = start[i + 1]
             start[i + 1] += start[i]
         for c in range(n):
-            row = &at[start[position[c]]]
+            order[start[position[c]]] = <int32_t> c
             start[position[c]] += 1
-            row.corner, row.vertex = <int32_t> c, <int32_t> vertex[c]
-            row.next = <int32_t> position[next_corner(c)]
-            row.previous = <int32_t> position[previous_corner(c)]
-            for k in range(3):
-                row.normal[k] = face_n[c // 3, k]
         for i in range(n_positions, 0, -1):       # back to each position's first corner
             start[i] = start[i - 1]
         start[0] = 0
     return most
 
 
-def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, double cos_min,
+cdef inline void read_corner(int64_t c, const int64_t *position, const int64_t *vertex,
+                             const real *face_n, Corner *out) noexcept nogil:
+    """Corner c's vertex, the far ends of its two edges and its face's normal."""
+    cdef int64_t f = c // 3
+    out.corner, out.vertex = c, vertex[c]
+    out.next, out.previous = position[next_corner(c)], position[previous_corner(c)]
+    out.normal[0], out.normal[1], out.normal[2] = face_n[3 * f], face_n[3 * f + 1], \
+        face_n[3 * f + 2]
+
+
+cdef inline void add_end(Entry *end, Py_ssize_t *m, int64_t p, int64_t major, int64_t slot,
+                         Py_ssize_t member) noexcept nogil:
+    """Append the end (major, slot, member) unless the edge collapses (far end at p)."""
+    if major != p:
+        end[m[0]].major, end[m[0]].minor, end[m[0]].member = major, slot, member
+        m[0] += 1
+
+
+cdef Py_ssize_t edge_ends(const Corner *here, Py_ssize_t k, int64_t p, Entry *end,
+                          bint *in_slot_order) noexcept nogil:
+    """The ends at position p of the edge slots through its k corners (in corner order):
+    the slot leaving each corner c (slot c, to next) and the one arriving at it (slot
+    previous_corner(c), from previous); a collapsed edge (far end p too) has none.
+
+    The two slots of one face are listed in slot order, and the faces come in corner
+    order, so the ends are in slot order unless two corners here share a face (a face
+    with a collapsed edge): `in_slot_order` says which. Returns their number.
+    """
+    cdef Py_ssize_t m = 0, i
+    cdef int64_t c, face = -1
+    in_slot_order[0] = True
+    for i in range(k):
+        c = here[i].corner
+        if c // 3 == face:
+            in_slot_order[0] = False
+        face = c // 3
+        if c % 3 == 0:                    # slots c, then c + 2 (arriving at c)
+            add_end(end, &m, p, here[i].next, c, i)
+            add_end(end, &m, p, here[i].previous, c + 2, i)
+        else:                             # slots c - 1 (arriving at c), then c
+            add_end(end, &m, p, here[i].previous, c - 1, i)
+            add_end(end, &m, p, here[i].next, c, i)
+    return m
+
+
+cdef inline bint is_zero(const double *n) noexcept nogil:
+    return n[0] == 0 and n[1] == 0 and n[2] == 0
+
+
+cdef inline void join_if_smooth(const Corner *here, int64_t *up, Py_ssize_t a, Py_ssize_t b,
+                                double cos_min) noexcept nogil:
+    """Join corners a and b (under the lower root) when their faces are smooth across
+    the edge: N_1 . N_2 >= cos(angle) in float64 (smooth_edges), or a zero normal."""
+    cdef const double *n1 = here[a].normal
+    cdef const double *n2 = here[b].normal
+    cdef double cos = (n1[0] * n2[0] + n1[2] * n2[2]) + n1[1] * n2[1]
+    if not (cos >= cos_min or is_zero(n1) or is_zero(n2)):
+        return
+    # the corners here are in corner order, so a root is the lowest corner of its tree
+    a, b = find_root(up, a), find_root(up, b)
+    if a < b:
+        up[b] = a
+    elif b < a:
+        up[a] = b
+
+
+cdef inline uint64_t last_row(int64_t major) noexcept nogil:
+    """The first row of the table of ends to look at for a far end (Fibonacci hashing)."""
+    return (<uint64_t> major * 0x9E3779B97F4A7C15ULL) >> (64 - 6)
+
+
+cdef void pair_ends_in_slot_order(const Corner *here, int64_t *up, const Entry *end,
+                                  Py_ssize_t m, int64_t p, LastEnd *last,
+                                  double cos_min) noexcept nogil:
+    """Pair each end (in slot order) with the latest earlier end of the same far end:
+    the neighbours of the (far end, slot) order, as sorting would pair them, found
+    through a table of LAST_ENDS rows by far end (open addressing; m <= HASHED_ENDS)."""
+    cdef Py_ssize_t e
+    cdef uint64_t row
+    for e in range(m):
+        row = last_row(end[e].major)
+        while last[row].stamp == p and last[row].major != end[e].major:
+            row = (row + 1) & (LAST_ENDS - 1)
+        if last[row].stamp == p:
+            join_if_smooth(here, up, end[last[row].end].member, end[e].member, cos_min)
+            last[row].end = e
+        else:
+            last[row].stamp, last[row].major, last[row].end = p, end[e].major, e
+
+
+cdef void pair_sorted_ends(const Corner *here, int64_t *up, Entry *end, Py_ssize_t m,
+                           double cos_min) noexcept nogil:
+    """Sort the ends by (far end, slot) and pair neighbours of one far end."""
+    cdef Py_ssize_t j
+    sort_entries(end, m)
+    for j in range(m - 1):
+        if end[j].major == end[j + 1].major:
+            join_if_smooth(here, up, end[j].member, end[j + 1].member, cos_min)
+
+
+def corner_groups(const int64_t[::1] start, const int32_t[::1] order,
+                  const int64_t[::1] position, const int64_t[::1] vertex,
+                  const real[:, ::1] face_n, double cos_min, unsigned char[::1] corners,
                   int64_t[::1] ends, int64_t[::1] parent, double[:, ::1] total,
                   real[:, ::1] unit_n, int32_t[::1] row_group, real[:, ::1] group_n,
                   int64_t[::1] vertex_group, real[:, ::1] vertex_n):
     """The smoothing groups of the corners (normals.corner_groups), their unit normals,
     and each vertex's group and normal.
 
-    start, table : the corners at each position (position_corners); cos_min : the cosine
-    of the crease angle (less the tolerance); ends, parent, total, unit_n : scratch of
-    6, 1, (1, 3) and (1, 3) times the most corners at one position (ends holds an
-    Entry, three int64, for each of two slots per corner); row_group : (3f,) int32,
-    out: the group of each row of the table; group_n : (capacity, 3), out: the groups'
-    unit normals, those that fit; vertex_group : (v,) int64, -1 on entry, out: the group
-    of each vertex's first corner; vertex_n : (v, 3), zero on entry, out: that group's
-    normal (a vertex of no face keeps zero). Returns (number of groups, whether some
-    vertex has corners in two groups and must be split).
+    start, order : the corners at each position (position_corners); position, vertex :
+    (3f,) the welded position and the mesh vertex of each corner; face_n : (f, 3);
+    cos_min : the cosine of the crease angle (less the tolerance); corners, ends, parent,
+    total, unit_n : scratch of CORNER_BYTES, 6, 1, (1, 3) and (1, 3) times the most
+    corners at one position (ends holds an Entry, three int64, for each of two slots per
+    corner); row_group : (3f,) int32, out: the group of each row of order; group_n :
+    (capacity, 3), out: the groups' unit normals, those that fit; vertex_group : (v,)
+    int64, -1 on entry, out: the group of each vertex's first corner; vertex_n : (v, 3),
+    zero on entry, out: that group's normal (a vertex of no face keeps zero). Returns
+    (number of groups, whether some vertex has corners in two groups and must be split).
 
     Faces on an edge are smooth when N_1 . N_2 >= cos_min, or when either normal is zero.
     The slots of one edge, in slot order, are paired neighbour with neighbour (k faces
@@ -342,53 +448,39 @@ def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, doub
     zero where |N| = 0).
     """
     cdef Py_ssize_t n_positions = start.shape[0] - 1, capacity = group_n.shape[0]
-    cdef Py_ssize_t p, i, j, k, m, r
-    cdef int64_t a, b, v, g, first, n_groups = 0
-    cdef const CornerAt *at = <const CornerAt *> &table[0]
-    cdef const CornerAt *here
+    cdef Py_ssize_t n = order.shape[0], p, i, j, k, m, r, ahead = 0
+    cdef int64_t v, g, c, first, n_groups = 0
+    cdef Corner *here = <Corner *> &corners[0]
     cdef Entry *end = <Entry *> &ends[0]
     cdef int64_t *up = &parent[0]
-    cdef double cos
-    cdef const double *n1
-    cdef const double *n2
+    cdef const int64_t *at = &position[0]
+    cdef const int64_t *vertex_of = &vertex[0]
+    cdef const real *normal_of = &face_n[0, 0]
+    cdef LastEnd last[LAST_ENDS]
     cdef real length
     cdef real summed[3]
-    cdef bint split = False
+    cdef bint split = False, in_slot_order
+    for i in range(LAST_ENDS):
+        last[i].stamp = -1
     with nogil:
         for p in range(n_positions):
             first = start[p]
-            here = &at[first]
             k = start[p + 1] - first
-            # the two edge slots through each corner here: the one leaving it and the
-            # one arriving at it; a collapsed edge (far end here too) has no neighbour
-            m = 0
+            # the faces of the corners a few positions on, read while these are grouped
+            while ahead < n and ahead < first + k + PREFETCH_CORNERS:
+                c = order[ahead]
+                prefetch(&at[c - c % 3])
+                prefetch(&normal_of[c - c % 3])
+                prefetch(&vertex_of[c])
+                ahead += 1
             for i in range(k):
+                read_corner(order[first + i], at, vertex_of, normal_of, &here[i])
                 up[i] = i
-                if here[i].next != p:
-                    end[m].major, end[m].minor, end[m].member = here[i].next, here[i].corner, i
-                    m += 1
-                if here[i].previous != p:
-                    end[m].major, end[m].member = here[i].previous, i
-                    end[m].minor = previous_corner(here[i].corner)
-                    m += 1
-            sort_entries(end, m)        # by far end, then slot
-            for j in range(m - 1):
-                if end[j].major != end[j + 1].major:
-                    continue
-                n1 = here[end[j].member].normal
-                n2 = here[end[j + 1].member].normal
-                # the dihedral test N_1 . N_2 >= cos(angle), in float64 (smooth_edges)
-                cos = (n1[0] * n2[0] + n1[2] * n2[2]) + n1[1] * n2[1]
-                if not (cos >= cos_min or (n1[0] == 0 and n1[1] == 0 and n1[2] == 0)
-                        or (n2[0] == 0 and n2[1] == 0 and n2[2] == 0)):
-                    continue
-                # join under the lower root: the corners here are in corner order, so
-                # a root is the lowest corner of its tree
-                a, b = find_root(up, end[j].member), find_root(up, end[j + 1].member)
-                if a < b:
-                    up[b] = a
-                elif b < a:
-                    up[a] = b
+            m = edge_ends(here, k, p, end, &in_slot_order)
+            if in_slot_order and m <= HASHED_ENDS:
+                pair_ends_in_slot_order(here, up, end, m, p, last, cos_min)
+            else:
+                pair_sorted_ends(here, up, end, m, cos_min)
             # number the groups and sum their normals, corner after corner
             for i in range(k):
                 r = find_root(up, i)
@@ -425,43 +517,44 @@ def corner_groups(const int64_t[::1] start, const unsigned char[::1] table, doub
     return n_groups, split
 
 
-cdef Py_ssize_t position_pairs(const CornerAt *here, const int32_t *groups, Py_ssize_t k,
+cdef Py_ssize_t position_pairs(const int32_t *corners, const int64_t *vertex,
+                               const int32_t *groups, Py_ssize_t k,
                                Entry *pairs) noexcept nogil:
     """The (vertex, group, corner) entries of the k corners at one position, sorted."""
     cdef Py_ssize_t i
     for i in range(k):
-        pairs[i].major, pairs[i].minor, pairs[i].member = here[i].vertex, groups[i], i
+        pairs[i].major, pairs[i].minor, pairs[i].member = vertex[corners[i]], groups[i], i
     sort_entries(pairs, k)
     return k
 
 
-def split_vertices(const int64_t[::1] start, const unsigned char[::1] table,
-                   const int32_t[::1] row_group, const real[:, ::1] group_n,
-                   int64_t[::1] pairs, int64_t[::1] row_start, real[:, ::1] normals,
-                   int64_t[::1] corners, int64_t[::1] vertex):
+def split_vertices(const int64_t[::1] start, const int32_t[::1] order,
+                   const int64_t[::1] vertex, const int32_t[::1] row_group,
+                   const real[:, ::1] group_n, int64_t[::1] pairs, int64_t[::1] row_start,
+                   real[:, ::1] normals, int64_t[::1] corners, int64_t[::1] new_vertex):
     """One new vertex per (mesh vertex, group) pair of the corners, in vertex order, then
     group order (normals.split_vertices), in two calls.
 
-    start, table, row_group : the grouped corners (corner_groups); group_n : (g, 3) the
-    groups' normals; pairs : int64 scratch of 3 times the most corners at one position.
+    start, order, row_group : the grouped corners (corner_groups); vertex : (3f,) the
+    mesh vertex of each corner; group_n : (g, 3) the groups' normals; pairs : int64
+    scratch of 3 times the most corners at one position.
     First call (normals empty): row_start (v + 1,) int64, zero on entry, out: the first
     new vertex of each mesh vertex; returns the number of new vertices. Second call:
-    normals (n, 3), corners (3f,) and vertex (n,) int64, out: the new vertices' normals,
-    each corner's new vertex, and each new vertex's mesh vertex.
+    normals (n, 3), corners (3f,) and new_vertex (n,) int64, out: the new vertices'
+    normals, each corner's new vertex, and each new vertex's mesh vertex.
     The groups of one vertex lie at one position, where this numbering orders them by
     their lowest corner, as normals.corner_groups does.
     """
     cdef Py_ssize_t n_positions = start.shape[0] - 1, n_vertices = row_start.shape[0] - 1
     cdef Py_ssize_t p, t, k, i
     cdef int64_t row = -1, rank = 0
-    cdef const CornerAt *at = <const CornerAt *> &table[0]
     cdef Entry *pair = <Entry *> &pairs[0]
     cdef bint fill = normals.shape[0] > 0
     cdef int j
     with nogil:
         for p in range(n_positions):
-            k = position_pairs(&at[start[p]], &row_group[start[p]], start[p + 1] - start[p],
-                               pair)
+            k = position_pairs(&order[start[p]], &vertex[0], &row_group[start[p]],
+                               start[p + 1] - start[p], pair)
             for t in range(k):
                 if t == 0 or pair[t].major != pair[t - 1].major:
                     rank = 0                               # a vertex's first group
@@ -469,7 +562,7 @@ def split_vertices(const int64_t[::1] start, const unsigned char[::1] table,
                     rank += 1                              # its next group
                 else:
                     if fill:
-                        corners[at[start[p] + pair[t].member].corner] = row
+                        corners[order[start[p] + pair[t].member]] = row
                     continue
                 if not fill:
                     row_start[pair[t].major + 1] += 1
@@ -477,8 +570,8 @@ def split_vertices(const int64_t[::1] start, const unsigned char[::1] table,
                 row = row_start[pair[t].major] + rank
                 for j in range(3):
                     normals[row, j] = group_n[pair[t].minor, j]
-                vertex[row] = pair[t].major
-                corners[at[start[p] + pair[t].member].corner] = row
+                new_vertex[row] = pair[t].major
+                corners[order[start[p] + pair[t].member]] = row
         if not fill:
             for i in range(n_vertices):
                 row_start[i + 1] += row_start[i]
