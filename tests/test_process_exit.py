@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from cg4render.io.image import read_image
 
@@ -41,25 +42,24 @@ def test_bad_input_keeps_its_line_and_code(tmp_path):
     assert not (tmp_path / "x.png").exists()
 
 
-def test_atexit_handlers_still_run(tmp_path):
-    code = ("import atexit\n"
-            "atexit.register(lambda: print('handler ran', flush=True))\n"
-            "from cg4render.cli import run\nrun()\n")
-    done = run_cli(code, tmp_path, "--version")
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.splitlines()[-1] == "handler ran"
+# What must still happen after the command: an atexit handler runs; another Python
+# thread still running gets the normal exit (sys.exit waits for it), as without
+# end_process. Each prints the line it adds last.
+AFTER_THE_COMMAND = {
+    "an atexit handler": "import atexit\n"
+                         "atexit.register(lambda: print('last line', flush=True))\n",
+    "a live thread": "import threading, time\n"
+                     "def late():\n    time.sleep(0.5)\n    print('last line', flush=True)\n"
+                     "threading.Thread(target=late).start()\n",
+}
 
 
-def test_a_live_thread_gets_the_normal_exit(tmp_path):
-    """With another Python thread running, the process waits for it (sys.exit), as it
-    would without end_process: that thread's last line is printed."""
-    code = ("import threading, time\n"
-            "def late():\n    time.sleep(0.5)\n    print('thread done', flush=True)\n"
-            "threading.Thread(target=late).start()\n"
-            "from cg4render.cli import run\nrun()\n")
-    done = run_cli(code, tmp_path, "--version")
+@pytest.mark.parametrize("case", AFTER_THE_COMMAND)
+def test_what_runs_after_the_command_still_runs(tmp_path, case):
+    done = run_cli(AFTER_THE_COMMAND[case] + "from cg4render.cli import run\nrun()\n",
+                   tmp_path, "--version")
     assert done.returncode == 0, done.stderr
-    assert done.stdout.splitlines()[-1] == "thread done"
+    assert done.stdout.splitlines()[-1] == "last line"
 
 
 def test_exit_codes_as_sys_exit_gives_them(tmp_path):
