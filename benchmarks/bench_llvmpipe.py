@@ -102,16 +102,20 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
         lambda: render_scene(scene, options[1], meshes=meshes), repeat, clock=time.process_time)
     # one and two threads in turn, so both see the same moments of a machine whose speed
     # drifts (other virtual machines on the host): their ratio is what the column shows
-    walls = interleaved_walls([lambda n=n: render_scene(scene, options[n], meshes=meshes)
-                               for n in (1, 2)], 2 * repeat + 1)
+    walls, cpus = interleaved_times([lambda n=n: render_scene(scene, options[n],
+                                                              meshes=meshes)
+                                     for n in (1, 2)], 2 * repeat + 1)
     times[1, time.perf_counter], times[2, time.perf_counter] = walls
+    # the CPU two threads spend for one thread's work: above 1, contention (the memory
+    # both cores share), which bounds two threads at 2 / that
+    cpu_growth = f"{cpus[1] / cpus[0]:.2f}"
     ours_cpu, ours_wall = times[1, time.process_time], times[1, time.perf_counter]
     row = [label, len(mesh.faces), result.stats.counts.get("visible pixels", 0),
            f"{ours_cpu * 1e3:.0f}"]
     if ctx is None:
         return row + ["", "", f"{ours_wall * 1e3:.0f}", "",
                       f"{times[2, time.perf_counter] * 1e3:.0f}",
-                      f"{ours_wall / times[2, time.perf_counter]:.2f}", "", ""]
+                      f"{ours_wall / times[2, time.perf_counter]:.2f}", cpu_growth, "", ""]
     gl = GLReference(ctx, *gl_inputs(scene, meshes, WIDTH, HEIGHT), WIDTH, HEIGHT)
     gl_cpu, _ = median_time(gl.draw, repeat, clock=time.process_time)
     gl_wall, (_, gl_rgb, gl_covered) = median_time(gl.draw, repeat)
@@ -121,23 +125,24 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
     return row + [f"{gl_cpu * 1e3:.0f}", f"{ours_cpu / gl_cpu:.2f}",
                   f"{ours_wall * 1e3:.0f}", f"{gl_wall * 1e3:.0f}",
                   f"{times[2, time.perf_counter] * 1e3:.0f}",
-                  f"{ours_wall / times[2, time.perf_counter]:.2f}",
+                  f"{ours_wall / times[2, time.perf_counter]:.2f}", cpu_growth,
                   f"{d['max']:.1e} / {d['p999']:.1e} / {d['mean']:.1e}",
                   f"{d['one side']} of {d['both']}"]
 
 
-def interleaved_walls(calls, repeat: int) -> list:
-    """Median wall seconds of each of `calls`, run in turn `repeat` times after one warm-up
-    round (round by round: a, b, a, b, ...)."""
+def interleaved_times(calls, repeat: int) -> tuple:
+    """([median wall s], [median CPU s of the process]) of each of `calls`, run in turn
+    `repeat` times after one warm-up round (round by round: a, b, a, b, ...)."""
     for call in calls:
         call()
-    walls = [[] for _ in calls]
+    walls, cpus = [[] for _ in calls], [[] for _ in calls]
     for _ in range(repeat):
-        for call, seen in zip(calls, walls):
-            t0 = time.perf_counter()
+        for call, wall, cpu in zip(calls, walls, cpus):
+            t0, c0 = time.perf_counter(), time.process_time()
             call()
-            seen.append(time.perf_counter() - t0)
-    return [float(np.median(w)) for w in walls]
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+    return [float(np.median(w)) for w in walls], [float(np.median(c)) for c in cpus]
 
 
 def child_seconds(argvs, repeat):
@@ -220,7 +225,8 @@ def main(argv=None):
           f"difference on the pixels both cover; {probe_text()}")
     print(format_table(["mesh", "triangles", "visible px", "cg4render CPU", "llvmpipe CPU",
                         "ratio", "cg4render wall", "llvmpipe wall", "cg4render 2 threads wall",
-                        "1 / 2 threads", "|RGB diff| max / 99.9% / mean", "px covered by one only"], rows))
+                        "1 / 2 threads", "CPU 2 / 1 threads", "|RGB diff| max / 99.9% / mean",
+                        "px covered by one only"], rows))
     print()
     if ctx is None:
         print(f"llvmpipe: skipped: {why}")
