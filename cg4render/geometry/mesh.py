@@ -183,8 +183,11 @@ def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
     n = int(position.max()) + 1
     a = welded.reshape(-1)
     b = np.roll(welded, -1, axis=1).reshape(-1)                         # (3f,) edge a -> b
-    key, count = np.unique(a * n + b, return_counts=True)
-    closed = bool(np.all(count == 1) and np.all(np.isin(b * n + a, key)))
+    # every directed edge once, and its reverse among them: with the edges distinct, the
+    # reverses are as many and distinct, so that is the reverses' set being the edges' set
+    edges = np.sort(a * n + b)
+    closed = bool(not np.any(edges[1:] == edges[:-1]) and
+                  np.array_equal(edges, np.sort(b * n + a)))
     return closed, volume
 
 
