@@ -73,3 +73,16 @@ def test_closed_as_the_edges_count_it(case):
 def test_the_cases_hold_both_answers():
     answers = {closed_by_counting(*CASES[case]) for case in CASES}
     assert answers == {True, False}
+
+
+@pytest.mark.parametrize("case", ["sphere", "edited 1", "edited 2", "edited 3", "edited 5"])
+def test_the_wide_ids_path_agrees(case):
+    """Ids of 2^31 or more (where the one-key sort would overflow) take two sorts: the
+    same answer."""
+    from cg4render.geometry.mesh import coincident_groups, edges_paired
+
+    vertices, faces = CASES[case]
+    welded = coincident_groups(vertices)[faces]
+    welded = welded[(welded[:, 0] != welded[:, 1]) & (welded[:, 1] != welded[:, 2]) &
+                    (welded[:, 2] != welded[:, 0])]
+    assert edges_paired(welded, 1 << 31) == edges_paired(welded, int(welded.max()) + 1)

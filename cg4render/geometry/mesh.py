@@ -170,25 +170,49 @@ def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
     vertices : (v, 3) float; faces : (f, 3) int.
     """
     v = np.asarray(vertices, np.float64)
-    corners = v[faces]                                                  # (f, 3, 3)
-    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     volume = signed_volume(v, faces)
     position = coincident_groups(v)
     welded = position[faces]                                            # (f, 3)
-    keep = np.any(cross != 0, axis=1) & (welded[:, 0] != welded[:, 1]) & \
+    keep = face_has_area(v, faces) & (welded[:, 0] != welded[:, 1]) & \
         (welded[:, 1] != welded[:, 2]) & (welded[:, 2] != welded[:, 0])
     welded = welded[keep]
     if len(welded) == 0:
         return False, volume
-    n = int(position.max()) + 1
+    return edges_paired(welded, int(position.max()) + 1), volume
+
+
+# faces whose corners face_has_area gathers at once: (k, 3, 3) float64 stays in cache
+AREA_ROWS = 1 << 15
+
+
+def face_has_area(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(f,) bool: (b - a) x (c - a) != 0, computed a block of faces at a time."""
+    out = np.empty(len(faces), bool)
+    for start in range(0, len(faces), AREA_ROWS):
+        a, b, c = (np.take(v, faces[start:start + AREA_ROWS, k], axis=0) for k in range(3))
+        out[start:start + AREA_ROWS] = cross_rows(b - a, c - a).any(axis=1)
+    return out
+
+
+def edges_paired(welded: np.ndarray, n: int) -> bool:
+    """Whether each directed edge a -> b of the faces (m, 3) of ids < n occurs once and
+    its reverse b -> a once, by one sort of one key per edge.
+
+    The key is 2 (lo n + hi) + [a < b], lo and hi the smaller and larger id: the
+    undirected edge, and which way it runs. Paired edges sort into runs (2k, 2k + 1),
+    each undirected edge exactly twice, once each way, and no key twice.
+    """
     a = welded.reshape(-1)
-    b = np.roll(welded, -1, axis=1).reshape(-1)                         # (3f,) edge a -> b
-    # every directed edge once, and its reverse among them: with the edges distinct, the
-    # reverses are as many and distinct, so that is the reverses' set being the edges' set
-    edges = np.sort(a * n + b)
-    closed = bool(not np.any(edges[1:] == edges[:-1]) and
-                  np.array_equal(edges, np.sort(b * n + a)))
-    return closed, volume
+    b = np.roll(welded, -1, axis=1).reshape(-1)                         # (3m,) edge a -> b
+    if n >= 1 << 31:                     # 2 n^2 would overflow int64: two sorts instead
+        edges = np.sort(a * n + b)
+        return bool(not np.any(edges[1:] == edges[:-1]) and
+                    np.array_equal(edges, np.sort(b * n + a)))
+    key = (np.minimum(a, b) * n + np.maximum(a, b)) * 2 + (a < b)
+    key.sort()
+    first, second = key[0::2], key[1::2]
+    return bool(len(key) % 2 == 0 and not np.any(first & 1) and
+                np.array_equal(second, first + 1) and np.all(first[1:] > second[:-1]))
 
 
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
