@@ -1,5 +1,6 @@
 """mesh_topology's closed test against an edge count in plain Python, on closed, open,
-flipped and doubled meshes (the inside-out warning rests on it)."""
+flipped and doubled meshes (the inside-out warning rests on it), by the compiled kernel
+`topology` and by numpy."""
 
 from collections import Counter
 
@@ -64,10 +65,23 @@ CASES = {
 }
 
 
+@pytest.fixture(params=["compiled", "numpy"])
+def path(request, monkeypatch):
+    """Both paths of mesh_topology: the kernel `topology`, and numpy (its reference)."""
+    monkeypatch.setenv("CG4RENDER_KERNELS", request.param)
+    return request.param
+
+
 @pytest.mark.parametrize("case", CASES)
-def test_closed_as_the_edges_count_it(case):
+def test_closed_as_the_edges_count_it(case, path):
     vertices, faces = CASES[case]
     assert mesh_topology(vertices, faces)[0] == closed_by_counting(vertices, faces)
+
+
+def test_the_topology_kernel_is_built():
+    from cg4render.kernels import kernel, kernels_mode
+
+    assert kernels_mode() == "numpy" or kernel("topology") is not None
 
 
 def test_the_cases_hold_both_answers():

@@ -160,25 +160,51 @@ def _display(path: str, scene_path: str) -> str:
 # Topology
 
 def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
-    """(closed, signed_volume) of a triangle mesh.
+    """(closed, signed_volume) of a triangle mesh (mesh_closed, signed_volume).
 
-    Closed means: after welding coincident positions and dropping zero-area faces, every
-    directed edge (a, b) occurs exactly once and its reverse (b, a) exactly once (a
-    closed, consistently oriented 2-manifold). The signed volume is
-    sum a . (b x c) / 6 over faces: negative for a mesh wound inside out.
+    The signed volume is sum a . (b x c) / 6 over faces: negative for a mesh wound
+    inside out. vertices : (v, 3) float; faces : (f, 3) int.
+    """
+    v = np.asarray(vertices, np.float64)
+    return mesh_closed(v, faces), signed_volume(v, faces)
+
+
+def mesh_closed(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    """Whether a triangle mesh is closed: after welding coincident positions and dropping
+    zero-area faces, every directed edge (a, b) occurs exactly once and its reverse
+    (b, a) exactly once (a closed, consistently oriented 2-manifold).
 
     vertices : (v, 3) float; faces : (f, 3) int.
     """
+    if len(faces) == 0:
+        return False
     v = np.asarray(vertices, np.float64)
-    volume = signed_volume(v, faces)
     position = coincident_groups(v)
+    n = int(position.max()) + 1
+    compiled = kernel("topology")
+    if compiled is not None and n < 1 << 31:   # keys 2 n^2 within int64
+        return compiled_closed(compiled, position, faces, v, n)
     welded = position[faces]                                            # (f, 3)
     keep = face_has_area(v, faces) & (welded[:, 0] != welded[:, 1]) & \
         (welded[:, 1] != welded[:, 2]) & (welded[:, 2] != welded[:, 0])
     welded = welded[keep]
-    if len(welded) == 0:
-        return False, volume
-    return edges_paired(welded, int(position.max()) + 1), volume
+    return len(welded) > 0 and edges_paired(welded, n)
+
+
+def compiled_closed(compiled, position: np.ndarray, faces: np.ndarray, v: np.ndarray,
+                    n: int) -> bool:
+    """mesh_closed by the kernel `topology`: the keys of edges_paired written in one pass
+    over the faces (those face_has_area and the welding keep), sorted by numpy, checked
+    in one pass."""
+    keys = np.empty(3 * len(faces), np.int64)
+    m = compiled.edge_keys(np.ascontiguousarray(position, np.int64),
+                           np.ascontiguousarray(faces, np.int64), np.ascontiguousarray(v),
+                           n, keys)
+    if m == 0:
+        return False
+    keys = keys[:m]
+    keys.sort()
+    return bool(compiled.keys_paired(keys))
 
 
 # faces whose corners face_has_area gathers at once: (k, 3, 3) float64 stays in cache
@@ -236,7 +262,7 @@ def inside_out(mesh: Mesh) -> bool:
     cannot overflow (a mesh 1e308 across is then refused by the extent check, in one line).
     """
     v = mesh_binade_scaled(mesh.vertices)
-    return signed_volume(v, mesh.faces) < 0 and mesh_topology(v, mesh.faces)[0]
+    return signed_volume(v, mesh.faces) < 0 and mesh_closed(v, mesh.faces)
 
 
 # built-in primitives whose ideal smooth surface has a closed-form normal
