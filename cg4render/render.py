@@ -243,7 +243,6 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     if meshes is None:
         with stats.stage(stages.LOAD_MESHES):
             meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
-    warn_inside_out(scene, meshes, stats)
     boxes = vertex_boxes(meshes)
     scene = recentred(scene, meshes, boxes)   # far from the origin: move it there, in float64
     check_extent(scene, meshes, options.precision, boxes)
@@ -251,6 +250,9 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     model = options.shading_model
     workers = max(1, options.threads)
     with ThreadPoolExecutor(max_workers=workers) as pool:
+        # a warning only, from the meshes alone: on a worker while this thread renders
+        inside_out_checked = pool.submit(warn_inside_out, scene, meshes, stats) \
+            if workers > 1 else warn_inside_out(scene, meshes, stats)
         normals_done = []
 
         def compute_normals_apart(normals):
@@ -317,6 +319,8 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
             algorithm, state, context, shader.value(), seen.kt, scene.image.background,
             options.aa)
         _render_bands(algorithm, state, context, shader, bands, options, sink, screen, layered)
+        if inside_out_checked is not None:
+            inside_out_checked.result()
     if isinstance(sink, ImageAssembler):
         result = RenderResult(sink.rgb, sink.alpha, sink.depth, sink.face, sink.obj, stats,
                               object_face_start=g.object_face_start,

@@ -23,12 +23,14 @@ def run(tmp_path, objects: str, *args):
     ("  - {primitive: plane, flip_winding: true}", False),      # open: no inside to show
     ("  - {primitive: icosphere}\n  - {primitive: torus, flip_winding: true}\n", True),
 ])
-def test_an_inside_out_closed_mesh_is_named_in_one_warning(tmp_path, objects, warned):
-    lines = run(tmp_path, objects)
+@pytest.mark.parametrize("threads", ["1", "2"])   # checked on this thread, or a worker
+def test_an_inside_out_closed_mesh_is_named_in_one_warning(tmp_path, objects, warned,
+                                                           threads):
+    lines = run(tmp_path, objects, "--threads", threads)
     if warned:
         assert len(lines) == 1 and "is inside out" in lines[0]
         assert "flip_winding: false" in lines[0]
         assert ("object 2 (torus)" if "torus" in objects else "object 1 (cube)") in lines[0]
     else:
         assert lines == []
-    assert run(tmp_path, objects, "--quiet") == []
+    assert run(tmp_path, objects, "--quiet", "--threads", threads) == []
