@@ -160,32 +160,85 @@ def _display(path: str, scene_path: str) -> str:
 # Topology
 
 def mesh_topology(vertices: np.ndarray, faces: np.ndarray):
-    """(closed, signed_volume) of a triangle mesh.
+    """(closed, signed_volume) of a triangle mesh (mesh_closed, signed_volume).
 
-    Closed means: after welding coincident positions and dropping zero-area faces, every
-    directed edge (a, b) occurs exactly once and its reverse (b, a) exactly once (a
-    closed, consistently oriented 2-manifold). The signed volume is
-    sum a . (b x c) / 6 over faces: negative for a mesh wound inside out.
+    The signed volume is sum a . (b x c) / 6 over faces: negative for a mesh wound
+    inside out. vertices : (v, 3) float; faces : (f, 3) int.
+    """
+    v = np.asarray(vertices, np.float64)
+    return mesh_closed(v, faces), signed_volume(v, faces)
+
+
+def mesh_closed(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    """Whether a triangle mesh is closed: after welding coincident positions and dropping
+    zero-area faces, every directed edge (a, b) occurs exactly once and its reverse
+    (b, a) exactly once (a closed, consistently oriented 2-manifold).
 
     vertices : (v, 3) float; faces : (f, 3) int.
     """
+    if len(faces) == 0:
+        return False
     v = np.asarray(vertices, np.float64)
-    corners = v[faces]                                                  # (f, 3, 3)
-    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    volume = signed_volume(v, faces)
     position = coincident_groups(v)
+    n = int(position.max()) + 1
+    compiled = kernel("topology")
+    if compiled is not None and n < 1 << 31:   # keys 2 n^2 within int64
+        return compiled_closed(compiled, position, faces, v, n)
     welded = position[faces]                                            # (f, 3)
-    keep = np.any(cross != 0, axis=1) & (welded[:, 0] != welded[:, 1]) & \
+    keep = face_has_area(v, faces) & (welded[:, 0] != welded[:, 1]) & \
         (welded[:, 1] != welded[:, 2]) & (welded[:, 2] != welded[:, 0])
     welded = welded[keep]
-    if len(welded) == 0:
-        return False, volume
-    n = int(position.max()) + 1
+    return len(welded) > 0 and edges_paired(welded, n)
+
+
+def compiled_closed(compiled, position: np.ndarray, faces: np.ndarray, v: np.ndarray,
+                    n: int) -> bool:
+    """mesh_closed by the kernel `topology`: the keys of edges_paired written in one pass
+    over the faces (those face_has_area and the welding keep), sorted by numpy, checked
+    in one pass."""
+    keys = np.empty(3 * len(faces), np.int64)
+    m = compiled.edge_keys(np.ascontiguousarray(position, np.int64),
+                           np.ascontiguousarray(faces, np.int64), np.ascontiguousarray(v),
+                           n, keys)
+    if m == 0:
+        return False
+    keys = keys[:m]
+    keys.sort()
+    return bool(compiled.keys_paired(keys))
+
+
+# faces whose corners face_has_area gathers at once: (k, 3, 3) float64 stays in cache
+AREA_ROWS = 1 << 15
+
+
+def face_has_area(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(f,) bool: (b - a) x (c - a) != 0, computed a block of faces at a time."""
+    out = np.empty(len(faces), bool)
+    for start in range(0, len(faces), AREA_ROWS):
+        a, b, c = (np.take(v, faces[start:start + AREA_ROWS, k], axis=0) for k in range(3))
+        out[start:start + AREA_ROWS] = cross_rows(b - a, c - a).any(axis=1)
+    return out
+
+
+def edges_paired(welded: np.ndarray, n: int) -> bool:
+    """Whether each directed edge a -> b of the faces (m, 3) of ids < n occurs once and
+    its reverse b -> a once, by one sort of one key per edge.
+
+    The key is 2 (lo n + hi) + [a < b], lo and hi the smaller and larger id: the
+    undirected edge, and which way it runs. Paired edges sort into runs (2k, 2k + 1),
+    each undirected edge exactly twice, once each way, and no key twice.
+    """
     a = welded.reshape(-1)
-    b = np.roll(welded, -1, axis=1).reshape(-1)                         # (3f,) edge a -> b
-    key, count = np.unique(a * n + b, return_counts=True)
-    closed = bool(np.all(count == 1) and np.all(np.isin(b * n + a, key)))
-    return closed, volume
+    b = np.roll(welded, -1, axis=1).reshape(-1)                         # (3m,) edge a -> b
+    if n >= 1 << 31:                     # 2 n^2 would overflow int64: two sorts instead
+        edges = np.sort(a * n + b)
+        return bool(not np.any(edges[1:] == edges[:-1]) and
+                    np.array_equal(edges, np.sort(b * n + a)))
+    key = (np.minimum(a, b) * n + np.maximum(a, b)) * 2 + (a < b)
+    key.sort()
+    first, second = key[0::2], key[1::2]
+    return bool(len(key) % 2 == 0 and not np.any(first & 1) and
+                np.array_equal(second, first + 1) and np.all(first[1:] > second[:-1]))
 
 
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
@@ -209,7 +262,7 @@ def inside_out(mesh: Mesh) -> bool:
     cannot overflow (a mesh 1e308 across is then refused by the extent check, in one line).
     """
     v = mesh_binade_scaled(mesh.vertices)
-    return signed_volume(v, mesh.faces) < 0 and mesh_topology(v, mesh.faces)[0]
+    return signed_volume(v, mesh.faces) < 0 and mesh_closed(v, mesh.faces)
 
 
 # built-in primitives whose ideal smooth surface has a closed-form normal
