@@ -366,21 +366,23 @@ cdef inline bint is_zero(const double *n) noexcept nogil:
     return n[0] == 0 and n[1] == 0 and n[2] == 0
 
 
-cdef inline void join_if_smooth(const Corner *here, int64_t *up, Py_ssize_t a, Py_ssize_t b,
-                                double cos_min) noexcept nogil:
+cdef inline bint join_if_smooth(const Corner *here, int64_t *up, Py_ssize_t a,
+                                Py_ssize_t b, double cos_min) noexcept nogil:
     """Join corners a and b (under the lower root) when their faces are smooth across
-    the edge: N_1 . N_2 >= cos(angle) in float64 (smooth_edges), or a zero normal."""
+    the edge: N_1 . N_2 >= cos(angle) in float64 (smooth_edges), or a zero normal.
+    Whether two trees became one."""
     cdef const double *n1 = here[a].normal
     cdef const double *n2 = here[b].normal
     cdef double cos = (n1[0] * n2[0] + n1[2] * n2[2]) + n1[1] * n2[1]
     if not (cos >= cos_min or is_zero(n1) or is_zero(n2)):
-        return
+        return False
     # the corners here are in corner order, so a root is the lowest corner of its tree
     a, b = find_root(up, a), find_root(up, b)
     if a < b:
         up[b] = a
     elif b < a:
         up[a] = b
+    return a != b
 
 
 cdef inline uint64_t last_row(int64_t major) noexcept nogil:
@@ -388,33 +390,38 @@ cdef inline uint64_t last_row(int64_t major) noexcept nogil:
     return (<uint64_t> major * 0x9E3779B97F4A7C15ULL) >> (64 - 6)
 
 
-cdef void pair_ends_in_slot_order(const Corner *here, int64_t *up, const Entry *end,
-                                  Py_ssize_t m, int64_t p, LastEnd *last,
-                                  double cos_min) noexcept nogil:
+cdef Py_ssize_t pair_ends_in_slot_order(const Corner *here, int64_t *up, const Entry *end,
+                                        Py_ssize_t m, int64_t p, LastEnd *last,
+                                        double cos_min) noexcept nogil:
     """Pair each end (in slot order) with the latest earlier end of the same far end:
     the neighbours of the (far end, slot) order, as sorting would pair them, found
-    through a table of LAST_ENDS rows by far end (open addressing; m <= HASHED_ENDS)."""
-    cdef Py_ssize_t e
+    through a table of LAST_ENDS rows by far end (open addressing; m <= HASHED_ENDS).
+    Returns the number of joins that made two trees one."""
+    cdef Py_ssize_t e, joined = 0
     cdef uint64_t row
     for e in range(m):
         row = last_row(end[e].major)
         while last[row].stamp == p and last[row].major != end[e].major:
             row = (row + 1) & (LAST_ENDS - 1)
         if last[row].stamp == p:
-            join_if_smooth(here, up, end[last[row].end].member, end[e].member, cos_min)
+            joined += join_if_smooth(here, up, end[last[row].end].member, end[e].member,
+                                     cos_min)
             last[row].end = e
         else:
             last[row].stamp, last[row].major, last[row].end = p, end[e].major, e
+    return joined
 
 
-cdef void pair_sorted_ends(const Corner *here, int64_t *up, Entry *end, Py_ssize_t m,
-                           double cos_min) noexcept nogil:
-    """Sort the ends by (far end, slot) and pair neighbours of one far end."""
-    cdef Py_ssize_t j
+cdef Py_ssize_t pair_sorted_ends(const Corner *here, int64_t *up, Entry *end, Py_ssize_t m,
+                                 double cos_min) noexcept nogil:
+    """Sort the ends by (far end, slot) and pair neighbours of one far end. Returns the
+    number of joins that made two trees one."""
+    cdef Py_ssize_t j, joined = 0
     sort_entries(end, m)
     for j in range(m - 1):
         if end[j].major == end[j + 1].major:
-            join_if_smooth(here, up, end[j].member, end[j + 1].member, cos_min)
+            joined += join_if_smooth(here, up, end[j].member, end[j + 1].member, cos_min)
+    return joined
 
 
 def corner_groups(const int64_t[::1] start, const int32_t[::1] order,
@@ -448,7 +455,7 @@ def corner_groups(const int64_t[::1] start, const int32_t[::1] order,
     zero where |N| = 0).
     """
     cdef Py_ssize_t n_positions = start.shape[0] - 1, capacity = group_n.shape[0]
-    cdef Py_ssize_t n = order.shape[0], p, i, j, k, m, r, ahead = 0
+    cdef Py_ssize_t n = order.shape[0], p, i, j, k, m, r, joined, ahead = 0
     cdef int64_t v, g, c, first, n_groups = 0
     cdef Corner *here = <Corner *> &corners[0]
     cdef Entry *end = <Entry *> &ends[0]
@@ -478,9 +485,34 @@ def corner_groups(const int64_t[::1] start, const int32_t[::1] order,
                 up[i] = i
             m = edge_ends(here, k, p, end, &in_slot_order)
             if in_slot_order and m <= HASHED_ENDS:
-                pair_ends_in_slot_order(here, up, end, m, p, last, cos_min)
+                joined = pair_ends_in_slot_order(here, up, end, m, p, last, cos_min)
             else:
-                pair_sorted_ends(here, up, end, m, cos_min)
+                joined = pair_sorted_ends(here, up, end, m, cos_min)
+            if k and joined == k - 1:       # one group here (the common case)
+                g = n_groups
+                n_groups += 1
+                for j in range(3):
+                    total[0, j] = 0.0
+                for i in range(k):
+                    row_group[first + i] = <int32_t> g
+                    for j in range(3):
+                        total[0, j] += here[i].normal[j]
+                for j in range(3):
+                    summed[j] = <real> total[0, j]
+                length = root(dot3(summed, summed))
+                for j in range(3):
+                    unit_n[0, j] = summed[j] / length if length > 0 else 0.0
+                    if g < capacity:
+                        group_n[g, j] = unit_n[0, j]
+                for i in range(k):
+                    v = here[i].vertex
+                    if vertex_group[v] < 0:
+                        vertex_group[v] = g
+                        for j in range(3):
+                            vertex_n[v, j] = unit_n[0, j]
+                    elif vertex_group[v] != g:
+                        split = True
+                continue
             # number the groups and sum their normals, corner after corner
             for i in range(k):
                 r = find_root(up, i)
