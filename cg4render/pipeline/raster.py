@@ -235,15 +235,19 @@ def screen_from_vertices(xy_v, q_v, z_v, corners: np.ndarray,
     flip = area < 0
     if flip.any():  # swap corners 1 and 2: the same triangle, wound the other way
         corners = np.where(flip[:, None], corners[:, [0, 2, 1]], corners)
-    identity = np.eye(3, dtype=xy_v.dtype)
-    if flip.all() or not flip.any():  # (culled scenes: all rewound) one read-only view
-        bary = np.broadcast_to(identity[[0, 2, 1]] if len(flip) and flip[0] else identity,
-                               (len(flip), 3, 3))
-    else:
-        bary = np.where(flip[:, None, None], identity[[0, 2, 1]], identity)
     return ScreenTriangles(np.take(xy_v, corners, axis=0), np.take(q_v, corners),
-                           np.take(z_v, corners), face, bary,
+                           np.take(z_v, corners), face, unclipped_bary(flip, xy_v.dtype),
                            np.where(flip, SWAP12, IDENTITY).astype(np.int8))
+
+
+def unclipped_bary(flip: np.ndarray, dtype) -> np.ndarray:
+    """(n, 3, 3) corner barycentrics of unclipped triangles: the identity, with rows 1
+    and 2 swapped where flip (n,) bool (rewound)."""
+    identity = np.eye(3, dtype=dtype)
+    if flip.all() or not flip.any():  # (culled scenes: all rewound) one read-only view
+        return np.broadcast_to(identity[[0, 2, 1]] if len(flip) and flip[0] else identity,
+                               (len(flip), 3, 3))
+    return np.where(flip[:, None, None], identity[[0, 2, 1]], identity)
 
 
 # ---------------------------------------------------------------------------------------

@@ -20,10 +20,12 @@ from cg4render.pipeline.chunks import map_chunks
 from cg4render.pipeline.clip import ClipTriangles, clip_planes, clip_triangles, inside_planes
 from cg4render.pipeline.cull import front_facing, front_facing_cross
 from cg4render.pipeline.raster import (
+    SWAP12,
     ScreenTriangles,
     project_vertices,
     screen_from_vertices,
     to_screen,
+    unclipped_bary,
 )
 from cg4render.scene import Scene
 
@@ -139,13 +141,29 @@ def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, h
     with the same result (tests/test_speed_machinery.py keeps that plain path as its oracle).
 
     Only triangles with a corner outside a clip plane go through the clipper; the rest
-    (almost all) are projected from per-vertex values. The result lists the unclipped
-    triangles first, in face order, then the clipper's output: exactly the order the
-    plane-by-plane clipper gives, which keeps every unclipped triangle in place.
+    (almost all) are projected from per-vertex values, by the compiled kernel `front`
+    when it is built (`compiled_unclipped_triangles`, the same bytes). The result lists
+    the unclipped triangles first, in face order, then the clipper's output: exactly the
+    order the plane-by-plane clipper gives, which keeps every unclipped triangle in place.
     front : (f,) front_facing of every face, if at hand (see front_faces).
     """
+    stats.add("triangles", len(g.faces))
+    compiled = kernel("front", g.positions)
+    if compiled is not None:
+        if cull and front is None:
+            with stats.stage(stages.CULL):
+                front = front_faces(g, eye, pool, workers)
+        screen, crossing = compiled_unclipped_triangles(
+            compiled, g, clip_from_world, camera, width, height, front if cull else None,
+            stats, pool, workers)
+        with stats.stage(stages.TRANSFORM_AND_CLIP):
+            pieces = clipped_pieces(g, clip_from_world, crossing, camera, width, height,
+                                    stats)
+        stats.add("after clipping", len(pieces))
+        with stats.stage(stages.PROJECT):
+            return ScreenTriangles.concat([screen, to_screen(pieces, width, height)]
+                                          if len(pieces) else [screen])
     face_id = np.arange(len(g.faces))
-    stats.add("triangles", len(face_id))
     if cull:
         with stats.stage(stages.CULL):
             face_id = face_id[front_facing(g.positions[g.faces], eye) if front is None
@@ -184,3 +202,66 @@ def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, h
         if len(pieces):
             screen = ScreenTriangles.concat([screen, to_screen(pieces, width, height)])
     return screen
+
+
+def compiled_unclipped_triangles(compiled, g: Geometry, clip_from_world, camera, width,
+                                 height, front, stats, pool=None, workers: int = 1):
+    """The unclipped path of visible_screen_triangles by the kernel `front`, in two
+    passes over row chunks: every vertex to clip space, tested against the clip planes
+    and projected (`project_vertices`); then every taken face whose corners are all
+    inside to its screen triangle (`screen_from_vertices`).
+
+    front : (f,) bool, the faces to take (the front faces), or None for every face.
+    Returns (ScreenTriangles of the unclipped triangles, (c,) int64 ids of the taken
+    faces with a corner outside a clip plane, in face order).
+    """
+    positions = np.ascontiguousarray(g.positions)
+    dtype, n_vertices = positions.dtype, len(positions)
+    n_taken = len(g.faces) if front is None else int(np.count_nonzero(front))
+    if front is not None:
+        stats.add("front-facing", n_taken)
+    with stats.stage(stages.TRANSFORM_AND_CLIP):  # and the projection of every vertex
+        planes = clip_planes(camera.near, camera.far, width, height)
+        plane_rows = np.array([plane for _, plane, _ in planes], dtype)      # (p, 4)
+        offsets = np.array([offset for _, _, offset in planes], dtype)     # (p,)
+        m = np.ascontiguousarray(clip_from_world, dtype)
+        xy_v, q_v, z_v = np.empty((n_vertices, 2), dtype), np.empty(n_vertices, dtype), \
+            np.empty(n_vertices, dtype)
+        inside_v = np.empty(n_vertices, np.uint8)
+        map_chunks(pool, workers, lambda a, b: compiled.project_vertices(
+            m, positions[a:b], plane_rows, offsets, width * 0.5, height * 0.5, xy_v[a:b],
+            q_v[a:b], z_v[a:b], inside_v[a:b]), n_vertices)
+    with stats.stage(stages.PROJECT):
+        faces = np.ascontiguousarray(g.faces, np.int64)
+        flags = np.empty(0, np.uint8) if front is None else front.view(np.uint8)
+
+        def chunk(a, b):
+            rows = b - a if front is None else np.count_nonzero(front[a:b])
+            out = ScreenTriangles(np.empty((rows, 3, 2), dtype), np.empty((rows, 3), dtype),
+                                  np.empty((rows, 3), dtype), np.empty(rows, np.int64),
+                                  None, np.empty(rows, np.int8))
+            crossing = np.empty(rows, np.int64)
+            k, c = compiled.screen_triangles(
+                faces[a:b], a, flags if front is None else flags[a:b], inside_v, xy_v, q_v,
+                z_v, out.xy, out.q, out.z, out.face, out.bary_kind, crossing)
+            kind = out.bary_kind[:k]
+            return ScreenTriangles(out.xy[:k], out.q[:k], out.z[:k], out.face[:k],
+                                   unclipped_bary(kind == SWAP12, dtype), kind), crossing[:c]
+
+        parts = map_chunks(pool, workers, chunk, len(faces))
+        screen = ScreenTriangles.concat([p[0] for p in parts])
+        crossing = parts[0][1] if len(parts) == 1 else np.concatenate([p[1] for p in parts])
+    stats.add("after clipping", n_taken - len(crossing))   # the unclipped, zero area too
+    return screen, crossing
+
+
+def clipped_pieces(g: Geometry, clip_from_world, crossing, camera, width, height,
+                   stats) -> ClipTriangles:
+    """The clipper's output for the faces `crossing` (c,), whose corners are mapped to
+    clip space again (apply_affine per vertex: the same bits as the vertex pass)."""
+    corners = np.take(g.faces, crossing, axis=0).reshape(-1)                  # (3c,)
+    clip = apply_affine(clip_from_world, np.take(g.positions, corners, axis=0))
+    pieces = ClipTriangles(clip.reshape(-1, 3, 4), crossing,
+                           np.broadcast_to(np.eye(3, dtype=clip.dtype),
+                                           (len(crossing), 3, 3)).copy())
+    return clip_triangles(pieces, camera.near, camera.far, width, height, stats)
