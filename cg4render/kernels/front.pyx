@@ -20,6 +20,7 @@ include "vector.pxi"
 cdef enum:
     IDENTITY = 0
     SWAP12 = 1
+    MAX_PLANES = 8      # clip.clip_planes gives six
 
 
 def project_vertices(const real[:, ::1] clip_from_world, const real[:, ::1] points,
@@ -29,31 +30,41 @@ def project_vertices(const real[:, ::1] clip_from_world, const real[:, ::1] poin
     """Clip space, clip test and projection of every vertex.
 
     clip_from_world : (4, 4); points : (v, 3) world positions; planes : (p, 4) and
-    offsets : (p,) the clip planes (clip.clip_planes); half_width, half_height : the
-    viewport's width * 0.5 and height * 0.5. Writes xy : (v, 2) pixel coordinates,
-    q : (v,) 1 / w, z : (v,) NDC depth and inside : (v,) bool viewed as uint8.
-    Projections of vertices behind the eye (w <= 0) are written too, and never read.
+    offsets : (p,) the clip planes (clip.clip_planes, p <= MAX_PLANES); half_width,
+    half_height : the viewport's width * 0.5 and height * 0.5. Writes xy : (v, 2) pixel
+    coordinates, q : (v,) 1 / w, z : (v,) NDC depth and inside : (v,) bool viewed as
+    uint8. Projections of vertices behind the eye (w <= 0) are written too, never read.
     """
     cdef Py_ssize_t n = points.shape[0], n_planes = planes.shape[0], j
+    cdef real m[4][4]
+    cdef real plane[MAX_PLANES][4]
+    cdef real offset[MAX_PLANES]
     cdef real c[4]
     cdef real px, py, pz, w
     cdef real one = 1
     cdef bint keep
-    cdef int i
+    cdef int i, k
+    if n_planes > MAX_PLANES:
+        raise ValueError(f"at most {MAX_PLANES} clip planes")
     with nogil:
+        for i in range(4):                 # the constants in locals, loaded once
+            for k in range(4):
+                m[i][k] = clip_from_world[i, k]
+        for i in range(n_planes):
+            offset[i] = offsets[i]
+            for k in range(4):
+                plane[i][k] = planes[i, k]
         for j in range(n):
             # the affine map, each row x m_i0 + y m_i1 + z m_i2 + m_i3 left to right
             px, py, pz = points[j, 0], points[j, 1], points[j, 2]
             for i in range(4):
-                c[i] = (px * clip_from_world[i, 0] + py * clip_from_world[i, 1]
-                        + pz * clip_from_world[i, 2] + clip_from_world[i, 3])
+                c[i] = px * m[i][0] + py * m[i][1] + pz * m[i][2] + m[i][3]
             # inside every plane: ((x p0 + y p1) + z p2 + w p3) + offset >= 0
             keep = True
             for i in range(n_planes):
-                keep = keep & ((c[0] * planes[i, 0] + c[1] * planes[i, 1]
-                                + c[2] * planes[i, 2] + c[3] * planes[i, 3]
-                                + offsets[i]) >= 0)
-            inside[j] = keep
+                keep = keep & ((c[0] * plane[i][0] + c[1] * plane[i][1]
+                                + c[2] * plane[i][2] + c[3] * plane[i][3]
+                                + offset[i]) >= 0)
             # the perspective divide (q = 1/w, ndc = clip q), then the viewport: row 0 at
             # the top, x = (ndc_x + 1) width/2, y = (1 - ndc_y) height/2
             w = one / c[3]
@@ -61,6 +72,7 @@ def project_vertices(const real[:, ::1] clip_from_world, const real[:, ::1] poin
             xy[j, 0] = (c[0] * w + one) * half_width
             xy[j, 1] = (one - c[1] * w) * half_height
             z[j] = c[2] * w
+            inside[j] = keep
 
 
 def screen_triangles(const int64_t[:, ::1] faces, int64_t first_face,
