@@ -1,14 +1,14 @@
 # cython: language_level=3
 """The front end's two passes over an indexed mesh: every vertex to clip space, its clip
-test and its projection; then every face to a screen triangle (or to the clipper).
+test and its projection; then every front face to a screen triangle (or to the clipper).
 
 The twins of the unclipped path of `pipeline.screen.visible_screen_triangles`:
-`geometry.mesh.apply_affine`, `pipeline.clip.inside_planes`, `pipeline.raster.
-project_vertices` (with `camera.viewport`) per vertex, and the back-face test
-(`cull.front_facing`), the corner gathers and `raster.screen_from_vertices` per face.
-The same formulas in the same operation order and precision (`real`), so the screen
-triangles hold the numpy stage's bits; each face is read once, its corners through the
-face indices, and written once.
+`geometry.mesh.apply_affine`, `pipeline.clip.inside_planes` and `pipeline.raster.
+project_vertices` (with `camera.viewport`) per vertex; the unclipped test, the corner
+gathers and `raster.screen_from_vertices` per face. The same formulas in the same
+operation order and precision (`real`), so the screen triangles hold the numpy stage's
+bits; each face is read once, its corners through the face indices, and its screen
+triangle written once, in face order.
 """
 
 from libc.math cimport isfinite

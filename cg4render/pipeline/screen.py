@@ -156,9 +156,11 @@ def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, h
         screen, crossing = compiled_unclipped_triangles(
             compiled, g, clip_from_world, camera, width, height, front if cull else None,
             stats, pool, workers)
-        with stats.stage(stages.TRANSFORM_AND_CLIP):
-            pieces = clipped_pieces(g, clip_from_world, crossing, camera, width, height,
-                                    stats)
+        with stats.stage(stages.TRANSFORM_AND_CLIP):  # the corners to clip space again
+            corners = np.take(g.faces, crossing, axis=0).reshape(-1)          # (3c,)
+            clip = apply_affine(clip_from_world, np.take(g.positions, corners, axis=0))
+            pieces = clipped_pieces(clip.reshape(-1, 3, 4), crossing, camera, width,
+                                    height, stats)
         stats.add("after clipping", len(pieces))
         with stats.stage(stages.PROJECT):
             return ScreenTriangles.concat([screen, to_screen(pieces, width, height)]
@@ -184,10 +186,8 @@ def visible_screen_triangles(g: Geometry, clip_from_world, eye, camera, width, h
         unclipped &= np.take(inside_v, corners[:, 1])
         unclipped &= np.take(inside_v, corners[:, 2])
         crossing = np.flatnonzero(~unclipped)
-        pieces = ClipTriangles(clip_v[corners[crossing]], face_id[crossing],
-                               np.broadcast_to(np.eye(3, dtype=clip_v.dtype),
-                                               (len(crossing), 3, 3)).copy())
-        pieces = clip_triangles(pieces, camera.near, camera.far, width, height, stats)
+        pieces = clipped_pieces(clip_v[corners[crossing]], face_id[crossing], camera,
+                                width, height, stats)
     stats.add("after clipping", int(unclipped.sum()) + len(pieces))
     with stats.stage(stages.PROJECT):
         projected = project_vertices(clip_v, width, height)
@@ -255,13 +255,9 @@ def compiled_unclipped_triangles(compiled, g: Geometry, clip_from_world, camera,
     return screen, crossing
 
 
-def clipped_pieces(g: Geometry, clip_from_world, crossing, camera, width, height,
+def clipped_pieces(clip: np.ndarray, face: np.ndarray, camera, width, height,
                    stats) -> ClipTriangles:
-    """The clipper's output for the faces `crossing` (c,), whose corners are mapped to
-    clip space again (apply_affine per vertex: the same bits as the vertex pass)."""
-    corners = np.take(g.faces, crossing, axis=0).reshape(-1)                  # (3c,)
-    clip = apply_affine(clip_from_world, np.take(g.positions, corners, axis=0))
-    pieces = ClipTriangles(clip.reshape(-1, 3, 4), crossing,
-                           np.broadcast_to(np.eye(3, dtype=clip.dtype),
-                                           (len(crossing), 3, 3)).copy())
-    return clip_triangles(pieces, camera.near, camera.far, width, height, stats)
+    """The clipper's output for whole triangles: clip (c, 3, 4) corners, face (c,) ids."""
+    whole = np.broadcast_to(np.eye(3, dtype=clip.dtype), (len(face), 3, 3)).copy()
+    return clip_triangles(ClipTriangles(clip, face, whole), camera.near, camera.far, width,
+                          height, stats)
