@@ -22,6 +22,7 @@ import pytest
 from conftest import SCENES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_kernel_normals import both_ways
 
 from cg4render.geometry.mesh import load_object_mesh, recentred, vertex_boxes
 from cg4render.geometry.primitives import make_primitive
@@ -41,14 +42,6 @@ def test_the_kernel_is_built():
     if kernels_mode() == "numpy":
         pytest.skip(f"{KERNELS_ENV}=numpy")
     assert kernel("front") is not None
-
-
-def both_ways(monkeypatch, compute):
-    """compute() on the numpy path, then on the compiled one."""
-    monkeypatch.setenv(KERNELS_ENV, "numpy")
-    reference = compute()
-    monkeypatch.setenv(KERNELS_ENV, "compiled")
-    return reference, compute()
 
 
 def assert_same_screen(ref, got):
