@@ -32,6 +32,7 @@ from cg4render.pipeline.raster import GENERAL, IDENTITY, SWAP12, bary_kinds
 from cg4render.pipeline.screen import front_faces, scene_to_screen, visible_screen_triangles
 from cg4render.render import RenderOptions, Stats, render_scene
 from cg4render.scene import load_scene
+from cg4render.tools.stress import sliver_slab
 
 DTYPES = (np.float64, np.float32)
 FIELDS = ("xy", "q", "z", "face", "bary", "bary_kind")
@@ -183,6 +184,18 @@ def test_extreme_scales_agree(monkeypatch, scale, dtype):
         check_view(monkeypatch, vertices * scale, faces, (0.3 * scale, 0.2 * scale,
                    3.0 * scale), (0.0, 0.0, 0.0), near=0.1 * scale, far=100.0 * scale,
                    dtype=dtype, workers=(1,))
+
+
+@pytest.mark.parametrize("dtype", DTYPES, ids=lambda d: d.__name__)
+def test_stress_sliver_slab_agrees(monkeypatch, dtype):
+    """The stress suite's slab of 1e6-aspect strips (tools.stress.sliver_slab), seen
+    from above, edge-on and from inside its end."""
+    vertices, faces = sliver_slab(2000)
+    for eye, look_at in (((0.5, 1e-3, 2.0), (0.5, 1e-3, 0.0)),
+                         ((0.5, 5.0, 1e-7), (0.5, 0.0, 0.0)),
+                         ((0.999, 1e-3, 0.0), (0.0, 1e-3, 0.0))):
+        check_view(monkeypatch, vertices, faces, eye, look_at, near=1e-4, dtype=dtype,
+                   width=320, height=240)
 
 
 def test_empty_and_all_culled_agree(monkeypatch):
