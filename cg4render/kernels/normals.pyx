@@ -246,9 +246,9 @@ cdef struct LastEnd:
 
 
 cdef enum:
-    LAST_ENDS = 64      # rows of that table, a power of two ...
+    LAST_ENDS = 64      # rows of that table, 2^6 ...
     HASHED_ENDS = 32    # ... at most half of them used: more ends are sorted instead
-    PREFETCH_CORNERS = 24
+    PREFETCH_CORNERS = 24   # how many corners ahead corner_groups asks for their faces
 
 
 cdef inline bint entry_before(Entry a, Entry b) noexcept nogil:
@@ -386,7 +386,8 @@ cdef inline bint join_if_smooth(const Corner *here, int64_t *up, Py_ssize_t a,
 
 
 cdef inline uint64_t last_row(int64_t major) noexcept nogil:
-    """The first row of the table of ends to look at for a far end (Fibonacci hashing)."""
+    """The first row of the table of ends to look at for a far end (Fibonacci hashing:
+    the top 6 bits of the product, for LAST_ENDS = 2^6 rows)."""
     return (<uint64_t> major * 0x9E3779B97F4A7C15ULL) >> (64 - 6)
 
 
