@@ -81,3 +81,17 @@ def test_colliding_hashes_still_give_the_groups(monkeypatch):
                         lambda u: (u[:, 0] & np.uint64(3)).astype(np.uint64))
     vertices = unwelded(*sphere())
     assert np.array_equal(coincident_groups(vertices), by_unique(vertices))
+
+
+def test_hash_runs_rank_as_the_lexsort_and_refuse_a_collision():
+    from cg4render.geometry.mesh import coordinate_bits, groups_by_hash, groups_by_lexsort
+
+    vertices = unwelded(*sphere())
+    bits = coordinate_bits(vertices)
+    hashes = mesh_module.position_hash(bits.astype(np.uint64))
+    assert np.array_equal(groups_by_hash(bits, hashes), groups_by_lexsort(bits))
+    group = groups_by_lexsort(bits)
+    other = int(np.flatnonzero(group != group[0])[0])      # at another position than 0
+    colliding = hashes.copy()
+    colliding[colliding == colliding[other]] = colliding[0]   # two positions, one hash
+    assert groups_by_hash(bits, colliding) is None

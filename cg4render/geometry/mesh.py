@@ -632,6 +632,18 @@ def shared_position_groups(vertices: np.ndarray) -> np.ndarray | None:
             return None
     if bits is None:
         bits = coordinate_bits(vertices)
+    hashes = key                                 # sorted above: the vertices' own again
+    if compiled is None:
+        hashes = position_hash(bits.astype(np.uint64))
+    else:
+        compiled.position_hashes(np.ascontiguousarray(vertices), hashes)
+    group = groups_by_hash(bits, hashes)
+    return group if group is not None else groups_by_lexsort(bits)
+
+
+def groups_by_lexsort(bits: np.ndarray) -> np.ndarray:
+    """(v,) int64 group ids of the (v, 3) coordinate bits: each position's rank in the
+    lexicographic order of the distinct positions (by one lexsort of every vertex)."""
     order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0]))
     ranked = bits[order]
     starts = np.empty(len(ranked), dtype=bool)
@@ -639,6 +651,28 @@ def shared_position_groups(vertices: np.ndarray) -> np.ndarray | None:
     starts[1:] = (ranked[1:] != ranked[:-1]).any(axis=1)
     group = np.empty(len(ranked), dtype=np.int64)
     group[order] = np.cumsum(starts) - 1
+    return group
+
+
+def groups_by_hash(bits: np.ndarray, hashes: np.ndarray) -> np.ndarray | None:
+    """groups_by_lexsort, the same ids, from the positions' hashes (v,): one argsort of
+    the hashes gathers each position's vertices into a run, and only the runs' first
+    vertices (one per position) are ranked by a lexsort. None where two positions share
+    a hash (a run holds two positions): groups_by_lexsort decides then."""
+    order = np.argsort(hashes)
+    ranked = np.take(bits, order, axis=0)                       # (v, 3) in hash order
+    starts = np.empty(len(order), dtype=bool)
+    starts[0] = True
+    sorted_hashes = np.take(hashes, order)
+    np.not_equal(sorted_hashes[1:], sorted_hashes[:-1], out=starts[1:])
+    inside = np.flatnonzero(~starts)  # a vertex whose hash is its predecessor's
+    if (np.take(ranked, inside, axis=0) != np.take(ranked, inside - 1, axis=0)).any():
+        return None
+    first = ranked[starts]                                      # (k, 3) one per position
+    rank = np.empty(len(first), np.int64)
+    rank[np.lexsort((first[:, 2], first[:, 1], first[:, 0]))] = np.arange(len(first))
+    group = np.empty(len(order), dtype=np.int64)
+    group[order] = rank[np.cumsum(starts) - 1]
     return group
 
 
