@@ -130,6 +130,83 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
                   f"{d['one side']} of {d['both']}"]
 
 
+def framed_camera(scene, mesh, distance: float, fov: float) -> dict:
+    """A camera `distance` bounding radii in front of the object's centre (+z), looking
+    at it with a vertical field of view `fov` degrees."""
+    from cg4render.geometry.mesh import apply_affine, world_from_object
+
+    world = apply_affine(world_from_object(scene.objects[0].transform), mesh.vertices)[:, :3]
+    centre = (world.min(axis=0) + world.max(axis=0)) / 2
+    radius = float(np.max(np.linalg.norm(world - centre, axis=1)))
+    return {"eye": (centre + [0.0, 0.0, distance * radius]).tolist(),
+            "look_at": centre.tolist(), "fov": fov, "near": 0.01 * radius,
+            "far": (distance + 2.0) * radius}
+
+
+# views the main table does not take: other rotations, and cameras of their own
+OTHER_VIEWS = {
+    "rotated (90, 0, 0)": ((90.0, 0.0, 0.0), None),
+    "rotated (-60, 45, 0)": ((-60.0, 45.0, 0.0), None),
+    "close-up (fov 15)": ((20.0, 30.0, 0.0), (2.5, 15.0)),
+    "camera inside the bounding sphere": ((20.0, 30.0, 0.0), (0.6, 60.0)),
+    "far away (a small image of it)": ((20.0, 30.0, 0.0), (12.0, 30.0)),
+}
+
+
+def unwelded(mesh):
+    """The mesh with every face on its own three vertices (as an OBJ with a normal or a
+    texture coordinate per face corner is read): the positions must be welded."""
+    from cg4render.geometry.mesh import Mesh
+
+    return Mesh(mesh.vertices[mesh.faces].reshape(-1, 3),
+                np.arange(3 * len(mesh.faces), dtype=np.int64).reshape(-1, 3))
+
+
+def subdivided(mesh, times: int):
+    """The mesh split 4 to 1 `times` times (trimesh.remesh.subdivide): 4^times the faces."""
+    import trimesh
+
+    from cg4render.geometry.mesh import Mesh
+
+    v, f = mesh.vertices, mesh.faces
+    for _ in range(times):
+        v, f = trimesh.remesh.subdivide(v, f)
+    return Mesh(np.asarray(v, np.float64), np.asarray(f, np.int64))
+
+
+def other_view_rows(ctx, repeat: int) -> list:
+    """Rows of one thread's CPU ms against llvmpipe's on the views of OTHER_VIEWS (bunny,
+    Nefertiti) and on meshes of other make (the bunny unwelded; Nefertiti subdivided to
+    1.6M triangles)."""
+    from cg4render.geometry.mesh import load_mesh_file
+    from cg4render.render import RenderOptions, render_scene
+
+    bunny = load_mesh_file(BUNNY, BUNNY, None)
+    nefertiti_path = os.path.join(MESHES, "nefertiti.obj")
+    nefertiti = load_mesh_file(nefertiti_path, nefertiti_path, None)
+    cases = [(f"{name}, {view}", mesh, rotate, camera)
+             for name, mesh in (("bunny", bunny), ("Nefertiti", nefertiti))
+             for view, (rotate, camera) in OTHER_VIEWS.items()]
+    cases += [("bunny unwelded", unwelded(bunny), (20.0, 30.0, 0.0), None),
+              ("Nefertiti subdivided twice", subdivided(nefertiti, 2), (20.0, 30.0, 0.0), None)]
+    options = RenderOptions(threads=1, keep_buffers=False)
+    rows = []
+    for label, mesh, rotate, camera in cases:
+        document = lit_document(None, mesh, rotate)   # the mesh itself is given below
+        if camera is not None:
+            document["camera"] = framed_camera(scene_of(document), mesh, *camera)
+        scene = scene_of(document)
+        ours, result = median_time(lambda s=scene, m=mesh: render_scene(s, options,
+                                                                         meshes=[m]),
+                                   repeat, clock=time.process_time)
+        gl = GLReference(ctx, *gl_inputs(scene, [mesh], WIDTH, HEIGHT), WIDTH, HEIGHT)
+        theirs, _ = median_time(gl.draw, repeat, clock=time.process_time)
+        gl.release()
+        rows.append([label, len(mesh.faces), result.stats.counts.get("visible pixels", 0),
+                     f"{ours * 1e3:.0f}", f"{theirs * 1e3:.0f}", f"{ours / theirs:.2f}"])
+    return rows
+
+
 def interleaved_times(calls, repeat: int) -> tuple:
     """([median wall s], [median CPU s of the process]) of each of `calls`, run in turn
     `repeat` times after one warm-up round (round by round: a, b, a, b, ...)."""
@@ -231,6 +308,11 @@ def main(argv=None):
     if ctx is None:
         print(f"llvmpipe: skipped: {why}")
         return
+    print("other views and meshes, one thread, render after load, 1920x1080, median CPU ms "
+          "(targets: <= 1.5x to 100k triangles, <= 2.0x at 1.3M and more)")
+    print(format_table(["case", "triangles", "visible px", "cg4render CPU", "llvmpipe CPU",
+                        "ratio"], other_view_rows(ctx, repeat)))
+    print()
     if args.no_whole:
         return
     print(f"whole process, bunny 1920x1080 to PNG (start-up, scene and OBJ read, normals, "

@@ -155,3 +155,30 @@ def test_a_png_render_imports_only_what_it_runs(tmp_path):
                          env={**env, "OPENBLAS_NUM_THREADS": "2"}, capture_output=True,
                          text=True).stdout
     assert out.split() == ["2"]
+
+
+def test_a_render_imports_nothing_on_its_worker_threads(tmp_path):
+    """Every module a render needs is imported on the main thread, before its workers
+    start (kernels.preload): a worker importing while a signal interrupts the main
+    thread's import could wait for the module's lock forever."""
+    import subprocess
+    import sys
+
+    scene = PACKAGE.parent / "scenes" / "default.yaml"
+    code = (
+        "import sys, threading\n"
+        "class Watch:\n"
+        "    seen = []\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if threading.current_thread() is not threading.main_thread():\n"
+        "            self.seen.append((threading.current_thread().name, name))\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, Watch())\n"
+        "from cg4render.render import RenderOptions, render_to_file\n"
+        f"render_to_file({str(scene)!r}, {str(tmp_path / 'out.png')!r}, "
+        "RenderOptions(threads=2))\n"
+        "print(Watch.seen)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path,
+                         capture_output=True, text=True).stdout
+    assert out.split("\n")[-2] == "[]", out

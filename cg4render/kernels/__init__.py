@@ -51,6 +51,19 @@ def kernel(name: str, *arrays):
         return None
 
 
+def preload(*names: str) -> None:
+    """Import the kernels `names` now, on the calling thread (those not built, or all under
+    CG4RENDER_KERNELS=numpy, are skipped).
+
+    A render imports its kernels on the main thread before it starts its workers, so no
+    worker imports a module: were an ending signal to interrupt the main thread inside
+    an import's bookkeeping (its exception is then swallowed), a worker importing at the
+    same moment could wait for that module's lock forever.
+    """
+    for name in names:
+        kernel(name)
+
+
 def built_kernels() -> list[str]:
     """The names of the kernels built into this install (for --stats and the docs)."""
     import pkgutil
