@@ -125,9 +125,11 @@ def run_child(case, width, height, n_triangles=0) -> dict:
 
 
 def two_thread_speedup(work) -> float:
-    """Wall time of work() twice on one thread over work() once on each of two threads."""
+    """Wall time of work() twice on one thread over work() once on each of two threads
+    (after one call that touches its memory first)."""
     import threading
 
+    work()
     t0 = time.perf_counter()
     work()
     work()
