@@ -36,6 +36,14 @@ def render_text(folder, text: str, **options):
     return render_scene(load_scene(write_scene(folder, text)), RenderOptions(**options))
 
 
+@pytest.fixture(params=["compiled", "numpy"])
+def both_paths(request, monkeypatch):
+    """The test runs on the compiled kernels and on their numpy reference
+    (CG4RENDER_KERNELS); the value is the path's name."""
+    monkeypatch.setenv("CG4RENDER_KERNELS", request.param)
+    return request.param
+
+
 @pytest.fixture
 def scene_dir(tmp_path):
     return tmp_path

@@ -65,15 +65,8 @@ CASES = {
 }
 
 
-@pytest.fixture(params=["compiled", "numpy"])
-def path(request, monkeypatch):
-    """Both paths of mesh_topology: the kernel `topology`, and numpy (its reference)."""
-    monkeypatch.setenv("CG4RENDER_KERNELS", request.param)
-    return request.param
-
-
 @pytest.mark.parametrize("case", CASES)
-def test_closed_as_the_edges_count_it(case, path):
+def test_closed_as_the_edges_count_it(case, both_paths):
     vertices, faces = CASES[case]
     assert mesh_topology(vertices, faces)[0] == closed_by_counting(vertices, faces)
 

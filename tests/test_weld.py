@@ -61,14 +61,8 @@ CASES = {
 }
 
 
-@pytest.fixture(params=["compiled", "numpy"])
-def path(request, monkeypatch):
-    monkeypatch.setenv("CG4RENDER_KERNELS", request.param)
-    return request.param
-
-
 @pytest.mark.parametrize("case", CASES)
-def test_groups_as_np_unique_numbers_them(case, path):
+def test_groups_as_np_unique_numbers_them(case, both_paths):
     vertices = CASES[case]()
     assert np.array_equal(coincident_groups(vertices), by_unique(vertices))
 
