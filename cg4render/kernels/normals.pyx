@@ -561,6 +561,18 @@ cdef Py_ssize_t position_pairs(const int32_t *corners, const int64_t *vertex,
     return k
 
 
+cdef inline int64_t one_vertex(const int32_t *corners, const int64_t *vertex,
+                               Py_ssize_t k) noexcept nogil:
+    """The mesh vertex of the k corners if they all share one, else -1 (or k == 0)."""
+    cdef Py_ssize_t i
+    if k == 0:
+        return -1
+    for i in range(1, k):
+        if vertex[corners[i]] != vertex[corners[0]]:
+            return -1
+    return vertex[corners[0]]
+
+
 def split_vertices(const int64_t[::1] start, const int32_t[::1] order,
                    const int64_t[::1] vertex, const int32_t[::1] row_group,
                    const real[:, ::1] group_n, int64_t[::1] pairs, int64_t[::1] row_start,
@@ -580,14 +592,33 @@ def split_vertices(const int64_t[::1] start, const int32_t[::1] order,
     """
     cdef Py_ssize_t n_positions = start.shape[0] - 1, n_vertices = row_start.shape[0] - 1
     cdef Py_ssize_t p, t, k, i
-    cdef int64_t row = -1, rank = 0
+    cdef int64_t row = -1, rank = 0, v, low
     cdef Entry *pair = <Entry *> &pairs[0]
     cdef bint fill = normals.shape[0] > 0
     cdef int j
     with nogil:
         for p in range(n_positions):
-            k = position_pairs(&order[start[p]], &vertex[0], &row_group[start[p]],
-                               start[p + 1] - start[p], pair)
+            k = start[p + 1] - start[p]
+            v = one_vertex(&order[start[p]], &vertex[0], k)
+            if v >= 0:
+                # the position's corners all of one vertex (the common case): its groups
+                # are numbered consecutively here from the lowest, so a group's rank among
+                # the vertex's groups is its id less the lowest; no sort
+                low = row_group[start[p]]
+                for t in range(1, k):
+                    low = min(low, <int64_t> row_group[start[p] + t])
+                for t in range(k):
+                    rank = row_group[start[p] + t] - low
+                    if not fill:
+                        row_start[v + 1] = max(row_start[v + 1], rank + 1)
+                        continue
+                    row = row_start[v] + rank
+                    for j in range(3):
+                        normals[row, j] = group_n[row_group[start[p] + t], j]
+                    new_vertex[row] = v
+                    corners[order[start[p] + t]] = row
+                continue
+            k = position_pairs(&order[start[p]], &vertex[0], &row_group[start[p]], k, pair)
             for t in range(k):
                 if t == 0 or pair[t].major != pair[t - 1].major:
                     rank = 0                               # a vertex's first group
