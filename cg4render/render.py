@@ -49,8 +49,6 @@ from cg4render.shading.light import default_lights
 from cg4render.shading.shader import AA_MODES, Shader
 
 DEFAULT_HALFTONE = "3x3"
-#: The compiled kernels a render's stages call (the OBJ scan runs before, on this thread).
-RENDER_KERNELS = ("mesh", "normals", "topology", "front", "raster", "zbuffer", "shade")
 #: --shade: the shading models, and "halftone" (Phong, then the DEFAULT_HALFTONE).
 SHADE_MODELS = ("flat", "gouraud", "phong", "halftone")
 
@@ -251,7 +249,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     check_precision_limits(scene, options.precision)
     model = options.shading_model
     workers = max(1, options.threads)
-    kernels.preload(*RENDER_KERNELS)           # before any worker starts (kernels.preload)
+    kernels.preload()                          # before any worker starts (kernels.preload)
     with ThreadPoolExecutor(max_workers=workers) as pool:
         # a warning only, from the meshes alone: on a worker while this thread renders
         inside_out_checked = pool.submit(warn_inside_out, scene, meshes, stats) \

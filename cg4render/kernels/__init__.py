@@ -51,16 +51,17 @@ def kernel(name: str, *arrays):
         return None
 
 
-def preload(*names: str) -> None:
-    """Import the kernels `names` now, on the calling thread (those not built, or all under
-    CG4RENDER_KERNELS=numpy, are skipped).
+def preload() -> None:
+    """Import every built kernel now, on the calling thread (none under
+    CG4RENDER_KERNELS=numpy).
 
-    A render imports its kernels on the main thread before it starts its workers, so no
+    A render imports the kernels on the main thread before it starts its workers, so no
     worker imports a module: were an ending signal to interrupt the main thread inside
     an import's bookkeeping (its exception is then swallowed), a worker importing at the
-    same moment could wait for that module's lock forever.
+    same moment could wait for that module's lock forever. All of them, so that a new
+    kernel needs no list kept beside it.
     """
-    for name in names:
+    for name in built_kernels():
         kernel(name)
 
 
