@@ -40,6 +40,7 @@ from cg4render.geometry.mesh import (
 from cg4render.hsr.contract import HsrContext
 from cg4render.io.bands import BandPixels, ImageAssembler, ScanlineWriter
 from cg4render.io.image import OUTPUT_FORMATS
+from cg4render.memory import retain_freed_memory
 from cg4render.pipeline.raster import BAND_PIXELS, Band, ScreenTriangles, image_bands
 from cg4render.pipeline.samples import grid_side, pixel_samples, resolve_samples
 from cg4render.pipeline.screen import scene_to_screen
@@ -235,6 +236,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     into the result. With a sink (a file being streamed) the result holds no image.
     """
     stats = stats or Stats()
+    retain_freed_memory()              # freed temporaries reused, not refaulted (memory.py)
     dtype = np.dtype(options.precision)
     width, height = image_size(scene, options)
     if not hsr_registry.is_available(options.hsr):

@@ -4,8 +4,9 @@ Layers, top to bottom (a module may import its own layer and any layer below it)
 
     cli > tools > render > post > shading > hsr > pipeline > geometry > scene > io > color
 
-with `cg4render` itself (the version), `errors`, `stages` and `kernels` (the compiled
-loops, which import nothing of the package) as leaves that anything may
+with `cg4render` itself (the version), `errors`, `stages`, `memory` (the allocator's
+policy) and `kernels` (the compiled loops), which import nothing of the package, as
+leaves that anything may
 import (the package's lazy public face, PUBLIC_FACE, is the one import from above).
 Imports are read with ast, including those inside functions (lazy imports are still
 dependencies); imports under `if TYPE_CHECKING:` are annotations only and skipped.
@@ -18,7 +19,8 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parent.parent / "cg4render"
 LAYERS = ("color", "io", "scene", "geometry", "pipeline", "hsr", "shading", "post", "render",
           "tools", "cli", "__main__")
-LEAVES = ("cg4render", "cg4render.errors", "cg4render.stages", "cg4render.kernels")
+LEAVES = ("cg4render", "cg4render.errors", "cg4render.stages", "cg4render.memory",
+          "cg4render.kernels")
 #: The package's own public face: `cg4render.render(...)`, `cg4render.Image` and
 #: `cg4render.UserError` are imported by its __getattr__ on first use, so the package
 #: may import these (and only these) from above; no module below imports the package.

@@ -218,7 +218,8 @@ def test_signal_removes_the_temporary_file(tmp_path, signum):
 def test_early_sigterm_never_replaces_the_output(tmp_path, delay):
     """SIGTERM while the command is still starting (trimesh's imports swallow the
     exception): the render may go on, but the file is never renamed into place."""
-    target, proc = start_render(tmp_path, 4096)   # still running when the signal comes
+    # 8192 x 8192: about 5 s, still running when the signal comes (4096: 1.3 s)
+    target, proc = start_render(tmp_path, 8192)
     time.sleep(delay)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)

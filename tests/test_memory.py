@@ -1,0 +1,75 @@
+"""The allocator policy of cg4render.memory: after a render, a freed large block is reused
+without page faults; CG4RENDER_MALLOC=system leaves glibc's own policy (a fresh mapping
+per block, a fault per page); the image is the same bytes either way.
+
+Each case runs in a child process, whose malloc policy starts from glibc's defaults.
+"""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from cg4render.memory import ENV, is_glibc
+
+REPO = os.path.join(os.path.dirname(__file__), os.pardir)
+BLOCK_MB = 48             # above glibc's largest dynamic mmap threshold (32 MiB)
+PAGES = BLOCK_MB * 256    # 4 KiB pages in a block
+
+pytestmark = pytest.mark.skipif(not is_glibc(), reason="the policy is glibc's mallopt")
+
+# Render a small scene through the Python API, then time the faults of writing a second
+# block of BLOCK_MB after freeing a first one. numpy's hugepage advice is off, so that
+# every fresh page is one fault.
+CHILD = f"""
+import resource, sys
+import numpy as np
+np._core.multiarray._set_madvise_hugepage(False)
+from cg4render import render
+render("scenes/default.yaml", width=64, height=48)
+from cg4render.memory import retain_freed_memory
+block = np.ones({BLOCK_MB} << 17)            # float64: {BLOCK_MB} MiB
+del block
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+block = np.ones({BLOCK_MB} << 17)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before, retain_freed_memory())
+"""
+
+
+def child_faults(env_value=None) -> tuple:
+    env = dict(os.environ)
+    env.pop(ENV, None)
+    if env_value is not None:
+        env[ENV] = env_value
+    out = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True,
+                         cwd=REPO, env=env, timeout=120, check=True).stdout.split()
+    return int(out[0]), out[1] == "True"
+
+
+def test_a_render_makes_freed_blocks_reusable_without_page_faults():
+    faults, retained = child_faults()
+    assert retained
+    assert faults < PAGES // 100, faults       # the freed block's pages, reused
+
+
+def test_the_system_policy_faults_every_page_of_a_new_block():
+    faults, retained = child_faults("system")
+    assert not retained
+    assert faults > PAGES * 9 // 10, faults    # a fresh mapping: one fault per page
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_policy_leaves_the_image_bytes_unchanged(tmp_path, threads):
+    outputs = []
+    for value in (None, "system"):
+        env = dict(os.environ)
+        env.pop(ENV, None)
+        if value is not None:
+            env[ENV] = value
+        out = tmp_path / f"{value}.exr"
+        subprocess.run([sys.executable, "-m", "cg4render", "scenes/default.yaml", "-o",
+                        str(out), "--width", "320", "--height", "240", "--threads",
+                        str(threads), "-q"], cwd=REPO, env=env, check=True, timeout=120)
+        outputs.append(out.read_bytes())
+    assert outputs[0] == outputs[1]
