@@ -18,8 +18,7 @@ import threading
 import time
 import types
 from collections import deque
-from concurrent.futures import ThreadPoolExecutor
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -211,6 +210,17 @@ class RenderResult:
 # ---------------------------------------------------------------------------------------
 # Stages
 
+def worker_pool(workers: int):
+    """A context of the render's thread pool: a ThreadPoolExecutor of `workers` threads,
+    or None for one (every stage then runs on the calling thread; concurrent.futures is
+    not even imported)."""
+    if workers <= 1:
+        return nullcontext(None)
+    from concurrent.futures import ThreadPoolExecutor
+
+    return ThreadPoolExecutor(max_workers=workers)
+
+
 def image_size(scene: Scene, options: RenderOptions):
     """(width, height) of the render; the written image (a grown halftone) must fit too."""
     width = options.width or scene.image.width
@@ -252,7 +262,7 @@ def render_scene(scene: Scene, options: RenderOptions, stats: Stats | None = Non
     model = options.shading_model
     workers = max(1, options.threads)
     kernels.preload()                          # before any worker starts (kernels.preload)
-    with ThreadPoolExecutor(max_workers=workers) as pool:
+    with worker_pool(workers) as pool:
         # a warning only, from the meshes alone: on a worker while this thread renders
         inside_out_checked = pool.submit(warn_inside_out, scene, meshes, stats) \
             if workers > 1 else warn_inside_out(scene, meshes, stats)

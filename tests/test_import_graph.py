@@ -159,6 +159,27 @@ def test_a_png_render_imports_only_what_it_runs(tmp_path):
     assert out.split() == ["2"]
 
 
+def test_a_one_thread_render_starts_no_thread_pool(tmp_path):
+    """`--threads 1` runs every stage on the calling thread (render.worker_pool): no pool
+    is made, and concurrent.futures (with the logging it imports) is never loaded."""
+    import subprocess
+    import sys
+
+    scene = PACKAGE.parent / "scenes" / "default.yaml"
+    code = (
+        "import sys\n"
+        "from cg4render.cli import main\n"
+        f"sys.argv = ['cg4render', {str(scene)!r}, '-o', {str(tmp_path / 'out.png')!r}, "
+        "'-q', '--threads', '1']\n"
+        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+        "print('concurrent.futures' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path,
+                         capture_output=True, text=True).stdout
+    assert (tmp_path / "out.png").stat().st_size > 0
+    assert out.split() == ["False"]
+
+
 def test_a_render_imports_nothing_on_its_worker_threads(tmp_path):
     """Every module a render needs is imported on the main thread, before its workers
     start (kernels.preload): a worker importing while a signal interrupts the main

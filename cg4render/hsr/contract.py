@@ -30,11 +30,12 @@ masks over a pixel's samples (the A-buffer), used in place of `resolve_layers` t
 
 from __future__ import annotations
 
-from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 if TYPE_CHECKING:  # the registry (and the CLI's choices) load without numpy
+    from concurrent.futures import Executor
+
     from cg4render.hsr.layers import Layers
     from cg4render.hsr.visibility import VisibilityBuffer
     from cg4render.pipeline.raster import Band, ScreenTriangles
