@@ -124,20 +124,36 @@ def run_child(case, width, height, n_triangles=0) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def two_thread_speedup(work) -> float:
-    """Wall time of work() twice on one thread over work() once on each of two threads
-    (after one call that touches its memory first)."""
+def two_thread_speedup(make_work) -> float:
+    """Wall time of one work() run twice on one thread over two run at once on two
+    threads; `make_work()` gives a work() with memory of its own (its output arrays).
+
+    Each work() is called once before it is timed, and the two threads start their
+    timed call together (a barrier): what is timed is the work, not a thread's start,
+    nor the first touch of fresh memory, whose page faults two threads on this virtual
+    machine take up to 5x slower than one (an allocating np.sin read 0.15-0.44x).
+    """
     import threading
 
+    work = make_work()
     work()
     t0 = time.perf_counter()
     work()
     work()
     serial = time.perf_counter() - t0
-    threads = [threading.Thread(target=work) for _ in range(2)]
-    t0 = time.perf_counter()
+    ready = threading.Barrier(3)
+
+    def run():
+        own = make_work()
+        own()                       # its memory touched
+        ready.wait()
+        own()
+
+    threads = [threading.Thread(target=run) for _ in range(2)]
     for t in threads:
         t.start()
+    ready.wait()
+    t0 = time.perf_counter()
     for t in threads:
         t.join()
     return serial / (time.perf_counter() - t0)
@@ -148,7 +164,12 @@ def parallel_probe() -> float:
     import numpy as np
 
     a = np.random.default_rng(0).random(2_000_000)
-    return two_thread_speedup(lambda: [np.sin(a) for _ in range(10)])
+
+    def make_work():
+        out = np.empty_like(a)
+        return lambda: [np.sin(a, out=out) for _ in range(10)]
+
+    return two_thread_speedup(make_work)
 
 
 def streaming_probe() -> float:
@@ -158,9 +179,12 @@ def streaming_probe() -> float:
     large arrays cannot run twice as fast on two threads either."""
     import numpy as np
 
-    a, b = np.ones(8_388_608), np.ones(8_388_608)
-    out = np.empty_like(a)
-    return two_thread_speedup(lambda: [np.add(a, b, out=out) for _ in range(24)])
+    def make_work():
+        a, b = np.ones(8_388_608), np.ones(8_388_608)
+        out = np.empty_like(a)
+        return lambda: [np.add(a, b, out=out) for _ in range(24)]
+
+    return two_thread_speedup(make_work)
 
 
 def probe_text() -> str:
