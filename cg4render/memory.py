@@ -41,7 +41,7 @@ def is_glibc() -> bool:
         return False
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def retain_freed_memory() -> bool:
     """Tell glibc's malloc to keep freed blocks of up to RETAIN_BYTES for reuse (see the
     module docstring), once per process; True if the policy is now in force."""
