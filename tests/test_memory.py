@@ -19,7 +19,7 @@ PAGES = BLOCK_MB * 256    # 4 KiB pages in a block
 
 pytestmark = pytest.mark.skipif(not is_glibc(), reason="the policy is glibc's mallopt")
 
-# Render a small scene through the Python API, then time the faults of writing a second
+# Render a small scene through the Python API, then count the faults of writing a second
 # block of BLOCK_MB after freeing a first one. numpy's hugepage advice is off, so that
 # every fresh page is one fault.
 CHILD = f"""
@@ -53,6 +53,16 @@ def test_a_render_makes_freed_blocks_reusable_without_page_faults():
     assert faults < PAGES // 100, faults       # the freed block's pages, reused
 
 
+def transparent_hugepages_always() -> bool:
+    """True where the kernel backs every mapping with 2 MiB pages (a fault per 2 MiB)."""
+    try:
+        with open("/sys/kernel/mm/transparent_hugepage/enabled") as fh:
+            return "[always]" in fh.read()
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(transparent_hugepages_always(), reason="a fault per 2 MiB page there")
 def test_the_system_policy_faults_every_page_of_a_new_block():
     faults, retained = child_faults("system")
     assert not retained
