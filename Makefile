@@ -15,12 +15,16 @@ PIP := $(BIN)/python -m pip install --quiet -c constraints.txt
 help:
 	@sed -n 's/^## \([a-z-]*\): /\1\t/p' $(MAKEFILE_LIST) | expand -t 14
 
-# setup.py compiles cg4render/kernels/*.pyx at install: a changed kernel reinstalls
+# setup.py compiles cg4render/kernels/*.pyx at install: a changed kernel reinstalls.
+# compileall writes the package's bytecode, which an editable install leaves to the
+# first import (and PYTHONDONTWRITEBYTECODE, set on some machines, to every command:
+# 50 ms each)
 $(STAMP): pyproject.toml constraints.txt setup.py \
     $(wildcard cg4render/kernels/*.pyx cg4render/kernels/*.pxd cg4render/kernels/*.pxi)
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) --upgrade pip
 	$(PIP) -e '.[test]'
+	$(BIN)/python -m compileall -q cg4render
 	touch $(STAMP)
 
 ## venv: make .venv and install the package with its test extra (exact versions)
