@@ -46,8 +46,6 @@ def lit_document(mesh_path: str | None, mesh, rotate=(20.0, 30.0, 0.0)) -> dict:
     The point light sits above the front-right of the object's bounding sphere, so every
     mesh, whatever its units, gets the same lighting.
     """
-    from cg4render.geometry.mesh import apply_affine, world_from_object
-
     def document(point_light):
         return {"image": {"width": WIDTH, "height": HEIGHT},
                 "lights": [{"type": "ambient", "color": [0.1, 0.1, 0.1]},
@@ -58,11 +56,18 @@ def lit_document(mesh_path: str | None, mesh, rotate=(20.0, 30.0, 0.0)) -> dict:
                 "objects": [{**({"mesh": mesh_path} if mesh_path else {"primitive": "cube"}),
                              "material": MATERIAL, "transform": {"rotate": list(rotate)}}]}
 
-    transform = scene_of(document([0.0, 0.0, 0.0])).objects[0].transform
-    world = apply_affine(world_from_object(transform), mesh.vertices)[:, :3]
-    centre = (world.min(axis=0) + world.max(axis=0)) / 2
-    radius = float(np.max(np.linalg.norm(world - centre, axis=1)))
+    centre, radius = world_sphere(scene_of(document([0.0, 0.0, 0.0])), mesh)
     return document((centre + radius * np.array([1.2, 1.5, 2.0])).tolist())
+
+
+def world_sphere(scene, mesh) -> tuple:
+    """(centre (3,), radius) of the sphere about the bounding box's centre through the
+    farthest vertex of `mesh`, placed by the scene's one object's transform."""
+    from cg4render.geometry.mesh import apply_affine, world_from_object
+
+    world = apply_affine(world_from_object(scene.objects[0].transform), mesh.vertices)[:, :3]
+    centre = (world.min(axis=0) + world.max(axis=0)) / 2
+    return centre, float(np.max(np.linalg.norm(world - centre, axis=1)))
 
 
 def scene_of(document: dict, path: str = os.path.join(ROOT, "scenes", "bench.yaml")):
@@ -133,11 +138,7 @@ def compare_case(label, mesh_path, mesh, ctx, repeat):
 def framed_camera(scene, mesh, distance: float, fov: float) -> dict:
     """A camera `distance` bounding radii in front of the object's centre (+z), looking
     at it with a vertical field of view `fov` degrees."""
-    from cg4render.geometry.mesh import apply_affine, world_from_object
-
-    world = apply_affine(world_from_object(scene.objects[0].transform), mesh.vertices)[:, :3]
-    centre = (world.min(axis=0) + world.max(axis=0)) / 2
-    radius = float(np.max(np.linalg.norm(world - centre, axis=1)))
+    centre, radius = world_sphere(scene, mesh)
     return {"eye": (centre + [0.0, 0.0, distance * radius]).tolist(),
             "look_at": centre.tolist(), "fov": fov, "near": 0.01 * radius,
             "far": (distance + 2.0) * radius}

@@ -127,6 +127,18 @@ def test_the_checks_see_a_violation(tmp_path, monkeypatch):
             if layer(d) > layer(m)] == [("cg4render.color.a", "cg4render.render")]
 
 
+def render_child(tmp_path, args: list, then: str) -> str:
+    """Python code that runs `cg4render scenes/default.yaml -o tmp_path/out.png -q ARGS`
+    in process (the command must succeed), then `then`."""
+    scene = PACKAGE.parent / "scenes" / "default.yaml"
+    argv = ["cg4render", str(scene), "-o", str(tmp_path / "out.png"), "-q", *args]
+    return ("import sys\n"
+            "from cg4render.cli import main\n"
+            f"sys.argv = {argv!r}\n"
+            "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+            + then)
+
+
 def test_a_png_render_imports_only_what_it_runs(tmp_path):
     """`cg4render scene.yaml -o out.png` loads no halftone, compare, colour science or
     trimesh code (a plain OBJ) and no HSR algorithm but its own, though the render options name the halftone methods,
@@ -134,19 +146,13 @@ def test_a_png_render_imports_only_what_it_runs(tmp_path):
     import subprocess
     import sys
 
-    scene = PACKAGE.parent / "scenes" / "default.yaml"
-    code = (
-        "import sys\n"
-        "from cg4render.cli import main\n"
-        f"sys.argv = ['cg4render', {str(scene)!r}, '-o', {str(tmp_path / 'out.png')!r}, '-q']\n"
-        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+    code = render_child(tmp_path, [], (
         "heavy = [m for m in ('cg4render.post.halftone', 'cg4render.tools.compare', "
         "'cg4render.color.cie', 'trimesh', 'scipy', 'cg4render.hsr.painter', "
         "'cg4render.hsr.warnock', 'cg4render.hsr.abuffer') if m in sys.modules]\n"
         "assert not heavy, heavy\n"
         "import os\n"
-        "print(os.environ.get('OPENBLAS_NUM_THREADS'))\n"
-    )
+        "print(os.environ.get('OPENBLAS_NUM_THREADS'))\n"))
     env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
     out = subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path, env=env,
                          capture_output=True, text=True).stdout
@@ -165,15 +171,8 @@ def test_a_one_thread_render_starts_no_thread_pool(tmp_path):
     import subprocess
     import sys
 
-    scene = PACKAGE.parent / "scenes" / "default.yaml"
-    code = (
-        "import sys\n"
-        "from cg4render.cli import main\n"
-        f"sys.argv = ['cg4render', {str(scene)!r}, '-o', {str(tmp_path / 'out.png')!r}, "
-        "'-q', '--threads', '1']\n"
-        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
-        "print('concurrent.futures' in sys.modules)\n"
-    )
+    code = render_child(tmp_path, ["--threads", "1"],
+                        "print('concurrent.futures' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path,
                          capture_output=True, text=True).stdout
     assert (tmp_path / "out.png").stat().st_size > 0

@@ -37,13 +37,16 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before, retain_freed_
 """
 
 
+def child_env(value=None) -> dict:
+    """This process's environment with CG4RENDER_MALLOC set to `value` (None: unset)."""
+    env = {k: v for k, v in os.environ.items() if k != ENV}
+    return env if value is None else {**env, ENV: value}
+
+
 def child_faults(env_value=None) -> tuple:
-    env = dict(os.environ)
-    env.pop(ENV, None)
-    if env_value is not None:
-        env[ENV] = env_value
     out = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True,
-                         cwd=REPO, env=env, timeout=120, check=True).stdout.split()
+                         cwd=REPO, env=child_env(env_value), timeout=120,
+                         check=True).stdout.split()
     return int(out[0]), out[1] == "True"
 
 
@@ -73,13 +76,10 @@ def test_the_system_policy_faults_every_page_of_a_new_block():
 def test_the_policy_leaves_the_image_bytes_unchanged(tmp_path, threads):
     outputs = []
     for value in (None, "system"):
-        env = dict(os.environ)
-        env.pop(ENV, None)
-        if value is not None:
-            env[ENV] = value
         out = tmp_path / f"{value}.exr"
         subprocess.run([sys.executable, "-m", "cg4render", "scenes/default.yaml", "-o",
                         str(out), "--width", "320", "--height", "240", "--threads",
-                        str(threads), "-q"], cwd=REPO, env=env, check=True, timeout=120)
+                        str(threads), "-q"], cwd=REPO, env=child_env(value), check=True,
+                       timeout=120)
         outputs.append(out.read_bytes())
     assert outputs[0] == outputs[1]

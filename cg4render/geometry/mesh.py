@@ -615,28 +615,22 @@ def shared_position_groups(vertices: np.ndarray) -> np.ndarray | None:
     (the groups are then arange(v))."""
     if len(vertices) == 0:
         return np.zeros(0, np.int64)
-    bits = None
-    # equal positions have equal keys, so all-distinct keys mean all-distinct positions
-    # (the common case, settled with one sort of one key)
     compiled = kernel("normals", vertices)
+    bits = None
     if compiled is None:
         bits = coordinate_bits(vertices)
-        key = np.sort(position_hash(bits.astype(np.uint64)))
-        if not (key[1:] == key[:-1]).any():
-            return None
-    else:
-        key = np.empty(len(vertices), np.uint64)
-        compiled.position_hashes(np.ascontiguousarray(vertices), key)
-        key.sort()
-        if not compiled.has_repeats(key):
-            return None
-    if bits is None:
-        bits = coordinate_bits(vertices)
-    hashes = key                                 # sorted above: the vertices' own again
-    if compiled is None:
         hashes = position_hash(bits.astype(np.uint64))
     else:
+        hashes = np.empty(len(vertices), np.uint64)
         compiled.position_hashes(np.ascontiguousarray(vertices), hashes)
+    # equal positions have equal hashes, so all-distinct hashes mean all-distinct
+    # positions (the common case, settled with one sort of one key)
+    key = np.sort(hashes)
+    if not (compiled.has_repeats(key) if compiled is not None else
+            (key[1:] == key[:-1]).any()):
+        return None
+    if bits is None:
+        bits = coordinate_bits(vertices)
     group = groups_by_hash(bits, hashes)
     return group if group is not None else groups_by_lexsort(bits)
 
