@@ -83,20 +83,20 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     covered ones the covered samples' share (OpenEXR's convention, A = coverage).
     """
     h, w = bp.band.shape
-    rgb = np.empty((h * w, 3), np.float32)
-    rgb[:] = background if bp.coverage is None else 0.0
-    rgb[bp.pixels] = bp.rgb
-    return rgb.reshape(h, w, 3)
+    rgb = np.empty((h, w, 3), np.float32)
+    fill_rows(rgb, background if bp.coverage is None else np.zeros(3, np.float32))
+    rgb.reshape(-1, 3)[bp.pixels] = bp.rgb
+    return rgb
 
 
 def dense_over(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     """(h, w, 3) float32 band over the background, as a PNG holds it (with samples the
     premultiplied colour plus (1 - coverage) background; `dense_rgb` is the EXR's)."""
     h, w = bp.band.shape
-    rgb = np.empty((h * w, 3), np.float32)
-    rgb[:] = background
-    rgb[bp.pixels] = bp.over(background)
-    return rgb.reshape(h, w, 3)
+    rgb = np.empty((h, w, 3), np.float32)
+    fill_rows(rgb, background)
+    rgb.reshape(-1, 3)[bp.pixels] = bp.over(background)
+    return rgb
 
 
 def dense_channel_alpha(bp: BandPixels) -> np.ndarray:
@@ -316,11 +316,11 @@ class ScanlineWriter:
                 tile = np.broadcast_to(self.background, (1, 64, 3))
                 self._background_code = image.png_pixels(tile, self.linear,
                                                          self.bit_depth)[0, 0]
-            band = np.empty((h * w, 3), self._background_code.dtype)
-            band[:] = self._background_code
-            band[bp.pixels] = image.png_pixels(bp.over(self.background)[None], self.linear,
-                                               self.bit_depth)[0]
-            return band.reshape(h, w, 3)
+            band = np.empty((h, w, 3), self._background_code.dtype)
+            fill_rows(band, self._background_code)
+            band.reshape(-1, 3)[bp.pixels] = image.png_pixels(
+                bp.over(self.background)[None], self.linear, self.bit_depth)[0]
+            return band
         rgb = dense_rgb(bp, self.background)
         if not self.format.aovs:
             return np.ascontiguousarray(rgb, np.float32)
