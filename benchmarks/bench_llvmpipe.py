@@ -282,7 +282,11 @@ def main(argv=None):
     args = parser.parse_args(argv)
     repeat = 3 if args.quick else 5
     from cg4render.geometry.mesh import load_mesh_file
+    from cg4render.memory import retain_freed_memory
 
+    # the allocator's policy before Mesa starts its threads, as a command has it before
+    # any thread exists: threads made earlier keep arenas of their own (memory.py)
+    retain_freed_memory()
     ctx, why = create_context()
     cases = [("Stanford bunny", BUNNY), ("Nefertiti", os.path.join(MESHES, "nefertiti.obj")),
              ("icosphere, 8 subdivisions", None)]
