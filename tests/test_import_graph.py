@@ -127,10 +127,10 @@ def test_the_checks_see_a_violation(tmp_path, monkeypatch):
             if layer(d) > layer(m)] == [("cg4render.color.a", "cg4render.render")]
 
 
-def render_child(tmp_path, args: list, then: str) -> str:
-    """Python code that runs `cg4render scenes/default.yaml -o tmp_path/out.png -q ARGS`
-    in process (the command must succeed), then `then`."""
-    scene = PACKAGE.parent / "scenes" / "default.yaml"
+def render_child(tmp_path, args: list, then: str, scene=None) -> str:
+    """Python code that runs `cg4render SCENE -o tmp_path/out.png -q ARGS` in process
+    (the command must succeed; SCENE: scenes/default.yaml unless given), then `then`."""
+    scene = scene or PACKAGE.parent / "scenes" / "default.yaml"
     argv = ["cg4render", str(scene), "-o", str(tmp_path / "out.png"), "-q", *args]
     return ("import sys\n"
             "from cg4render.cli import main\n"
@@ -163,6 +163,25 @@ def test_a_png_render_imports_only_what_it_runs(tmp_path):
                          env={**env, "OPENBLAS_NUM_THREADS": "2"}, capture_output=True,
                          text=True).stdout
     assert out.split() == ["2"]
+
+
+def test_a_scene_of_every_primitive_renders_without_trimesh(tmp_path):
+    """The primitives are built by cg4render.geometry.solids: trimesh (and the scipy it
+    imports, 0.5-0.8 s together) is loaded only for the meshes numpy cannot read."""
+    import subprocess
+    import sys
+
+    scene = tmp_path / "primitives.yaml"
+    scene.write_text("image: {width: 64, height: 48}\nobjects:\n" + "".join(
+        f"  - {{primitive: {p}, transform: {{translate: [{x}, 0, -4]}}}}\n"
+        for p, x in [("plane", -2), ("cube", -1), ("cylinder", 0), ("icosphere", 1),
+                     ("torus", 2)]))
+    code = render_child(tmp_path, [], "print([m for m in ('trimesh', 'scipy') "
+                        "if m in sys.modules])\n", scene=scene)
+    out = subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path,
+                         capture_output=True, text=True).stdout
+    assert (tmp_path / "out.png").stat().st_size > 0
+    assert out.split() == ["[]"]
 
 
 def test_a_one_thread_render_starts_no_thread_pool(tmp_path):

@@ -216,8 +216,9 @@ def test_signal_removes_the_temporary_file(tmp_path, signum):
 @pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.5, 1.0, 1.5])
 def test_early_sigterm_never_replaces_the_output(tmp_path, delay):
-    """SIGTERM while the command is still starting (trimesh's imports swallow the
-    exception): the render may go on, but the file is never renamed into place."""
+    """SIGTERM early, while the command starts or in the render's first second (an
+    import that swallows the exception may let the render go on): the file is never
+    renamed into place."""
     # 8192 x 8192: about 5 s, still running when the signal comes (4096: 1.3 s)
     target, proc = start_render(tmp_path, 8192)
     time.sleep(delay)

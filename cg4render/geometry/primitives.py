@@ -8,55 +8,33 @@ the torus approximate smooth surfaces and leave their normals to the crease angl
 
 from __future__ import annotations
 
-import signal
-
 import numpy as np
 
+from cg4render.geometry import solids
 from cg4render.geometry.meshdata import Mesh
 
 
-def trimesh_creation():
-    """trimesh.creation, imported with SIGINT held back until the import is done.
-
-    trimesh guards its optional imports with `except BaseException`, which would swallow
-    a Ctrl-C (or a SIGINT from a test) that arrives during the import: held back, it is
-    delivered as KeyboardInterrupt right after.
-    """
-    block = getattr(signal, "pthread_sigmask", None)
-    if block is None:
-        import trimesh.creation as tc
-
-        return tc
-    old = block(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        import trimesh.creation as tc
-    finally:
-        block(signal.SIG_SETMASK, old)
-    return tc
-
-
 def make_primitive(name: str, params: dict) -> Mesh:
-    """The primitive `name` (one of scene.PRIMITIVES) built from its parameters; all but
-    the plane by trimesh (imported on first use: it takes longer than a small render)."""
+    """The primitive `name` (one of scene.PRIMITIVES) built from its parameters (by
+    cg4render.geometry.solids: trimesh's constructions, bit for bit, without its import)."""
     if name == "plane":
         return plane(params["size"], int(params.get("subdivisions", 0)))
-    tc = trimesh_creation()
     if name == "cube":
-        return flat_shaded(tc.box(extents=[params["size"]] * 3))
+        return flat_shaded(*solids.cube(params["size"]))
     if name == "cylinder":
         return cylinder(params["radius"], params["height"], int(params["sections"]))
-    # trimesh builds at unit scale, then we scale: its vertex merging (tolerance 1e-8) and
-    # its sphere's normalisation would collapse a primitive a few micrometres across
+    # built at unit scale, then scaled: the vertex merging (to 1e-8) and the sphere's
+    # normalisation would collapse a primitive a few micrometres across
     if name == "icosphere":
-        m, scale = tc.icosphere(subdivisions=params["subdivisions"]), params["radius"]
+        (vertices, faces), scale = solids.icosphere(int(params["subdivisions"])), params["radius"]
     elif name == "torus":
         scale = params["major_radius"]
-        m = tc.torus(major_radius=1.0, minor_radius=params["minor_radius"] / scale,
-                     major_sections=params["major_sections"],
-                     minor_sections=params["minor_sections"])
+        vertices, faces = solids.torus(1.0, params["minor_radius"] / scale,
+                                       int(params["major_sections"]),
+                                       int(params["minor_sections"]))
     else:  # the scene loader only lets known names through
         raise ValueError(f"unknown primitive {name!r}")
-    return Mesh(np.asarray(m.vertices, np.float64) * scale, np.asarray(m.faces, np.int64))
+    return Mesh(vertices * scale, faces)
 
 
 def plane(size: float, subdivisions: int = 0) -> Mesh:
@@ -78,19 +56,22 @@ def plane(size: float, subdivisions: int = 0) -> Mesh:
     return Mesh(vertices, faces.astype(np.int64), normals)
 
 
-def flat_shaded(m) -> Mesh:
-    """A trimesh with its vertices unwelded: each face corner its own vertex and the face's
-    normal, so every edge is sharp. Faces keep their rows."""
-    faces = np.asarray(m.faces, np.int64)
-    vertices = np.asarray(m.vertices, np.float64)[faces].reshape(-1, 3)   # (3f, 3)
-    normals = np.repeat(np.asarray(m.face_normals, np.float64), 3, axis=0)
-    return Mesh(vertices, np.arange(3 * len(faces), dtype=np.int64).reshape(-1, 3), normals)
+def flat_shaded(vertices: np.ndarray, faces: np.ndarray, face_normals: np.ndarray) -> Mesh:
+    """The mesh with its vertices unwelded: each face corner its own vertex and the face's
+    normal, so every edge is sharp. Faces keep their rows.
+
+    vertices (v, 3), faces (f, 3), face_normals (f, 3) -> a Mesh of 3f vertices.
+    """
+    corners = vertices[faces].reshape(-1, 3)                              # (3f, 3)
+    normals = np.repeat(face_normals, 3, axis=0)
+    return Mesh(corners, np.arange(3 * len(faces), dtype=np.int64).reshape(-1, 3), normals)
 
 
 def cylinder(radius: float, height: float, sections: int) -> Mesh:
-    """trimesh's cylinder along z, with radial normals (x, y, 0) / r on its side and
+    """The cylinder along z, with radial normals (x, y, 0) / r on its side and
     (0, 0, +-1) on its caps, so the rims are sharp and the side is smooth."""
-    m = flat_shaded(trimesh_creation().cylinder(radius=radius, height=height, sections=sections))
+    vertices, faces = solids.cylinder(radius, height, sections)
+    m = flat_shaded(vertices, faces, solids.face_normals(vertices, faces))
     side = np.abs(m.vertex_normals[:, 2]) < 0.5                          # (3f,) corners
     rim = m.vertices[side, :2]                                           # (s, 2), |rim| = r
     normals = m.vertex_normals.copy()
