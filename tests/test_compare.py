@@ -547,15 +547,19 @@ def worker_pids(parent: int) -> list[int]:
 
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="finds the workers through /proc")
-def test_a_killed_worker_is_replaced_and_its_case_retried(scene, tmp_path):
+def test_a_killed_worker_is_replaced_and_its_case_retried(tmp_path):
     """`compare -j 2`, one worker SIGKILLed mid-run: a fresh pool finishes every case."""
     import signal
     import subprocess
     import sys
     import time
 
+    # the fixture's scene at 480x360 and 4 subdivisions: cases long enough to kill one
+    scene = tmp_path / "ico.yaml"
+    scene.write_text(SCENE.replace(f"width: {W}, height: {H}", "width: 480, height: 360")
+                     .replace("subdivisions: 1", "subdivisions: 4"))
     out = tmp_path / "r"
-    proc = subprocess.Popen([sys.executable, "-m", "cg4render", "compare", scene, "--hsr",
+    proc = subprocess.Popen([sys.executable, "-m", "cg4render", "compare", str(scene), "--hsr",
                              "zbuffer,painter", "--shade", "flat,phong", "--repeat", "3",
                              "-j", "2", "-o", str(out)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)

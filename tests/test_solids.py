@@ -51,6 +51,20 @@ def test_torus_is_trimesh_s(minor, major_sections, minor_sections):
                        (theirs.vertices, theirs.faces))
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_midpoint_subdivision_is_trimesh_s(seed):
+    """Of a random mesh (faces sharing edges in any order) and of a flat-shaded cube."""
+    import trimesh.remesh
+
+    rng = np.random.default_rng(seed)
+    vertices = rng.normal(size=(40, 3))
+    faces = np.array([rng.choice(40, 3, replace=False) for _ in range(70)], np.int64)
+    cube_vertices, cube_faces, _ = solids.cube(2.0)
+    unwelded = cube_vertices[cube_faces].reshape(-1, 3), np.arange(36).reshape(-1, 3)
+    for v, f in [(vertices, faces), unwelded]:
+        assert_same_arrays(solids.subdivided(v, f), trimesh.remesh.subdivide(v, f))
+
+
 def test_face_normals_are_zero_where_a_face_has_no_direction():
     vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0]], np.float64)
     faces = np.array([[0, 1, 2], [0, 1, 3]])           # the second is a segment

@@ -24,10 +24,9 @@ def subdivided(scene, meshes, level: int):
     -------
     scene, meshes : the new scene (primitive parameters changed) and its meshes.
     """
-    import trimesh.remesh
-
     from cg4render.geometry.mesh import Mesh, flipped
     from cg4render.geometry.primitives import make_primitive
+    from cg4render.geometry.solids import subdivided as midpoint_subdivided
 
     objects, out = [], []
     for obj, mesh in zip(scene.objects, meshes):
@@ -48,7 +47,7 @@ def subdivided(scene, meshes, level: int):
             v, f = mesh.vertices, mesh.faces
             if obj.primitive in ("plane", "cube"):
                 for _ in range(level):
-                    v, f = trimesh.remesh.subdivide(v, f)
+                    v, f = midpoint_subdivided(v, f)
             else:
                 v, f = welded(v, f)
                 for _ in range(level):

@@ -49,8 +49,9 @@ class Report:
 
 def environment() -> dict:
     """The machine and the versions that produced the numbers."""
+    from importlib.metadata import version
+
     import OpenImageIO
-    import trimesh
 
     from cg4render import __version__
 
@@ -59,7 +60,7 @@ def environment() -> dict:
                     "release": platform.release(), "processor": platform.machine(),
                     "cpus": os.cpu_count(), "python": platform.python_version()},
         "versions": {"cg4render": __version__, "numpy": np.__version__,
-                     "OpenImageIO": OpenImageIO.__version__, "trimesh": trimesh.__version__},
+                     "OpenImageIO": OpenImageIO.__version__, "trimesh": version("trimesh")},
     }
 
 

@@ -46,8 +46,8 @@ def _warm_imports(job: Job) -> None:
     """Import what the stages import lazily, so a worker's first case is not charged for it."""
     import importlib
 
-    for name in ("OpenImageIO", "trimesh", "trimesh.creation", "trimesh.remesh",
-                 "cg4render.color", *(["cg4render.post.halftone"] if job.halftone else [])):
+    for name in ("OpenImageIO", "cg4render.color",
+                 *(["cg4render.post.halftone"] if job.halftone else [])):
         try:
             importlib.import_module(name)
         except ImportError:
