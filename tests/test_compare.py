@@ -554,10 +554,10 @@ def test_a_killed_worker_is_replaced_and_its_case_retried(tmp_path):
     import sys
     import time
 
-    # the fixture's scene at 480x360 and 4 subdivisions: cases long enough to kill one
+    # the fixture's scene with 7 subdivisions (327k triangles): cases long enough to kill
+    # a worker while it renders, with results as small as the fixture's (32x24 images)
     scene = tmp_path / "ico.yaml"
-    scene.write_text(SCENE.replace(f"width: {W}, height: {H}", "width: 480, height: 360")
-                     .replace("subdivisions: 1", "subdivisions: 4"))
+    scene.write_text(SCENE.replace("subdivisions: 1", "subdivisions: 7"))
     out = tmp_path / "r"
     proc = subprocess.Popen([sys.executable, "-m", "cg4render", "compare", str(scene), "--hsr",
                              "zbuffer,painter", "--shade", "flat,phong", "--repeat", "3",
