@@ -1,10 +1,19 @@
 """Running jobs: in this process, in `-j N` spawned local processes, or on a Dask cluster;
 a worker that dies is retried once in a fresh pool.
+
+A local worker writes each result to a file and sends only its name (`result_by_file`):
+the pool's workers share one result pipe, and a worker killed halfway through writing a
+large message would leave the pool's reader waiting for the rest of it for ever. A
+message that small is written to the pipe whole or not at all (POSIX: a pipe write of
+at most PIPE_BUF bytes is atomic).
 """
 
 from __future__ import annotations
 
+import os
+import pickle
 import sys
+import tempfile
 import time
 import uuid
 
@@ -61,38 +70,69 @@ def execute(jobs, n_procs: int = 1, scheduler: str | None = None, progress=None,
         if scheduler:
             _execute_dask(jobs, scheduler, done, run)
         elif n_procs > 1 and len(jobs) > 1:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-            from concurrent.futures.process import BrokenProcessPool
-
-            # spawn, not fork: the parent may hold OpenImageIO and numpy threads
-            context = multiprocessing.get_context("spawn")
-            # a worker that dies (killed, out of memory) breaks the whole pool: every
-            # unfinished job goes to a fresh pool, and a job in two broken pools fails
-            pending, broken = list(jobs), {}
-            while pending:
-                with ProcessPoolExecutor(max_workers=n_procs, mp_context=context) as pool:
-                    futures = {pool.submit(run, job): job for job in pending}
-                    pending = []
-                    for future in as_completed(futures):
-                        job = futures[future]
-                        try:
-                            res = future.result()
-                        except BrokenProcessPool as exc:
-                            broken[job.key] = broken.get(job.key, 0) + 1
-                            if broken[job.key] < 2:
-                                pending.append(job)
-                                continue
-                            res = _failed(job, exc)
-                        except Exception as exc:  # the job could not be sent or returned
-                            res = _failed(job, exc)
-                        done(job, res)
+            with tempfile.TemporaryDirectory(prefix="cg4render-results-") as folder:
+                _execute_local(jobs, n_procs, done, run, folder)
         else:
             for job in jobs:
                 done(job, run(job))
     finally:
         progress.close()
     return results
+
+
+def _execute_local(jobs, n_procs: int, done, run, folder: str) -> None:
+    """The jobs on a pool of `n_procs` spawned processes, their results through files in
+    `folder` (see the module docstring)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    # spawn, not fork: the parent may hold OpenImageIO and numpy threads
+    context = multiprocessing.get_context("spawn")
+    # a worker that dies (killed, out of memory) breaks the whole pool: every unfinished
+    # job goes to a fresh pool, and a job in two broken pools fails
+    pending, broken = list(jobs), {}
+    while pending:
+        with ProcessPoolExecutor(max_workers=n_procs, mp_context=context) as pool:
+            futures = {pool.submit(result_by_file, run, job, folder): job for job in pending}
+            pending = []
+            for future in as_completed(futures):
+                job = futures[future]
+                try:
+                    res = read_result_file(future.result())
+                except BrokenProcessPool as exc:
+                    broken[job.key] = broken.get(job.key, 0) + 1
+                    if broken[job.key] < 2:
+                        pending.append(job)
+                        continue
+                    res = _failed(job, exc)
+                except Exception as exc:  # the job could not be sent or returned
+                    res = _failed(job, exc)
+                done(job, res)
+
+
+def result_by_file(run, job, folder: str) -> str:
+    """In a worker: run(job), its result pickled to a new file in `folder`; the file's
+    name (a message of about 100 bytes, written to the result pipe in one piece).
+
+    The file is written under a temporary name and renamed when complete, so a worker
+    killed while writing leaves no file that a name points to.
+    """
+    res = run(job)
+    fd, partial = tempfile.mkstemp(dir=folder, suffix=".partial")
+    with os.fdopen(fd, "wb") as fh:
+        pickle.dump(res, fh, protocol=pickle.HIGHEST_PROTOCOL)
+    path = partial[:-len(".partial")] + ".pickle"
+    os.replace(partial, path)
+    return path
+
+
+def read_result_file(path: str):
+    """In the parent: the result `result_by_file` wrote to `path`, the file removed."""
+    with open(path, "rb") as fh:
+        res = pickle.load(fh)
+    os.remove(path)
+    return res
 
 
 def _failed(job, exc) -> dict:
