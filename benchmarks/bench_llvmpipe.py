@@ -32,12 +32,10 @@ MATERIAL = {"color": [0.8, 0.5, 0.3], "ka": 0.1, "kd": 0.7, "ks": 0.25, "shinine
 
 def icosphere_mesh(subdivisions: int = 8):
     """The icosphere of `subdivisions` (20 4^s triangles; the YAML primitive stops at 7)."""
-    import trimesh
-
     from cg4render.geometry.mesh import Mesh
+    from cg4render.geometry.solids import icosphere
 
-    m = trimesh.creation.icosphere(subdivisions=subdivisions)
-    return Mesh(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
+    return Mesh(*icosphere(subdivisions))
 
 
 def lit_document(mesh_path: str | None, mesh, rotate=(20.0, 30.0, 0.0)) -> dict:

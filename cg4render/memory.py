@@ -12,7 +12,9 @@ faults contend for the process's one memory map.
 
 `retain_freed_memory` raises both thresholds to RETAIN_BYTES, once per process, so the
 heap keeps what a render frees and the next band or render reuses the pages already
-mapped: no faults after the first render, the same results bit for bit.
+mapped: no faults after the first render, the same results bit for bit. The cost is
+resident memory that stays at the process's high-water mark (up to RETAIN_BYTES of free
+heap) instead of going back to the system between renders.
 
 It also sets M_ARENA_MAX to 1: the render's worker threads allocate from the one main
 heap rather than each from an arena of its own. A thread's arena grows in heaps of at
@@ -21,11 +23,10 @@ unmapped on free whatever the thresholds say; a million-triangle mesh's front en
 normals allocate several. Measured (icosphere, two threads): 1-5k page faults and 60-330
 ms of system time per render with per-thread arenas, 11-600 faults and 2-120 ms with
 one. Arenas that exist before the first render are still used by the threads that
-inherit them; a command line render creates none before. The cost is
-resident memory that stays at the process's high-water mark (up to RETAIN_BYTES of free
-heap) instead of going back to the system between renders. Only glibc has these
-controls; elsewhere, or with CG4RENDER_MALLOC=system in the environment, the allocator
-is left as it is.
+inherit them; a command line render creates none before.
+
+Only glibc has these controls; elsewhere, or with CG4RENDER_MALLOC=system in the
+environment, the allocator is left as it is.
 """
 
 from __future__ import annotations

@@ -284,9 +284,17 @@ def test_failing_cases_are_reported_and_the_rest_go_on(scene, tmp_path):
     assert "no-such-hsr" in results[jobs[1].key]["error"]
 
 
+class Key(str):
+    """A job for big_result: a string with a `key`."""
+
+    @property
+    def key(self) -> str:
+        return str(self)
+
+
 def big_result(job):
     """A run function for the local pool: a result of 2 MB, as a 480x360 case's."""
-    return {"key": job, "rgb": np.arange(480 * 360 * 3, dtype=np.float32)}
+    return {"key": job.key, "rgb": np.arange(480 * 360 * 3, dtype=np.float32)}
 
 
 def test_a_local_worker_sends_a_result_as_a_short_file_name(tmp_path):
@@ -298,27 +306,16 @@ def test_a_local_worker_sends_a_result_as_a_short_file_name(tmp_path):
 
     from cg4render.tools.compare.backends import read_result_file, result_by_file
 
-    message = result_by_file(big_result, "job-1", str(tmp_path))
+    expected = big_result(Key("x"))["rgb"]
+    message = result_by_file(big_result, Key("job-1"), str(tmp_path))
     assert len(pickle.dumps(message)) < select.PIPE_BUF
     res = read_result_file(message)
-    assert res["key"] == "job-1" and np.array_equal(res["rgb"], big_result("x")["rgb"])
+    assert res["key"] == "job-1" and np.array_equal(res["rgb"], expected)
     assert os.listdir(tmp_path) == []                # read once, then removed
     # through a pool of two spawned processes, as `-j 2` runs
-    results = execute([Key(f"k{i}") for i in range(3)], n_procs=2, run=big_result_of_key)
+    results = execute([Key(f"k{i}") for i in range(3)], n_procs=2, run=big_result)
     assert sorted(results) == ["k0", "k1", "k2"]
-    assert all(np.array_equal(r["rgb"], big_result("x")["rgb"]) for r in results.values())
-
-
-class Key(str):
-    """A job for big_result_of_key: a string with a `key`."""
-
-    @property
-    def key(self) -> str:
-        return str(self)
-
-
-def big_result_of_key(job):
-    return big_result(job.key)
+    assert all(np.array_equal(r["rgb"], expected) for r in results.values())
 
 
 def test_bad_options_exit_2(scene, tmp_path):

@@ -81,12 +81,9 @@ def cube(size: float) -> tuple:
     with them (np.allclose); a cube too small for its faces to have a direction gets the
     computed ones (zero)."""
     vertices = (CUBE_CORNERS - 0.5) * np.asarray([size] * 3, np.float64)
-    own = np.zeros((len(CUBE_FACES), 3))
-    unit, valid = unit_rows(face_crosses(vertices[CUBE_FACES]))
-    own[valid] = unit
-    if np.allclose(own, CUBE_FACE_NORMALS):
-        return vertices, CUBE_FACES.copy(), CUBE_FACE_NORMALS.copy()
-    return vertices, CUBE_FACES.copy(), face_normals(vertices, CUBE_FACES)
+    own = face_normals(vertices, CUBE_FACES)
+    normals = CUBE_FACE_NORMALS.copy() if np.allclose(own, CUBE_FACE_NORMALS) else own
+    return vertices, CUBE_FACES.copy(), normals
 
 
 def subdivided(vertices: np.ndarray, faces: np.ndarray) -> tuple:

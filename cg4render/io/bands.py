@@ -84,7 +84,7 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     """
     h, w = bp.band.shape
     rgb = np.empty((h, w, 3), np.float32)
-    fill_rows(rgb, background if bp.coverage is None else np.zeros(3, np.float32))
+    fill_rows(rgb, background if bp.coverage is None else 0.0)
     rgb.reshape(-1, 3)[bp.pixels] = bp.rgb
     return rgb
 
@@ -137,7 +137,7 @@ def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
 
 
 def fill_rows(rows: np.ndarray, value: np.ndarray) -> None:
-    """rows (h, w, c) set to value (c,): the first row by broadcast, the others copied
+    """rows (h, w, c) set to value ((c,) or a scalar): the first row by broadcast, the others copied
     from it (a contiguous copy, several times faster than broadcasting (c,) to every pixel)."""
     if len(rows):
         rows[0] = value

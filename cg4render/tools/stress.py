@@ -80,10 +80,9 @@ def sliver_slab(n: int = 1000, width: float = 1e-6, thickness: float = 1e-6):
 
 def sphere_1m():
     """A closed icosphere of 1,310,720 faces (8 subdivisions), radius 1."""
-    import trimesh.creation
+    from cg4render.geometry.solids import icosphere
 
-    m = trimesh.creation.icosphere(subdivisions=8, radius=1.0)
-    return np.asarray(m.vertices), np.asarray(m.faces)
+    return icosphere(8)
 
 
 GENERATED_MESHES = {"sliver_strips.ply": sliver_slab, "sphere_1m.ply": sphere_1m}

@@ -113,17 +113,12 @@ def _execute_local(jobs, n_procs: int, done, run, folder: str) -> None:
 
 def result_by_file(run, job, folder: str) -> str:
     """In a worker: run(job), its result pickled to a new file in `folder`; the file's
-    name (a message of about 100 bytes, written to the result pipe in one piece).
-
-    The file is written under a temporary name and renamed when complete, so a worker
-    killed while writing leaves no file that a name points to.
-    """
+    name (a message of about 100 bytes, written to the result pipe in one piece, and
+    only once the file is whole: a worker killed while writing sends no name)."""
     res = run(job)
-    fd, partial = tempfile.mkstemp(dir=folder, suffix=".partial")
+    fd, path = tempfile.mkstemp(dir=folder, suffix=".pickle")
     with os.fdopen(fd, "wb") as fh:
         pickle.dump(res, fh, protocol=pickle.HIGHEST_PROTOCOL)
-    path = partial[:-len(".partial")] + ".pickle"
-    os.replace(partial, path)
     return path
 
 
