@@ -21,6 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cg4render.geometry.mesh import (
+    affine_points_into,
     apply_affine,
     coincident_groups,
     coordinate_bits,
@@ -326,10 +327,20 @@ def test_affine_maps_and_the_framing_sphere_agree(monkeypatch, dtype):
             assert_same(ref, got)
             ref, got = both_ways(monkeypatch, lambda c=got: inside_planes(c, planes))
             assert_same(ref, got)
+    # the world positions written straight into a slice of the joined array: the bits of
+    # apply_affine's first three columns, on both paths
+    for path in ("numpy", "compiled"):
+        monkeypatch.setenv(KERNELS_ENV, path)
+        joined = np.full((len(points) + 4, 3), -7.0, dtype)
+        with np.errstate(all="ignore"):
+            affine_points_into(world, points, joined[2:-2])
+            assert_same(apply_affine(world, points)[:, :3], joined[2:-2])
+        assert (joined[:2] == -7).all() and (joined[-2:] == -7).all()
     # boxes: without zeros (the kernel's answer), with zeros of either sign and NaN
     # (numpy's own), and the framing sphere around them
     for part in (vertices * 3.7 + [1e3, -2.0, 0.5], rng.normal(size=(1000, 3)), vertices,
-                 np.vstack([vertices, [[-0.0, 0.0, -0.0]]]), points):
+                 np.vstack([vertices, [[-0.0, 0.0, -0.0]]]), points, points[::-1],
+                 np.vstack([[[1.0, np.nan, 2.0]], vertices + 5.0])):
         part = part.astype(dtype)
         ref, got = both_ways(monkeypatch, lambda p=part: points_box(p))
         assert_same(ref, got)

@@ -16,7 +16,12 @@ import pytest
 from conftest import MESHES, write_scene
 
 import cg4render.pipeline.chunks as chunks
-from cg4render.geometry.mesh import apply_affine, coincident_groups, load_object_mesh
+from cg4render.geometry.mesh import (
+    apply_affine,
+    coincident_groups,
+    load_object_mesh,
+    world_from_object,
+)
 from cg4render.geometry.objfast import read_obj_file
 from cg4render.geometry.world import build_geometry
 from cg4render.hsr.zbuffer import bands_of_rows
@@ -126,6 +131,59 @@ def test_clip_fast_path_equals_clipping_every_triangle(scene_path, precision):
         assert np.array_equal(fast.bary_kind, bary_kinds(plain.bary))
         kinds = set(fast.bary_kind.tolist())
         assert GENERAL in kinds and (SWAP12 in kinds or IDENTITY in kinds)
+
+
+JOINED_SCENE = """
+objects:
+  - primitive: icosphere
+    subdivisions: 2
+    transform: {translate: [-1.2, 0.7, 0]}
+  - primitive: torus
+    transform: {scale: [-0.6, 0.6, 0.6], rotate: [60, 0, 20]}
+  - primitive: cube
+    transform: {scale: 0.8, rotate: [0, 35, 0], translate: [0.2, 0.4, -1.6]}
+"""
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_joined_geometry_is_each_object_moved_and_offset(tmp_path, precision):
+    """The joined mesh, worked out object by object: rows k of the positions are object
+    k's vertices under its world matrix, its faces are its own rows plus the number of
+    vertices before it (wound the other way under the torus's mirror), and the object
+    indices and offsets say which rows are whose."""
+    path = tmp_path / "joined.yaml"
+    path.write_text(JOINED_SCENE)
+    scene = load_scene(str(path))
+    dtype = np.dtype(precision)
+    meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    g = build_geometry(scene, meshes, True, dtype)
+    v0 = f0 = 0
+    for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
+        v1, f1 = v0 + len(mesh.vertices), f0 + len(mesh.faces)
+        world = apply_affine(world_from_object(obj.transform), mesh.vertices.astype(dtype))
+        assert g.positions.dtype == dtype
+        assert np.array_equal(g.positions[v0:v1], world[:, :3])
+        wound = mesh.faces[:, ::-1] if k == 1 else mesh.faces
+        assert np.array_equal(g.faces[f0:f1], wound + v0)
+        assert (g.face_object[f0:f1] == k).all() and (g.vertex_object[v0:v1] == k).all()
+        assert g.object_face_start[k] == f0
+        v0, f0 = v1, f1
+    assert len(g.positions) == v0 and len(g.faces) == g.object_face_start[-1] == f0
+
+
+def test_one_object_s_faces_are_its_mesh_s_rows_read_only(tmp_path):
+    """One object, not mirrored: the joined faces are the mesh's own rows, not a copy,
+    and a stage that wrote to them would fail at once instead of changing the mesh."""
+    path = tmp_path / "one.yaml"
+    path.write_text("objects:\n  - {primitive: icosphere, subdivisions: 2}\n")
+    scene = load_scene(str(path))
+    meshes = [load_object_mesh(o, scene.path) for o in scene.objects]
+    g = build_geometry(scene, meshes, True, np.dtype("float64"))
+    assert np.shares_memory(g.faces, meshes[0].faces)
+    assert np.array_equal(g.faces, meshes[0].faces)
+    with pytest.raises(ValueError):
+        g.faces[0, 0] = 1
+    assert meshes[0].faces.flags.writeable
 
 
 # ---------------------------------------------------------------------------------------

@@ -362,6 +362,17 @@ def apply_affine(m: np.ndarray, points: np.ndarray) -> np.ndarray:
                     axis=1)
 
 
+def affine_points_into(m: np.ndarray, points: np.ndarray, out: np.ndarray) -> None:
+    """out (n, 3) = apply_affine(m, points)[:, :3], the same bits: an affine (4, 4) m
+    applied to points (n, 3), written into out (C-contiguous rows, points' dtype)."""
+    compiled = kernel("mesh", points, out)
+    if compiled is not None and out.flags.c_contiguous:
+        compiled.affine_points(np.ascontiguousarray(m, points.dtype),
+                               np.ascontiguousarray(points), out)
+    else:
+        out[...] = apply_affine(m, points)[:, :3]
+
+
 # the largest coordinate (from the scene's centre) each precision renders without
 # overflow: |e1 x e2|^2 in the face normals is a product of four (L^4 < max float)
 MAX_EXTENT = {"float32": 1e9, "float64": 1e75}

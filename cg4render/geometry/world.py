@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cg4render.geometry.mesh import (
-    apply_affine,
+    affine_points_into,
     mesh_face_normals,
     world_from_object,
 )
@@ -84,26 +84,24 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
     The normals are only needed by shading, so render_scene computes them on a second
     thread while culling, clipping and binning run on the first.
     """
-    positions, faces, normals_from_file, face_object, vertex_object = [], [], [], [], []
-    offset = 0
+    vertex_start = np.cumsum([0] + [len(m.vertices) for m in meshes])
+    face_start = np.cumsum([0] + [len(m.faces) for m in meshes])
+    positions = np.empty((vertex_start[-1], 3), dtype)
+    winding, normals_from_file = [], []
     for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
         m = world_from_object(obj.transform)
-        world = apply_affine(m, np.asarray(mesh.vertices, dtype))[:, :3]
-        f = mesh.faces
-        if np.linalg.det(m[:3, :3]) < 0:     # a mirror flips the winding: restore it
-            f = f[:, ::-1]
-        positions.append(world)
-        faces.append(f + offset if offset else f)   # concatenate copies it
-        face_object.append(np.full(len(f), k, np.int64))
-        vertex_object.append(np.full(len(world), k, np.int64))
+        affine_points_into(m, np.asarray(mesh.vertices, dtype),
+                           positions[vertex_start[k]:vertex_start[k + 1]])
+        mirrored = np.linalg.det(m[:3, :3]) < 0   # a mirror flips the winding: restore it
+        winding.append(mesh.faces[:, ::-1] if mirrored else mesh.faces)
         if mesh.vertex_normals is not None:  # normals transform by the inverse transpose
             n = mesh.vertex_normals @ np.linalg.inv(m[:3, :3])
             normals_from_file.append(unit(n.astype(dtype)))
         else:
             normals_from_file.append(None)
-        offset += len(world)
-    positions = np.concatenate(positions)
-    faces = np.concatenate(faces)
+    faces = joined_faces(winding, vertex_start)
+    counts = np.diff(face_start), np.diff(vertex_start)
+    objects = np.arange(len(meshes), dtype=np.int64)
 
     def normals():
         """(face normals (f, 3), ShadingNormals or None when no vertex normals are needed)."""
@@ -111,21 +109,41 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
         if not need_vertex_normals:
             return fn, None
         return fn, joined_shading_normals(
-            positions, faces, fn, np.cumsum([0] + [len(m.vertices) for m in meshes]),
-            np.cumsum([0] + [len(m.faces) for m in meshes]),
+            positions, faces, fn, vertex_start, face_start,
             [o.crease_angle for o in scene.objects], normals_from_file)
 
     mats = [o.material for o in scene.objects]
     return Geometry(
-        positions=positions, faces=faces, face_object=np.concatenate(face_object),
-        object_face_start=np.cumsum([0] + [len(m.faces) for m in meshes]),
-        face_normals=None, vertex_normals=None, vertex_object=np.concatenate(vertex_object),
+        positions=positions, faces=faces, face_object=np.repeat(objects, counts[0]),
+        object_face_start=face_start, face_normals=None, vertex_normals=None,
+        vertex_object=np.repeat(objects, counts[1]),
         material_color=np.array([m.color for m in mats], dtype),
         material_ka=np.array([m.ka for m in mats], dtype),
         material_kd=np.array([m.kd for m in mats], dtype),
         material_ks=np.array([m.ks for m in mats], dtype),
         material_shininess=np.array([m.shininess for m in mats], dtype),
         material_opacity=material_opacity(mats, dtype)), normals
+
+
+def joined_faces(faces: list, vertex_start: np.ndarray) -> np.ndarray:
+    """(f, 3) every object's faces, each offset by its first row of the joined positions.
+
+    faces : per object its (f_k, 3) face rows, in their world winding; vertex_start :
+    (k + 1,) offsets. One object's own rows are passed as a read-only view, not copied
+    (f + 0 would be the same values): nothing downstream writes to the faces.
+    """
+    if not faces:
+        return np.empty((0, 3), np.int64)
+    if len(faces) == 1 and faces[0].flags.c_contiguous:
+        joined = faces[0].view()
+        joined.flags.writeable = False
+        return joined
+    joined = np.empty((sum(len(f) for f in faces), 3), np.result_type(*faces))
+    start = 0
+    for f, offset in zip(faces, vertex_start):
+        np.add(f, int(offset), out=joined[start:start + len(f)])
+        start += len(f)
+    return joined
 
 
 def material_opacity(materials, dtype) -> np.ndarray:

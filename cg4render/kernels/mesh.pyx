@@ -21,29 +21,36 @@ include "vector.pxi"
 def bounding_box(const real[:, ::1] points, real[:, ::1] box):
     """box (2, 3) = the least and the greatest coordinate of the points (n >= 1, 3) on
     each axis. Returns False, leaving box unfinished, where numpy's own min / max must
-    decide: a NaN, or a zero (whose sign bit np.min picks by its own order)."""
+    decide: a NaN, or a zero (whose sign bit np.min picks by its own order).
+
+    One pass with the six bounds in registers; a NaN compares false with every bound,
+    so it never enters one, and `unordered` records that it was seen."""
     cdef Py_ssize_t n = points.shape[0], j
-    cdef real x
-    cdef bint decided = True
-    cdef int k
+    cdef real x, y, z, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z
+    cdef bint unordered = False
     with nogil:
-        for k in range(3):
-            box[0, k] = box[1, k] = points[0, k]
+        lo_x = hi_x = points[0, 0]
+        lo_y = hi_y = points[0, 1]
+        lo_z = hi_z = points[0, 2]
         for j in range(n):
-            for k in range(3):
-                x = points[j, k]
-                if isnan(x):
-                    decided = False
-                elif x < box[0, k]:
-                    box[0, k] = x
-                elif x > box[1, k]:
-                    box[1, k] = x
-            if not decided:
-                break
-        for k in range(3):
-            if box[0, k] == 0 or box[1, k] == 0:
-                decided = False
-    return decided
+            x, y, z = points[j, 0], points[j, 1], points[j, 2]
+            unordered = unordered | (x != x) | (y != y) | (z != z)
+            if x < lo_x:
+                lo_x = x
+            if x > hi_x:
+                hi_x = x
+            if y < lo_y:
+                lo_y = y
+            if y > hi_y:
+                hi_y = y
+            if z < lo_z:
+                lo_z = z
+            if z > hi_z:
+                hi_z = z
+        box[0, 0], box[0, 1], box[0, 2] = lo_x, lo_y, lo_z
+        box[1, 0], box[1, 1], box[1, 2] = hi_x, hi_y, hi_z
+    return not (unordered or lo_x == 0 or lo_y == 0 or lo_z == 0 or
+                hi_x == 0 or hi_y == 0 or hi_z == 0)
 
 
 def apply_affine(const real[:, ::1] m, const real[:, ::1] points, real[:, ::1] out):
@@ -74,6 +81,20 @@ def inside_planes(const real[:, ::1] clip, const real[:, ::1] planes,
                                 + clip[j, 2] * planes[i, 2] + clip[j, 3] * planes[i, 3]
                                 + offsets[i]) >= 0)
             inside[j] = keep
+
+
+def affine_points(const real[:, ::1] m, const real[:, ::1] points, real[:, ::1] out):
+    """out (n, 3) = the first three columns of apply_affine(m, points): the same sums in
+    the same order, written straight to their rows (an object's share of the world
+    positions) with no (n, 4) array between."""
+    cdef Py_ssize_t n = points.shape[0], j
+    cdef real x, y, z
+    cdef int i
+    with nogil:
+        for j in range(n):
+            x, y, z = points[j, 0], points[j, 1], points[j, 2]
+            for i in range(3):
+                out[j, i] = x * m[i, 0] + y * m[i, 1] + z * m[i, 2] + m[i, 3]
 
 
 def largest_squared_distance(const double[:, ::1] points, const double[::1] centre):

@@ -104,7 +104,8 @@ def scene_to_screen(scene: Scene, meshes, width: int, height: int, dtype, cull: 
 
 def camera_matrices(scene: Scene, positions: np.ndarray, width: int, height: int):
     """(camera, camera_from_world, clip_from_world)."""
-    camera = scene.camera or frame_bounding_sphere(positions.astype(np.float64), width, height)
+    camera = scene.camera or frame_bounding_sphere(np.asarray(positions, np.float64), width,
+                                                   height)
     camera_from_world = lookat(camera.eye, camera.look_at, camera.up)
     clip_from_world = perspective(camera.fov, width / height, camera.near, camera.far) @ \
         camera_from_world
