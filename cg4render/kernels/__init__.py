@@ -13,6 +13,7 @@ and compare), so the choice changes speed only.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import os
 
@@ -65,9 +66,11 @@ def preload() -> None:
         kernel(name)
 
 
-def built_kernels() -> list[str]:
-    """The names of the kernels built into this install (for --stats and the docs)."""
+@functools.cache
+def built_kernels() -> tuple[str, ...]:
+    """The names of the kernels built into this install (for --stats and the docs),
+    looked up once per process: the folder's 20 files are not listed again each render."""
     import pkgutil
 
     here = os.path.dirname(__file__)
-    return sorted(m.name for m in pkgutil.iter_modules([here]) if not m.ispkg)
+    return tuple(sorted(m.name for m in pkgutil.iter_modules([here]) if not m.ispkg))
