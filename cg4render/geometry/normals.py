@@ -55,9 +55,8 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, face_n: np.ndarray,
     position = shared_position_groups(vertices)            # (v,), None: all distinct
     compiled = kernel("normals", face_n)
     if compiled is not None and 0 < 3 * len(faces) < 2 ** 31 and len(vertices) < 2 ** 31:
-        return compiled_crease_normals(compiled, len(vertices), faces,
-                                       faces if position is None else position[faces],
-                                       face_n, crease_angle)
+        return compiled_crease_normals(compiled, len(vertices), faces, position, face_n,
+                                       crease_angle)
     if position is None:
         position = np.arange(len(vertices), dtype=np.int64)
     corner_position = position[faces]                                 # (f, 3)
@@ -95,15 +94,18 @@ def split_vertices(corner_vertex: np.ndarray, group: np.ndarray,
 
 
 def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
-                            corner_position: np.ndarray, face_n: np.ndarray,
+                            vertex_position: np.ndarray | None, face_n: np.ndarray,
                             crease_angle: float) -> ShadingNormals:
     """crease_normals by the compiled kernel `normals`, the same bytes: the corners are
     listed by welded position and grouped position by position.
 
+    vertex_position : (v,) int64 the welded position of each vertex
+    (shared_position_groups), or None where every vertex is its own.
     Its groups are numbered by position, then by lowest corner (corner_groups numbers
     them by lowest corner): the two orders agree on the groups of any one vertex, the
     only order the result keeps.
     """
+    corner_position = faces if vertex_position is None else vertex_position[faces]
     position = np.ascontiguousarray(corner_position).reshape(-1)       # (3f,)
     corner_vertex = np.ascontiguousarray(faces).reshape(-1)
     n = len(position)
@@ -116,26 +118,54 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
     group_n = np.empty((2 * len(start) + 64, 3), face_n.dtype)
     while True:
         vertex_group = np.full(n_vertices, -1, np.int64)
-        normals = np.zeros((n_vertices, 3), face_n.dtype)
+        vertex_n = np.zeros((n_vertices, 3), face_n.dtype)
+        vertex_split = np.zeros(n_vertices, np.uint8)
         n_groups, split = compiled.corner_groups(
             start, order, position, corner_vertex, face_n, smooth_cosine(crease_angle),
             np.empty((most + 1) * compiled.CORNER_BYTES, np.uint8),
             np.empty(6 * most + 1, np.int64), np.empty(most + 1, np.int64),
             np.empty((most + 1, 3)), np.empty((most + 1, 3), face_n.dtype), row_group,
-            group_n, vertex_group, normals)
+            group_n, vertex_group, vertex_n, vertex_split)
         if not split:
-            return ShadingNormals(normals, faces, np.arange(n_vertices, dtype=np.int64))
+            return ShadingNormals(vertex_n, faces, np.arange(n_vertices, dtype=np.int64))
         if n_groups <= len(group_n):
             break
         group_n = np.empty((n_groups, 3), face_n.dtype)         # once more, with room
-    pairs, row_start = np.empty(3 * most + 3, np.int64), np.zeros(n_vertices + 1, np.int64)
-    none = np.empty(0, np.int64)
-    n_rows = compiled.split_vertices(start, order, corner_vertex, row_group, group_n, pairs,
-                                     row_start, np.empty((0, 3), face_n.dtype), none,
-                                     none)                                    # counts
-    normals = np.empty((n_rows, 3), face_n.dtype)
-    corners, vertex = np.empty(n, np.int64), np.empty(n_rows, np.int64)
-    compiled.split_vertices(start, order, corner_vertex, row_group, group_n, pairs,
+    return numbered_split(compiled, start, order, corner_vertex, row_group, group_n,
+                          vertex_group, vertex_n, vertex_split, vertex_position, most)
+
+
+def numbered_split(compiled, start, order, corner_vertex, row_group, group_n, vertex_group,
+                   vertex_n, vertex_split, vertex_position, most) -> ShadingNormals:
+    """split_vertices' numbering (one new vertex per (vertex, group) pair, in vertex
+    order, then group order) from corner_groups' results.
+
+    A vertex with one group, at a position with no vertex to split (almost all of them),
+    gets one new vertex with its group's normal (vertex_n), and its corners that row, in
+    one pass over the vertices and one over the corners (the kernel's plain_vertices).
+    The kernel's split_vertices numbers only the positions of the vertices to split
+    (vertex_split), which are few: along the creases.
+    """
+    split_vertex = np.flatnonzero(vertex_split)
+    if vertex_position is None:             # each vertex its own position
+        at, at_split = split_vertex, vertex_split
+    else:
+        at = np.unique(vertex_position[split_vertex])
+        position_split = np.zeros(int(vertex_position.max()) + 1, np.uint8)
+        position_split[at] = 1
+        at_split = position_split[vertex_position]              # (v,) the kernel's
+    row_start = np.zeros(len(vertex_group) + 1, np.int64)
+    pairs, none = np.empty(3 * most + 3, np.int64), np.empty(0, np.int64)
+    counting = np.empty((0, 3), group_n.dtype)
+    compiled.split_vertices(start, order, corner_vertex, row_group, group_n, pairs, at,
+                            row_start, counting, none, none)
+    n_rows = compiled.plain_vertices(vertex_group, at_split, row_start, vertex_n,
+                                     corner_vertex, counting, none, none)
+    normals, vertex = np.empty((n_rows, 3), group_n.dtype), np.empty(n_rows, np.int64)
+    corners = np.empty(len(corner_vertex), np.int64)
+    compiled.plain_vertices(vertex_group, at_split, row_start, vertex_n, corner_vertex,
+                            normals, corners, vertex)
+    compiled.split_vertices(start, order, corner_vertex, row_group, group_n, pairs, at,
                             row_start, normals, corners, vertex)
     return ShadingNormals(normals, corners.reshape(-1, 3), vertex)
 

@@ -430,7 +430,8 @@ def corner_groups(const int64_t[::1] start, const int32_t[::1] order,
                   const real[:, ::1] face_n, double cos_min, unsigned char[::1] corners,
                   int64_t[::1] ends, int64_t[::1] parent, double[:, ::1] total,
                   real[:, ::1] unit_n, int32_t[::1] row_group, real[:, ::1] group_n,
-                  int64_t[::1] vertex_group, real[:, ::1] vertex_n):
+                  int64_t[::1] vertex_group, real[:, ::1] vertex_n,
+                  unsigned char[::1] vertex_split):
     """The smoothing groups of the corners (normals.corner_groups), their unit normals,
     and each vertex's group and normal.
 
@@ -442,8 +443,9 @@ def corner_groups(const int64_t[::1] start, const int32_t[::1] order,
     corner); row_group : (3f,) int32, out: the group of each row of order; group_n :
     (capacity, 3), out: the groups' unit normals, those that fit; vertex_group : (v,)
     int64, -1 on entry, out: the group of each vertex's first corner; vertex_n : (v, 3),
-    zero on entry, out: that group's normal (a vertex of no face keeps zero). Returns
-    (number of groups, whether some vertex has corners in two groups and must be split).
+    zero on entry, out: that group's normal (a vertex of no face keeps zero);
+    vertex_split : (v,) zero on entry, out: 1 for each vertex with corners in two groups
+    or more. Returns (number of groups, whether some vertex must be split).
 
     Faces on an edge are smooth when N_1 . N_2 >= cos_min, or when either normal is zero.
     The slots of one edge, in slot order, are paired neighbour with neighbour (k faces
@@ -513,6 +515,7 @@ def corner_groups(const int64_t[::1] start, const int32_t[::1] order,
                             vertex_n[v, j] = unit_n[0, j]
                     elif vertex_group[v] != g:
                         split = True
+                        vertex_split[v] = 1
                 continue
             # number the groups and sum their normals, corner after corner
             for i in range(k):
@@ -547,6 +550,7 @@ def corner_groups(const int64_t[::1] start, const int32_t[::1] order,
                         vertex_n[v, j] = unit_n[up[i], j]
                 elif vertex_group[v] != row_group[first + i]:
                     split = True
+                    vertex_split[v] = 1
     return n_groups, split
 
 
@@ -573,31 +577,73 @@ cdef inline int64_t one_vertex(const int32_t *corners, const int64_t *vertex,
     return vertex[corners[0]]
 
 
+def plain_vertices(const int64_t[::1] vertex_group, const unsigned char[::1] at_split,
+                   int64_t[::1] row_start, const real[:, ::1] vertex_n,
+                   const int64_t[::1] vertex, real[:, ::1] normals, int64_t[::1] corners,
+                   int64_t[::1] new_vertex):
+    """split_vertices' numbering at the vertices it is not asked for, in two calls.
+
+    vertex_group : (v,) the group of each vertex's first corner, -1 for a vertex of no
+    face; at_split : (v,) 1 for the vertices at the positions split_vertices numbers;
+    every other vertex of a face gets one new vertex, with its group's normal vertex_n.
+    First call (normals empty): row_start (v + 1,), the counts of split_vertices' first
+    call, out: with a count of 1 for every such vertex, summed into the first new vertex
+    of each mesh vertex; returns the number of new vertices. Second call: normals (n, 3)
+    and new_vertex (n,), out at those vertices' rows; corners (3f,), out: every corner's
+    vertex's first new vertex (split_vertices' second call then numbers its own).
+    """
+    cdef Py_ssize_t n_vertices = vertex_group.shape[0], n_corners = vertex.shape[0], v, c
+    cdef int64_t row
+    cdef int j
+    if normals.shape[0] == 0:
+        with nogil:
+            for v in range(n_vertices):
+                if vertex_group[v] >= 0 and not at_split[v]:
+                    row_start[v + 1] = 1
+            for v in range(n_vertices):
+                row_start[v + 1] += row_start[v]
+        return row_start[n_vertices]
+    with nogil:
+        for v in range(n_vertices):
+            if vertex_group[v] >= 0 and not at_split[v]:
+                row = row_start[v]
+                for j in range(3):
+                    normals[row, j] = vertex_n[v, j]
+                new_vertex[row] = v
+        for c in range(n_corners):
+            corners[c] = row_start[vertex[c]]
+    return row_start[n_vertices]
+
+
 def split_vertices(const int64_t[::1] start, const int32_t[::1] order,
                    const int64_t[::1] vertex, const int32_t[::1] row_group,
-                   const real[:, ::1] group_n, int64_t[::1] pairs, int64_t[::1] row_start,
-                   real[:, ::1] normals, int64_t[::1] corners, int64_t[::1] new_vertex):
-    """One new vertex per (mesh vertex, group) pair of the corners, in vertex order, then
-    group order (normals.split_vertices), in two calls.
+                   const real[:, ::1] group_n, int64_t[::1] pairs, const int64_t[::1] at,
+                   int64_t[::1] row_start, real[:, ::1] normals, int64_t[::1] corners,
+                   int64_t[::1] new_vertex):
+    """The new vertices of the positions `at`: one per (mesh vertex, group) pair of their
+    corners, in vertex order, then group order (normals.split_vertices), in two calls.
 
     start, order, row_group : the grouped corners (corner_groups); vertex : (3f,) the
     mesh vertex of each corner; group_n : (g, 3) the groups' normals; pairs : int64
-    scratch of 3 times the most corners at one position.
-    First call (normals empty): row_start (v + 1,) int64, zero on entry, out: the first
-    new vertex of each mesh vertex; returns the number of new vertices. Second call:
-    normals (n, 3), corners (3f,) and new_vertex (n,) int64, out: the new vertices'
-    normals, each corner's new vertex, and each new vertex's mesh vertex.
+    scratch of 3 times the most corners at one position; at : (a,) int64 the positions
+    to number (those with a vertex to split; compiled_crease_normals numbers the others).
+    First call (normals empty): row_start (v + 1,) int64, zero on entry at the vertices
+    of `at`, out: row_start[v + 1] = the number of new vertices of each mesh vertex
+    there. Second call, with row_start the prefix sum (the first new vertex of each mesh
+    vertex): normals (n, 3), corners (3f,) and new_vertex (n,) int64, out at the corners
+    and new vertices of `at`: the new vertices' normals, each corner's new vertex, and
+    each new vertex's mesh vertex.
     The groups of one vertex lie at one position, where this numbering orders them by
     their lowest corner, as normals.corner_groups does.
     """
-    cdef Py_ssize_t n_positions = start.shape[0] - 1, n_vertices = row_start.shape[0] - 1
-    cdef Py_ssize_t p, t, k, i
-    cdef int64_t row = -1, rank = 0, v, low
+    cdef Py_ssize_t n_at = at.shape[0], a, t, k
+    cdef int64_t row = -1, rank = 0, v, low, p
     cdef Entry *pair = <Entry *> &pairs[0]
     cdef bint fill = normals.shape[0] > 0
     cdef int j
     with nogil:
-        for p in range(n_positions):
+        for a in range(n_at):
+            p = at[a]
             k = start[p + 1] - start[p]
             v = one_vertex(&order[start[p]], &vertex[0], k)
             if v >= 0:
@@ -636,7 +682,3 @@ def split_vertices(const int64_t[::1] start, const int32_t[::1] order,
                     normals[row, j] = group_n[pair[t].minor, j]
                 new_vertex[row] = pair[t].major
                 corners[order[start[p] + pair[t].member]] = row
-        if not fill:
-            for i in range(n_vertices):
-                row_start[i + 1] += row_start[i]
-    return row_start[n_vertices]
