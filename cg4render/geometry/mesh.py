@@ -367,8 +367,8 @@ def affine_points_into(m: np.ndarray, points: np.ndarray, out: np.ndarray) -> No
     applied to points (n, 3), written into out (C-contiguous rows, points' dtype)."""
     compiled = kernel("mesh", points, out)
     if compiled is not None and out.flags.c_contiguous:
-        compiled.affine_points(np.ascontiguousarray(m, points.dtype),
-                               np.ascontiguousarray(points), out)
+        compiled.apply_affine(np.ascontiguousarray(m, points.dtype),
+                              np.ascontiguousarray(points), out)
     else:
         out[...] = apply_affine(m, points)[:, :3]
 

@@ -55,14 +55,16 @@ def bounding_box(const real[:, ::1] points, real[:, ::1] box):
 
 def apply_affine(const real[:, ::1] m, const real[:, ::1] points, real[:, ::1] out):
     """out (n, 4) = m (4, 4) applied to points (n, 3) as (x, y, z, 1), each row of m as
-    x m_i0 + y m_i1 + z m_i2 + m_i3, added left to right (mesh.apply_affine)."""
+    x m_i0 + y m_i1 + z m_i2 + m_i3, added left to right (mesh.apply_affine). With out
+    (n, 3), its first three columns only: an affine map's points, written straight to
+    their rows of the joined positions (mesh.affine_points_into)."""
     cdef Py_ssize_t n = points.shape[0], j
     cdef real x, y, z
-    cdef int i
+    cdef int i, columns = out.shape[1]
     with nogil:
         for j in range(n):
             x, y, z = points[j, 0], points[j, 1], points[j, 2]
-            for i in range(4):
+            for i in range(columns):
                 out[j, i] = x * m[i, 0] + y * m[i, 1] + z * m[i, 2] + m[i, 3]
 
 
@@ -81,20 +83,6 @@ def inside_planes(const real[:, ::1] clip, const real[:, ::1] planes,
                                 + clip[j, 2] * planes[i, 2] + clip[j, 3] * planes[i, 3]
                                 + offsets[i]) >= 0)
             inside[j] = keep
-
-
-def affine_points(const real[:, ::1] m, const real[:, ::1] points, real[:, ::1] out):
-    """out (n, 3) = the first three columns of apply_affine(m, points): the same sums in
-    the same order, written straight to their rows (an object's share of the world
-    positions) with no (n, 4) array between."""
-    cdef Py_ssize_t n = points.shape[0], j
-    cdef real x, y, z
-    cdef int i
-    with nogil:
-        for j in range(n):
-            x, y, z = points[j, 0], points[j, 1], points[j, 2]
-            for i in range(3):
-                out[j, i] = x * m[i, 0] + y * m[i, 1] + z * m[i, 2] + m[i, 3]
 
 
 def largest_squared_distance(const double[:, ::1] points, const double[::1] centre):
