@@ -89,3 +89,36 @@ def test_hash_runs_rank_as_the_lexsort_and_refuse_a_collision():
     colliding = hashes.copy()
     colliding[colliding == colliding[other]] = colliding[0]   # two positions, one hash
     assert groups_by_hash(bits, colliding) is None
+
+
+@pytest.mark.parametrize("case", ["bunny unwelded", "random repeats float32", "one point"])
+def test_the_kernel_s_table_groups_as_np_unique_whatever_the_hashes(case):
+    """The compiled table (hash_groups) compares the coordinates themselves: with the
+    true hashes, with a hash of four values (long probe runs, positions sharing a hash)
+    and with one hash for every vertex, the groups are np.unique's."""
+    from cg4render.kernels import kernel
+
+    compiled = kernel("normals")
+    if compiled is None:
+        pytest.skip("the compiled kernels are not built")
+    vertices = np.ascontiguousarray(CASES[case]())
+    hashes = np.empty(len(vertices), np.uint64)
+    compiled.position_hashes(vertices, hashes)
+    expected = np.unique(bits_of(vertices), axis=0, return_inverse=True)[1].reshape(-1)
+    for h in (hashes, hashes & np.uint64(3), np.zeros_like(hashes)):
+        group = mesh_module.compiled_position_groups(compiled, vertices, h)
+        assert np.array_equal(group, expected)
+
+
+def test_lexicographic_ranks_are_lexsort_s():
+    """The ranks from one argsort of the columns' dense ranks are np.lexsort's order,
+    on rows that differ in one column only, in the sign bit, and at the int64 ends."""
+    rng = np.random.default_rng(5)
+    rows = np.unique(rng.integers(-3, 3, size=(500, 3)), axis=0)
+    rows = np.vstack([rows, [[np.iinfo(np.int64).min, 0, 0], [np.iinfo(np.int64).max, 0, 0],
+                             [0, 0, np.iinfo(np.int64).min]]])
+    rng.shuffle(rows)
+    order = np.lexsort((rows[:, 2], rows[:, 1], rows[:, 0]))
+    rank = mesh_module.lexicographic_ranks(rows)
+    assert np.array_equal(np.argsort(rank), order)
+    assert sorted(rank.tolist()) == list(range(len(rows)))

@@ -627,7 +627,6 @@ def shared_position_groups(vertices: np.ndarray) -> np.ndarray | None:
     if len(vertices) == 0:
         return np.zeros(0, np.int64)
     compiled = kernel("normals", vertices)
-    bits = None
     if compiled is None:
         bits = coordinate_bits(vertices)
         hashes = position_hash(bits.astype(np.uint64))
@@ -640,10 +639,42 @@ def shared_position_groups(vertices: np.ndarray) -> np.ndarray | None:
     if not (compiled.has_repeats(key) if compiled is not None else
             (key[1:] == key[:-1]).any()):
         return None
-    if bits is None:
-        bits = coordinate_bits(vertices)
+    if compiled is not None:
+        return compiled_position_groups(compiled, np.ascontiguousarray(vertices), hashes)
     group = groups_by_hash(bits, hashes)
     return group if group is not None else groups_by_lexsort(bits)
+
+
+def compiled_position_groups(compiled, vertices: np.ndarray, hashes: np.ndarray
+                             ) -> np.ndarray:
+    """groups_by_lexsort's ids of the vertices (v, 3), with their hashes (v,): the
+    kernel's table groups them in one pass (equal coordinate bits, whatever the hashes),
+    numbered by first occurrence; each position's first vertex gives its rank."""
+    n = len(vertices)
+    table_bits = max(2 * n - 1, 1).bit_length()
+    table = np.full(1 << table_bits, -1, np.int64)
+    group, first = np.empty(n, np.int64), np.empty(n, np.int64)
+    k = compiled.hash_groups(vertices, hashes, table, 64 - table_bits, group, first)
+    rank = lexicographic_ranks(coordinate_bits(np.take(vertices, first[:k], axis=0)))
+    return np.take(rank, group)
+
+
+def lexicographic_ranks(rows: np.ndarray) -> np.ndarray:
+    """(k,) int64 rank of each of k distinct rows (k, 3) of integers in lexicographic
+    order (np.lexsort's, column 0 first). Up to 2^21 rows, by one argsort of a key made
+    of each column's dense rank (lexicographic in the ranks, and no overflow, as
+    k^3 < 2^63): a third of lexsort's three stable sorts."""
+    k = len(rows)
+    if k < 1 << 21:
+        dense = [np.unique(rows[:, c], return_inverse=True)[1].reshape(-1) for c in range(3)]
+        key = (dense[0] * (int(dense[1].max()) + 1) + dense[1]) * (int(dense[2].max()) + 1)
+        key += dense[2]
+        order = np.argsort(key)
+    else:
+        order = np.lexsort((rows[:, 2], rows[:, 1], rows[:, 0]))
+    rank = np.empty(k, np.int64)
+    rank[order] = np.arange(k)
+    return rank
 
 
 def groups_by_lexsort(bits: np.ndarray) -> np.ndarray:
@@ -673,9 +704,7 @@ def groups_by_hash(bits: np.ndarray, hashes: np.ndarray) -> np.ndarray | None:
     inside = np.flatnonzero(~starts)  # a vertex whose hash is its predecessor's
     if (np.take(ranked, inside, axis=0) != np.take(ranked, inside - 1, axis=0)).any():
         return None
-    first = ranked[starts]                                      # (k, 3) one per position
-    rank = np.empty(len(first), np.int64)
-    rank[np.lexsort((first[:, 2], first[:, 1], first[:, 0]))] = np.arange(len(first))
+    rank = lexicographic_ranks(ranked[starts])                  # one row per position
     group = np.empty(len(order), dtype=np.int64)
     group[order] = rank[np.cumsum(starts) - 1]
     return group

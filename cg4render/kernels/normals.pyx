@@ -198,6 +198,45 @@ def position_hashes(const real[:, ::1] vertices, uint64_t[::1] out):
             out[i] = h
 
 
+cdef inline bint same_position(const real[:, ::1] vertices, Py_ssize_t i,
+                               Py_ssize_t j) noexcept nogil:
+    """Whether vertices i and j have equal coordinate bits (mesh.coincident_groups)."""
+    return (coordinate_bits(vertices[i, 0]) == coordinate_bits(vertices[j, 0]) and
+            coordinate_bits(vertices[i, 1]) == coordinate_bits(vertices[j, 1]) and
+            coordinate_bits(vertices[i, 2]) == coordinate_bits(vertices[j, 2]))
+
+
+def hash_groups(const real[:, ::1] vertices, const uint64_t[::1] hashes,
+                int64_t[::1] table, int shift, int64_t[::1] group, int64_t[::1] first):
+    """Each vertex's position (coincident_groups' partition), numbered in the order the
+    positions first occur, through an open-addressing table on the position hashes.
+
+    vertices : (v, 3); hashes : (v,) their position_hashes; table : (2^t,) int64, -1 on
+    entry, 2^t >= 2 v, and shift = 64 - t (a row is the top t bits of hash times the
+    golden ratio, then the next rows in turn). Two vertices are one position where their
+    coordinate bits are equal: a hash shared by two positions only costs a probe.
+    group : (v,) out; first : (v,) out, in its first k rows the first vertex of each
+    position. Returns k, the number of positions.
+    """
+    cdef Py_ssize_t n = vertices.shape[0], i
+    cdef uint64_t mask = table.shape[0] - 1, row
+    cdef int64_t j, k = 0
+    with nogil:
+        for i in range(n):
+            row = (hashes[i] * 0x9E3779B97F4A7C15ULL) >> shift
+            while True:
+                j = table[row]
+                if j < 0:                              # a new position
+                    table[row], group[i], first[k] = i, k, i
+                    k += 1
+                    break
+                if hashes[j] == hashes[i] and same_position(vertices, i, j):
+                    group[i] = group[j]
+                    break
+                row = (row + 1) & mask
+    return k
+
+
 def has_repeats(const uint64_t[::1] ordered):
     """Whether two neighbours of the sorted keys (n,) are equal."""
     cdef Py_ssize_t i
