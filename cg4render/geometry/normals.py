@@ -99,11 +99,11 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
     """crease_normals by the compiled kernel `normals`, the same bytes: the corners are
     listed by welded position and grouped position by position.
 
-    vertex_position : (v,) int64 the welded position of each vertex
-    (shared_position_groups), or None where every vertex is its own.
     Its groups are numbered by position, then by lowest corner (corner_groups numbers
     them by lowest corner): the two orders agree on the groups of any one vertex, the
     only order the result keeps.
+    vertex_position : (v,) int64 the welded position of each vertex
+    (shared_position_groups), or None where every vertex is its own.
     """
     corner_position = faces if vertex_position is None else vertex_position[faces]
     position = np.ascontiguousarray(corner_position).reshape(-1)       # (3f,)
