@@ -1,7 +1,8 @@
 """The normals of a render, part by part: face normals, welded positions, the corners by
 position and their smoothing groups (the compiled kernel `normals`).
 
-    python benchmarks/bench_normals.py            # icosphere (1.3M faces), bunny, Nefertiti
+    python benchmarks/bench_normals.py            # icosphere (1.3M faces), bunny (welded
+                                                  # and not), Nefertiti
     python benchmarks/bench_normals.py --quick    # fewer repeats
 
 CPU ms of one thread (medians), the world positions of bench_llvmpipe.py's view (rotated
@@ -34,8 +35,11 @@ def world_meshes():
     yield "icosphere", ico.vertices @ rotation.T, ico.faces
     for name, path in (("bunny", BUNNY), ("Nefertiti", os.path.join(MESHES, "nefertiti.obj"))):
         m = load_mesh_file(path, path, None)
-        yield name, np.asarray(m.vertices, np.float64) @ rotation.T, np.asarray(m.faces,
-                                                                                np.int64)
+        vertices = np.asarray(m.vertices, np.float64) @ rotation.T
+        yield name, vertices, np.asarray(m.faces, np.int64)
+        if name == "bunny":   # every face its own vertices: the weld's repeated positions
+            yield ("bunny unwelded", vertices[m.faces].reshape(-1, 3),
+                   np.arange(3 * len(m.faces), dtype=np.int64).reshape(-1, 3))
 
 
 def part_times(vertices, faces, repeat: int) -> dict:
@@ -64,7 +68,7 @@ def part_times(vertices, faces, repeat: int) -> dict:
             np.empty(6 * most + 1, np.int64), np.empty(most + 1, np.int64),
             np.empty((most + 1, 3)), np.empty((most + 1, 3), face_n.dtype),
             np.empty(len(position), np.int32), np.empty((2 * len(start) + 64, 3), face_n.dtype),
-            vertex_group, normals)
+            vertex_group, normals, np.zeros(len(vertices), np.uint8))
 
     return {
         "face normals": ms(lambda: mesh_face_normals(vertices, faces)),

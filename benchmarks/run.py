@@ -12,6 +12,7 @@ BENCHMARKS = [
     ("bench_core.py", []),
     ("bench_load.py", []),
     ("bench_llvmpipe.py", []),
+    ("bench_normals.py", []),
     ("bench_batch.py", []),
     ("bench_hsr.py", []),
     ("bench_zbuffer.py", ["--repeat", "3"]),
@@ -21,7 +22,8 @@ BENCHMARKS = [
     ("color_bench.py", []),
     ("bench_scaling.py", ["--cpu"]),
 ]
-TAKES_QUICK = {"bench_core.py", "bench_llvmpipe.py", "bench_batch.py", "bench_scaling.py"}
+TAKES_QUICK = {"bench_core.py", "bench_llvmpipe.py", "bench_normals.py", "bench_batch.py",
+               "bench_scaling.py"}
 
 if __name__ == "__main__":
     quick = "--quick" in sys.argv[1:]
