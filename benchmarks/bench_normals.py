@@ -45,7 +45,7 @@ def world_meshes():
 def part_times(vertices, faces, repeat: int) -> dict:
     """CPU ms of each part of the normals of one mesh."""
     from cg4render.geometry.mesh import mesh_face_normals, shared_position_groups
-    from cg4render.geometry.normals import crease_normals, smooth_cosine
+    from cg4render.geometry.normals import crease_normals, kernel_corner_groups
     from cg4render.kernels import kernel
 
     def ms(fn):
@@ -60,15 +60,9 @@ def part_times(vertices, faces, repeat: int) -> dict:
     most = compiled.position_corners(position, start, order)
 
     def groups():
-        vertex_group = np.full(len(vertices), -1, np.int64)
-        normals = np.zeros((len(vertices), 3), face_n.dtype)
-        return compiled.corner_groups(
-            start, order, position, faces.reshape(-1), face_n, smooth_cosine(CREASE_ANGLE),
-            np.empty((most + 1) * compiled.CORNER_BYTES, np.uint8),
-            np.empty(6 * most + 1, np.int64), np.empty(most + 1, np.int64),
-            np.empty((most + 1, 3)), np.empty((most + 1, 3), face_n.dtype),
-            np.empty(len(position), np.int32), np.empty((2 * len(start) + 64, 3), face_n.dtype),
-            vertex_group, normals, np.zeros(len(vertices), np.uint8))
+        return kernel_corner_groups(compiled, start, order, position, faces.reshape(-1),
+                                    face_n, CREASE_ANGLE, len(vertices), most,
+                                    np.empty((2 * len(start) + 64, 3), face_n.dtype))
 
     return {
         "face normals": ms(lambda: mesh_face_normals(vertices, faces)),

@@ -113,19 +113,12 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
     start = np.empty(int(position.max()) + 2, np.int64)
     order = np.empty(n, np.int32)                       # the corners by position
     most = compiled.position_corners(position, start, order)
-    row_group = np.empty(n, np.int32)
     # room for two groups per position (more only where many vertices split)
     group_n = np.empty((2 * len(start) + 64, 3), face_n.dtype)
     while True:
-        vertex_group = np.full(n_vertices, -1, np.int64)
-        vertex_n = np.zeros((n_vertices, 3), face_n.dtype)
-        vertex_split = np.zeros(n_vertices, np.uint8)
-        n_groups, split = compiled.corner_groups(
-            start, order, position, corner_vertex, face_n, smooth_cosine(crease_angle),
-            np.empty((most + 1) * compiled.CORNER_BYTES, np.uint8),
-            np.empty(6 * most + 1, np.int64), np.empty(most + 1, np.int64),
-            np.empty((most + 1, 3)), np.empty((most + 1, 3), face_n.dtype), row_group,
-            group_n, vertex_group, vertex_n, vertex_split)
+        grouped = kernel_corner_groups(compiled, start, order, position, corner_vertex,
+                                       face_n, crease_angle, n_vertices, most, group_n)
+        n_groups, split, row_group, vertex_group, vertex_n, vertex_split = grouped
         if not split:
             return ShadingNormals(vertex_n, faces, np.arange(n_vertices, dtype=np.int64))
         if n_groups <= len(group_n):
@@ -133,6 +126,28 @@ def compiled_crease_normals(compiled, n_vertices: int, faces: np.ndarray,
         group_n = np.empty((n_groups, 3), face_n.dtype)         # once more, with room
     return numbered_split(compiled, start, order, corner_vertex, row_group, group_n,
                           vertex_group, vertex_n, vertex_split, vertex_position, most)
+
+
+def kernel_corner_groups(compiled, start, order, position, corner_vertex, face_n,
+                         crease_angle: float, n_vertices: int, most: int, group_n):
+    """One call of the kernel's corner_groups, its scratch and outputs made here.
+
+    start, order : the corners by position (position_corners, `most` at one position at
+    most); position, corner_vertex : (3f,); face_n : (f, 3); group_n : (capacity, 3),
+    out. Returns (number of groups, whether a vertex splits, row_group (3f,) int32,
+    vertex_group (v,) int64, vertex_n (v, 3), vertex_split (v,) uint8).
+    """
+    row_group = np.empty(len(position), np.int32)
+    vertex_group = np.full(n_vertices, -1, np.int64)
+    vertex_n = np.zeros((n_vertices, 3), face_n.dtype)
+    vertex_split = np.zeros(n_vertices, np.uint8)
+    n_groups, split = compiled.corner_groups(
+        start, order, position, corner_vertex, face_n, smooth_cosine(crease_angle),
+        np.empty((most + 1) * compiled.CORNER_BYTES, np.uint8),
+        np.empty(6 * most + 1, np.int64), np.empty(most + 1, np.int64),
+        np.empty((most + 1, 3)), np.empty((most + 1, 3), face_n.dtype), row_group,
+        group_n, vertex_group, vertex_n, vertex_split)
+    return n_groups, split, row_group, vertex_group, vertex_n, vertex_split
 
 
 def numbered_split(compiled, start, order, corner_vertex, row_group, group_n, vertex_group,

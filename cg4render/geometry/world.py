@@ -100,7 +100,6 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
         else:
             normals_from_file.append(None)
     faces = joined_faces(winding, vertex_start)
-    counts = np.diff(face_start), np.diff(vertex_start)
     objects = np.arange(len(meshes), dtype=np.int64)
 
     def normals():
@@ -114,9 +113,9 @@ def geometry_without_normals(scene: Scene, meshes, need_vertex_normals: bool, dt
 
     mats = [o.material for o in scene.objects]
     return Geometry(
-        positions=positions, faces=faces, face_object=np.repeat(objects, counts[0]),
+        positions=positions, faces=faces, face_object=np.repeat(objects, np.diff(face_start)),
         object_face_start=face_start, face_normals=None, vertex_normals=None,
-        vertex_object=np.repeat(objects, counts[1]),
+        vertex_object=np.repeat(objects, np.diff(vertex_start)),
         material_color=np.array([m.color for m in mats], dtype),
         material_ka=np.array([m.ka for m in mats], dtype),
         material_kd=np.array([m.kd for m in mats], dtype),
@@ -132,8 +131,6 @@ def joined_faces(faces: list, vertex_start: np.ndarray) -> np.ndarray:
     (k + 1,) offsets. One object's own rows are passed as a read-only view, not copied
     (f + 0 would be the same values): nothing downstream writes to the faces.
     """
-    if not faces:
-        return np.empty((0, 3), np.int64)
     if len(faces) == 1 and faces[0].flags.c_contiguous:
         joined = faces[0].view()
         joined.flags.writeable = False

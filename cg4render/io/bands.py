@@ -82,29 +82,19 @@ def dense_rgb(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     With coverage (samples > 1) the band is premultiplied: empty pixels 0, partly
     covered ones the covered samples' share (OpenEXR's convention, A = coverage).
     """
-    h, w = bp.band.shape
-    rgb = np.empty((h, w, 3), np.float32)
-    fill_rows(rgb, background if bp.coverage is None else 0.0)
-    rgb.reshape(-1, 3)[bp.pixels] = bp.rgb
-    return rgb
+    return covered_over_fill(bp, bp.rgb, background if bp.coverage is None else 0.0,
+                             np.float32)
 
 
 def dense_over(bp: BandPixels, background: np.ndarray) -> np.ndarray:
     """(h, w, 3) float32 band over the background, as a PNG holds it (with samples the
     premultiplied colour plus (1 - coverage) background; `dense_rgb` is the EXR's)."""
-    h, w = bp.band.shape
-    rgb = np.empty((h, w, 3), np.float32)
-    fill_rows(rgb, background)
-    rgb.reshape(-1, 3)[bp.pixels] = bp.over(background)
-    return rgb
+    return covered_over_fill(bp, bp.over(background), background, np.float32)
 
 
 def dense_channel_alpha(bp: BandPixels) -> np.ndarray:
     """(h, w, 3) float32 alpha per channel (EXR AR, AG, AB): 0 where empty."""
-    h, w = bp.band.shape
-    alpha = np.zeros((h * w, 3), np.float32)
-    alpha[bp.pixels] = bp.channel_alpha()
-    return alpha.reshape(h, w, 3)
+    return covered_over_fill(bp, bp.channel_alpha(), 0.0, np.float32)
 
 
 def dense_layers(bp: BandPixels) -> np.ndarray:
@@ -134,6 +124,16 @@ def dense_buffers(bp: BandPixels, depth_dtype, object_face_start: np.ndarray):
     obj = np.full(h * w, -1, np.int64)
     obj[bp.pixels] = np.searchsorted(object_face_start, bp.face, side="right") - 1
     return tuple(a.reshape(h, w) for a in (alpha, depth, face, obj))
+
+
+def covered_over_fill(bp: BandPixels, covered: np.ndarray, fill, dtype) -> np.ndarray:
+    """(h, w, 3) band of `dtype`: `fill` ((3,) or a scalar) everywhere, then `covered`
+    (m, 3) at the band's covered pixels."""
+    h, w = bp.band.shape
+    band = np.empty((h, w, 3), dtype)
+    fill_rows(band, fill)
+    band.reshape(-1, 3)[bp.pixels] = covered
+    return band
 
 
 def fill_rows(rows: np.ndarray, value: np.ndarray) -> None:
@@ -311,16 +311,14 @@ class ScanlineWriter:
         from cg4render.io import image
 
         if not self.format.linear:  # encode the covered pixels; the background is one colour
-            h, w = bp.band.shape
             if self._background_code is None:
                 tile = np.broadcast_to(self.background, (1, 64, 3))
                 self._background_code = image.png_pixels(tile, self.linear,
                                                          self.bit_depth)[0, 0]
-            band = np.empty((h, w, 3), self._background_code.dtype)
-            fill_rows(band, self._background_code)
-            band.reshape(-1, 3)[bp.pixels] = image.png_pixels(
-                bp.over(self.background)[None], self.linear, self.bit_depth)[0]
-            return band
+            covered = image.png_pixels(bp.over(self.background)[None], self.linear,
+                                       self.bit_depth)[0]
+            return covered_over_fill(bp, covered, self._background_code,
+                                     self._background_code.dtype)
         rgb = dense_rgb(bp, self.background)
         if not self.format.aovs:
             return np.ascontiguousarray(rgb, np.float32)
